@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.22)
+project(vibrodem VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Release, Debug, RelWithDebInfo or Sanitize" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -march=native -DNDEBUG")
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -march=native -g -DNDEBUG")
+# tests under address and undefined-behaviour sanitizers: cmake -DCMAKE_BUILD_TYPE=Sanitize
+set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined")
+set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined")
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(xsimd 8.1 REQUIRED)
+# Debian's xsimd 8.1 config lists a link dependency on xtl, which Debian does not ship and
+# xsimd (header-only) does not need: drop it, or every target fails to link with -lxtl.
+set_target_properties(xsimd PROPERTIES INTERFACE_LINK_LIBRARIES "")
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus 3.3 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(fmt 9 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+
+configure_file(tools/version.hpp.in ${CMAKE_BINARY_DIR}/generated/vibrodem_version.hpp @ONLY)
+
+add_subdirectory(kernel)
+add_subdirectory(geometry)
+add_subdirectory(observables)
+add_subdirectory(tools)
+
+enable_testing()
+add_subdirectory(tests)
+add_subdirectory(bench)

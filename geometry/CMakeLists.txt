@@ -1,0 +1,2 @@
+add_library(vd_geometry walls.cpp)
+target_link_libraries(vd_geometry PUBLIC vd_kernel)

@@ -1,0 +1,91 @@
+// Exact analytic walls that move rigidly with the container, and their contacts.
+//
+// A wall is a surface with an inward normal; a grain touches it where its distance to the
+// surface is below its radius. The contact law is the same function as for grain pairs,
+// with the wall as a flat body of infinite radius and mass (SPEC.md section 2), the wall's
+// own velocity entering the relative velocity.
+//
+// All walls of a container share one rigid motion, the vibration z_c(t) = A sin(2 pi nu t),
+// and are described in the container frame. The container's inner edges (cone-cylinder,
+// lid-cylinder) are concave, so an inner grain near an edge touches each surface at its own
+// closest point and both contacts are exact. The funnel apex is concave too, but there the
+// closest point is a whole ring: see FunnelFloor.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <variant>
+#include <vector>
+
+#include "kernel/contact_history.hpp"
+#include "kernel/engine.hpp"
+#include "kernel/hertz_mindlin.hpp"
+
+namespace vd {
+
+// One point of a surface closest to a grain centre: distance from the centre to the surface
+// (negative = centre behind it) and the unit normal pointing from the surface to the centre.
+struct SurfaceContact {
+  double distance_m;
+  Vec3 normal;
+};
+
+// Half-space boundary: the domain is (p - point) . normal > 0.
+struct PlaneWall {
+  Vec3 point{0, 0, 0};
+  Vec3 normal{0, 0, 1};
+};
+
+// Inside of the vertical cylinder r < radius about the z axis.
+struct CylinderSideWall {
+  double radius_m = 0.045;
+};
+
+// Funnel floor: the cone z = depth * r / radius with its apex at the origin, domain above.
+// Within about a grain's horizontal reach of the axis a grain touches the cone around a
+// ring; the ring is represented by its two points in the grain's meridional plane (the
+// near and the far generatrix), each a Hertz contact. On the axis the two cancel
+// sideways and push straight up; the force is finite and continuous everywhere, unlike
+// LAMMPS's curvature-corrected cone, whose wall radius turns negative at the apex.
+struct FunnelFloorWall {
+  double depth_m = 0.0127;   // rise of the floor from the axis to the rim
+  double radius_m = 0.045;   // radius of the rim
+};
+
+using WallShape = std::variant<PlaneWall, CylinderSideWall, FunnelFloorWall>;
+
+// up to two contacts of one grain centre p (container frame) with one wall
+int wall_contacts(const WallShape& wall, const Vec3& p, SurfaceContact out[2]);
+
+struct Vibration {
+  double amplitude_m = 0;
+  double frequency_hz = 0;
+  double offset_z(double t_s) const;
+  double velocity_z(double t_s) const;
+};
+
+// The walls of a scene, checked against every grain each step.
+class Walls : public Boundary {
+ public:
+  // wall_coefficients[m]: grain-wall coefficients for grain material m
+  Walls(std::vector<WallShape> shapes, Vibration motion, std::vector<ContactCoefficients> wall_coefficients);
+
+  void add_forces(GrainState& grains, double t_s, double dt_s, std::uint64_t step) override;
+
+  const std::vector<WallShape>& shapes() const { return shapes_; }
+  const Vibration& motion() const { return motion_; }
+  // turn a wall on or off (filling keeps the lid open until the bed has settled)
+  void set_enabled(std::size_t wall, bool on) { enabled_.at(wall) = on; }
+  ContactHistory& history() { return history_; }
+  std::uint64_t contacts_last_step() const { return contacts_; }
+
+ private:
+  std::vector<WallShape> shapes_;
+  std::vector<bool> enabled_;
+  Vibration motion_;
+  std::vector<ContactCoefficients> coefficients_;
+  ContactHistory history_;
+  std::uint64_t contacts_ = 0;
+};
+
+}  // namespace vd

@@ -1,0 +1,127 @@
+#include "kernel/neighbor_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace vd {
+
+namespace {
+// spreads the low 21 bits of v so that two zero bits separate each
+std::uint64_t spread3(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+}  // namespace
+
+std::uint64_t morton_code(std::uint32_t ix, std::uint32_t iy, std::uint32_t iz) {
+  return spread3(ix) | spread3(iy) << 1 | spread3(iz) << 2;
+}
+
+void NeighborList::bin(const GrainState& g, double skin_m) {
+  const std::size_t n = g.size();
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  double r_max = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double p[3] = {g.x[i], g.y[i], g.z[i]};
+    for (int d = 0; d < 3; ++d) { lo[d] = std::min(lo[d], p[d]); hi[d] = std::max(hi[d], p[d]); }
+    r_max = std::max(r_max, g.radius_m[i]);
+  }
+  if (n == 0) { lo[0] = lo[1] = lo[2] = hi[0] = hi[1] = hi[2] = 0; }
+  cell_m_ = 2 * r_max + skin_m;
+  // a grain far away must not blow the grid up: keep at most ~8 cells per grain
+  const double max_cells = std::max<double>(64.0, 8.0 * n);
+  for (;;) {
+    double cells = 1;
+    for (int d = 0; d < 3; ++d) cells *= std::floor((hi[d] - lo[d]) / cell_m_) + 1;
+    if (cells <= max_cells) break;
+    cell_m_ *= 1.25;
+  }
+  std::size_t total = 1;
+  for (int d = 0; d < 3; ++d) {
+    origin_[d] = lo[d];
+    dims_[d] = static_cast<int>(std::floor((hi[d] - lo[d]) / cell_m_)) + 1;
+    total *= dims_[d];
+  }
+  cell_of_.resize(n);
+  cell_start_.assign(total + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double p[3] = {g.x[i], g.y[i], g.z[i]};
+    int c[3];
+    for (int d = 0; d < 3; ++d)
+      c[d] = std::min(dims_[d] - 1, static_cast<int>((p[d] - origin_[d]) / cell_m_));
+    cell_of_[i] = static_cast<std::uint32_t>((c[2] * dims_[1] + c[1]) * dims_[0] + c[0]);
+    ++cell_start_[cell_of_[i] + 1];
+  }
+  std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
+  cell_grains_.resize(n);
+  std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) cell_grains_[fill[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+}
+
+std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g, double skin_m) {
+  bin(g, skin_m);
+  const std::size_t n = g.size();
+  std::vector<std::uint64_t> code(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t c = cell_of_[i];
+    const std::uint32_t ix = c % dims_[0], iy = (c / dims_[0]) % dims_[1], iz = c / (dims_[0] * dims_[1]);
+    code[i] = morton_code(ix, iy, iz);
+  }
+  std::vector<std::uint32_t> perm(n);
+  std::iota(perm.begin(), perm.end(), 0u);
+  std::stable_sort(perm.begin(), perm.end(), [&](auto a, auto b) { return code[a] < code[b]; });
+  return perm;
+}
+
+void NeighborList::build(GrainState& g, double skin_m) {
+  bin(g, skin_m);
+  const std::size_t n = g.size();
+  first_.assign(n + 1, 0);
+  neighbors_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    first_[i] = static_cast<std::uint32_t>(neighbors_.size());
+    const std::uint32_t c = cell_of_[i];
+    const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
+    for (int dz = -1; dz <= 1; ++dz) {
+      const int z = cz + dz;
+      if (z < 0 || z >= dims_[2]) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        const int y = cy + dy;
+        if (y < 0 || y >= dims_[1]) continue;
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int x = cx + dx;
+          if (x < 0 || x >= dims_[0]) continue;
+          const std::size_t cell = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x;
+          for (std::uint32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
+            const std::uint32_t j = cell_grains_[k];
+            if (j <= i) continue;
+            const double ddx = g.x[i] - g.x[j], ddy = g.y[i] - g.y[j], ddz = g.z[i] - g.z[j];
+            const double cut = g.radius_m[i] + g.radius_m[j] + skin_m;
+            if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) neighbors_.push_back(j);
+          }
+        }
+      }
+    }
+  }
+  first_[n] = static_cast<std::uint32_t>(neighbors_.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    g.x_built[i] = g.x[i]; g.y_built[i] = g.y[i]; g.z_built[i] = g.z[i];
+  }
+}
+
+bool NeighborList::needs_rebuild(const GrainState& g, double skin_m) {
+  const double limit2 = 0.25 * skin_m * skin_m;
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const double dx = g.x[i] - g.x_built[i], dy = g.y[i] - g.y_built[i], dz = g.z[i] - g.z_built[i];
+    if (dx * dx + dy * dy + dz * dz > limit2) return true;
+  }
+  return false;
+}
+
+}  // namespace vd

@@ -1,0 +1,48 @@
+// Cell list visited in Morton order, and the Verlet half list built from it.
+//
+// Cells have a side of at least the largest contact distance plus the skin, so a grain's
+// candidates lie in the 27 cells around it. The grid spans the grains' bounding box at build
+// time (no container needed), and its cell side grows when an escaping grain would make
+// the grid too large. morton_permutation() gives the slot order that puts grains of one
+// cell, and cells close in space, next to each other in memory.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "kernel/grains.hpp"
+
+namespace vd {
+
+class NeighborList {
+ public:
+  // Half list: each pair within R_i + R_j + skin appears once, under its lower slot.
+  void build(GrainState& grains, double skin_m);
+  // Permutation (new slot -> old slot) sorting the grains by the Morton code of their cell.
+  std::vector<std::uint32_t> morton_permutation(const GrainState& grains, double skin_m);
+  // True when some grain moved more than half the skin since the last build.
+  static bool needs_rebuild(const GrainState& grains, double skin_m);
+
+  std::size_t size() const { return neighbors_.size(); }
+  // neighbours of slot i: [begin(i), end(i)) into data()
+  std::uint32_t begin(std::size_t i) const { return first_[i]; }
+  std::uint32_t end(std::size_t i) const { return first_[i + 1]; }
+  const std::uint32_t* data() const { return neighbors_.data(); }
+
+ private:
+  void bin(const GrainState& grains, double skin_m);
+
+  // grid
+  double origin_[3] = {0, 0, 0};
+  double cell_m_ = 0;
+  int dims_[3] = {1, 1, 1};
+  std::vector<std::uint32_t> cell_of_;      // per grain
+  std::vector<std::uint32_t> cell_start_;   // per cell + 1, counting-sort offsets
+  std::vector<std::uint32_t> cell_grains_;  // grains ordered by cell
+  // list
+  std::vector<std::uint32_t> first_, neighbors_;
+};
+
+std::uint64_t morton_code(std::uint32_t ix, std::uint32_t iy, std::uint32_t iz);
+
+}  // namespace vd

@@ -1,0 +1,2 @@
+add_library(vd_observables bed_summary.cpp)
+target_link_libraries(vd_observables PUBLIC vd_geometry)
