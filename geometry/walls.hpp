@@ -74,6 +74,7 @@ class Walls : public Boundary {
 
   const std::vector<WallShape>& shapes() const { return shapes_; }
   const Vibration& motion() const { return motion_; }
+  void set_motion(const Vibration& v) { motion_ = v; }
   // turn a wall on or off (filling keeps the lid open until the bed has settled)
   void set_enabled(std::size_t wall, bool on) { enabled_.at(wall) = on; }
   ContactHistory& history() { return history_; }

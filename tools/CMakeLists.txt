@@ -1,0 +1,7 @@
+add_library(vd_tools scene.cpp world.cpp)
+target_include_directories(vd_tools PUBLIC ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(vd_tools PUBLIC vd_observables tomlplusplus::tomlplusplus fmt::fmt)
+
+add_executable(vibrodem vibrodem.cpp)
+target_link_libraries(vibrodem PRIVATE vd_tools CLI11::CLI11)
+set_target_properties(vibrodem PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,0 +1,254 @@
+// Scene files: the shipped scenes load with the values SPEC.md gives, every class of bad
+// input stops with a message naming file, key and allowed range, a filled bed can be saved
+// and reused, and the runner writes its output only when the run is complete.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "observables/h5.hpp"
+#include "tools/scene.hpp"
+#include "tools/world.hpp"
+
+namespace vd {
+namespace {
+
+namespace fs = std::filesystem;
+
+// a small valid scene; tests replace one line to break it
+const std::string kBase = R"(
+[scene]
+name = "test"
+seed = 3
+
+[container]
+radius_m = 0.02
+height_m = 0.04
+funnel_depth_m = 0.005
+material = "plexiglas"
+
+[vibration]
+frequency_hz = 200.0
+gamma = 10.0
+
+[grains]
+count = 60
+diameter_m = 0.004
+density_kg_m3 = 8057.2
+material = "steel"
+
+[materials.steel]
+youngs_modulus_pa = 210e6
+poisson_ratio = 0.293
+
+[materials.plexiglas]
+youngs_modulus_pa = 33e6
+poisson_ratio = 0.370
+
+[[contact]]
+between = ["steel", "steel"]
+kn_pa = 153e6
+kt_pa = 355e6
+gamma_n_per_s_m = 3e4
+gamma_t_per_s_m = 1e4
+mu = 0.5
+
+[[contact]]
+between = ["steel", "plexiglas"]
+kn_pa = 61.1e6
+kt_pa = 132e6
+gamma_n_per_s_m = 3e7
+gamma_t_per_s_m = 1e5
+mu = 0.5
+
+[time]
+dt_s = 1.35e-5
+duration_s = 0.01
+)";
+
+class SceneFiles : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("vd_scene_" + std::to_string(::getpid()) + "_" +
+                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string write(const std::string& name, const std::string& text) {
+    const auto p = (dir_ / name).string();
+    std::ofstream(p) << text;
+    return p;
+  }
+  // the base scene with `from` replaced by `to` (which must occur)
+  std::string variant(const std::string& from, const std::string& to) {
+    std::string t = kBase;
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    t.replace(at, from.size(), to);
+    return write("scene.toml", t);
+  }
+  // loading must fail with a message containing each fragment
+  void expect_error(const std::string& path, const std::vector<std::string>& fragments) {
+    try {
+      Scene s = load_scene(path);
+      if (!s.explicit_grains.empty()) explicit_grains(s);
+      ADD_FAILURE() << "no error for " << path;
+    } catch (const SceneError& e) {
+      for (const auto& f : fragments) EXPECT_NE(std::string(e.what()).find(f), std::string::npos) << e.what() << "\n  lacks: " << f;
+    }
+  }
+  fs::path dir_;
+};
+
+TEST_F(SceneFiles, ShippedScenesLoadWithSpecAmplitudes) {
+  const std::map<double, double> amplitude_mm = {{19.5, 0.1211}, {26.8, 0.1665}, {30.6, 0.1901}, {39.8, 0.2472}};
+  int count = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(VD_SOURCE_DIR) / "scenes" / "paper")) {
+    const Scene s = load_scene(entry.path().string());
+    ASSERT_TRUE(s.container);
+    EXPECT_NEAR(s.vibration_amplitude_m * 1e3, amplitude_mm.at(std::round(s.gamma() * 10) / 10), 5e-5) << entry.path();
+    EXPECT_EQ(s.steps(), 266666667u);  // 3600 s / 1.35e-5 s
+    // SPEC.md: inner volume 245 cm^3
+    const auto& c = *s.container;
+    EXPECT_NEAR(M_PI * c.radius_m * c.radius_m * (c.height_m - 2 * c.funnel_depth_m / 3) * 1e6, 245.0, 0.5);
+    ++count;
+  }
+  EXPECT_EQ(count, 28);
+  const Scene d = load_scene(std::string(VD_SOURCE_DIR) + "/scenes/default.toml");
+  EXPECT_EQ(d.grains.count, 2600);
+  EXPECT_NEAR(d.gamma(), 39.8, 1e-9);
+  // dt = 0.2 t_Rayleigh, t_R = 6.77e-5 s
+  EXPECT_NEAR(rayleigh_time_s(d.materials[d.material_id("steel")], 0.002, d.grains.density_kg_m3), 6.77e-5, 0.01e-5);
+}
+
+TEST_F(SceneFiles, UnknownKeysAreRejected) {
+  expect_error(variant("diameter_m = 0.004", "diameter_m = 0.004\ndiamter_m = 0.004"), {"scene.toml", "[grains] diamter_m", "unknown key", "diameter_m"});
+  expect_error(variant("[time]", "[timing]\nx = 1\n[time]"), {"timing", "unknown key"});
+}
+
+TEST_F(SceneFiles, WrongTypesAreRejected) {
+  expect_error(variant("count = 60", "count = \"many\""), {"scene.toml", "[grains] count", "must be an integer"});
+  expect_error(variant("count = 60", "count = 60.5"), {"[grains] count", "must be an integer"});
+  expect_error(variant("dt_s = 1.35e-5", "dt_s = \"small\""), {"[time] dt_s", "must be a number"});
+  expect_error(variant("material = \"steel\"", "material = 3"), {"[grains] material", "must be a string"});
+}
+
+TEST_F(SceneFiles, OutOfRangeValuesAreRejectedWithTheRange) {
+  expect_error(variant("diameter_m = 0.004", "diameter_m = -0.004"), {"scene.toml: [grains] diameter_m = -0.004: must be in (0, 1]"});
+  expect_error(variant("poisson_ratio = 0.293", "poisson_ratio = 0.6"), {"[materials.steel] poisson_ratio = 0.6", "(-1, 0.5)"});
+  expect_error(variant("gamma = 10.0", "gamma = -1.0"), {"[vibration] gamma = -1:", "[0, 1000]"});
+  expect_error(variant("mu = 0.5", "mu = -0.5"), {"[[contact]] #1 mu", ">= 0"});
+  expect_error(variant("count = 60", "count = 0"), {"[grains] count = 0", "[1, 10000000]"});
+  expect_error(variant("duration_s = 0.01", "duration_s = 1e-6"), {"[time] duration_s", "at least one step"});
+  expect_error(variant("funnel_depth_m = 0.005", "funnel_depth_m = 0.05"), {"[container] funnel_depth_m", "[0, 0.04)"});
+}
+
+TEST_F(SceneFiles, MissingAndContradictoryKeysAreRejected) {
+  expect_error(variant("dt_s = 1.35e-5\n", ""), {"[time] dt_s: missing"});
+  expect_error(variant("gamma = 10.0", "gamma = 10.0\namplitude_m = 1e-4"), {"[vibration]", "exactly one of gamma and amplitude_m"});
+  expect_error(variant("density_kg_m3 = 8057.2", "density_kg_m3 = 8057.2\nmass_kg = 2.7e-4"), {"exactly one of density_kg_m3 and mass_kg"});
+  expect_error(variant("material = \"plexiglas\"", "material = \"glass\""), {"[container] material", "unknown material", "plexiglas, steel"});
+  expect_error(variant("between = [\"steel\", \"plexiglas\"]", "between = [\"plexiglas\", \"plexiglas\"]"), {"no table between \"steel\" and \"plexiglas\""});
+}
+
+TEST_F(SceneFiles, TomlSyntaxErrorsNameTheLine) {
+  expect_error(variant("count = 60", "count = = 60"), {"scene.toml:17:", "TOML syntax error"});
+}
+
+TEST_F(SceneFiles, ExplicitGrainsAreChecked) {
+  const std::string csv_key = "count = 60";
+  // overlap: two centres 3 mm apart with 4 mm diameters
+  write("overlap.csv", "x_m,y_m,z_m\n0,0,0.02\n0.003,0,0.02\n");
+  expect_error(variant(csv_key, "initial_csv = \"overlap.csv\""), {"initial_csv", "grains 1 and 2 overlap by 0.001 m"});
+  // outside: beyond the side wall, and below the funnel floor
+  write("outside.csv", "x_m,y_m,z_m\n0.03,0,0.02\n");
+  expect_error(variant(csv_key, "initial_csv = \"outside.csv\""), {"grain 1", "outside the container", "side wall"});
+  write("below.csv", "x_m,y_m,z_m\n0,0,0.001\n");
+  expect_error(variant(csv_key, "initial_csv = \"below.csv\""), {"grain 1", "funnel floor"});
+  write("bad.csv", "x_m,y_m,z_m\n0,0,abc\n");
+  expect_error(variant(csv_key, "initial_csv = \"bad.csv\""), {"bad.csv: line 2: z_m = 'abc': must be a finite number"});
+  write("cols.csv", "x_m,y_m,height\n0,0,0.02\n");
+  expect_error(variant(csv_key, "initial_csv = \"cols.csv\""), {"unknown column 'height'"});
+  write("ok.csv", "x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s\n0,0,0.02,0.1,0,0\n0.0,0.0,0.03,0,0,-0.1\n");
+  expect_error(variant(csv_key, "count = 3\ninitial_csv = \"ok.csv\""), {"[grains] count", "the initial file has 2 grains"});
+  // and a good file loads, velocities included
+  const Scene s = load_scene(variant(csv_key, "initial_csv = \"ok.csv\""));
+  const GrainState g = explicit_grains(s);
+  ASSERT_EQ(g.size(), 2u);
+  EXPECT_EQ(g.vx[0], 0.1);
+  EXPECT_EQ(g.vz[1], -0.1);
+}
+
+TEST_F(SceneFiles, FilledBedIsSavedAndReused) {
+  const Scene s = load_scene(write("scene.toml", kBase));
+  World w = fill(s, nullptr);
+  const GrainState& g = w.engine->grains();
+  ASSERT_EQ(g.size(), 60u);
+  // settled: inside the container, below the lid, at rest
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    EXPECT_LT(std::hypot(g.x[i], g.y[i]), 0.02);
+    EXPECT_LT(g.z[i], 0.04);
+  }
+  const std::string state = (dir_ / "filled.h5").string();
+  {
+    h5::Handle f = h5::create_file(state);
+    write_state(f.id(), g, 0.0, 0);
+  }
+  const Scene again = load_scene(variant("count = 60", "initial_state = \"filled.h5\""));
+  const GrainState g2 = explicit_grains(again);
+  ASSERT_EQ(g2.size(), g.size());
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    EXPECT_EQ(g2.x[k], g.x[g.slot_of_id[k]]);
+    EXPECT_EQ(g2.z[k], g.z[g.slot_of_id[k]]);
+    EXPECT_EQ(g2.radius_m[k], g.radius_m[g.slot_of_id[k]]);
+  }
+}
+
+TEST_F(SceneFiles, TooManyGrainsForTheContainerIsAnError) {
+  // 1500 grains have 50 cm^3 of steel; the container holds 46 cm^3
+  const Scene s = load_scene(variant("count = 60", "count = 1500"));
+  try {
+    fill(s, nullptr);
+    ADD_FAILURE() << "no error";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("[grains] count = 1500"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("above the lid"), std::string::npos) << e.what();
+  }
+}
+
+// the runner: bad input exits 2 with the message and writes nothing; a good run writes the
+// file with the final state and prints the throughput
+TEST_F(SceneFiles, RunnerWritesOutputOnlyForGoodRuns) {
+  const std::string exe = VD_RUNNER;
+  const std::string bad = variant("diameter_m = 0.004", "diameter_m = -0.004");
+  const std::string out = (dir_ / "out.h5").string();
+  const std::string log = (dir_ / "log.txt").string();
+  int rc = std::system((exe + " run " + bad + " --out " + out + " > " + log + " 2>&1").c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 2);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".part"));
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("[grains] diameter_m = -0.004: must be in (0, 1]"), std::string::npos) << text;
+
+  const std::string good = write("good.toml", kBase);
+  rc = std::system((exe + " run " + good + " --out " + out + " > " + log + " 2>&1").c_str());
+  ASSERT_EQ(WEXITSTATUS(rc), 0);
+  std::ifstream in2(log);
+  const std::string text2((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(std::regex_search(text2, std::regex("throughput: [0-9.e+]+ grain-steps/s"))) << text2;
+  h5::Handle f = h5::open_file_read(out);
+  EXPECT_EQ(h5::read_string_attribute(f.id(), "scene_toml"), kBase);
+  std::size_t rows = 0, cols = 0;
+  const auto pos = h5::read_dataset(f.id(), "state/position_m", rows, cols);
+  EXPECT_EQ(rows, 60u);
+  EXPECT_EQ(cols, 3u);
+  h5::Handle st = h5::open_group(f.id(), "state");
+  EXPECT_NEAR(h5::read_double_attribute(st.id(), "time_s"), 0.01, 1.35e-5);
+}
+
+}  // namespace
+}  // namespace vd

@@ -1,0 +1,428 @@
+#include "tools/scene.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+namespace vd {
+
+namespace {
+
+struct Range {
+  double lo = -INFINITY, hi = INFINITY;
+  bool lo_open = false, hi_open = false;
+  bool contains(double v) const {
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+  std::string describe() const {
+    if (std::isinf(hi)) return fmt::format("must be {} {}", lo_open ? ">" : ">=", lo);
+    if (std::isinf(lo)) return fmt::format("must be {} {}", hi_open ? "<" : "<=", hi);
+    return fmt::format("must be in {}{}, {}{}", lo_open ? "(" : "[", lo, hi, hi_open ? ")" : "]");
+  }
+};
+constexpr Range kPositive{0, INFINITY, true, false};
+constexpr Range kNonNegative{0, INFINITY, false, false};
+
+std::string show(const toml::node& n) {
+  std::ostringstream s;
+  if (n.is_floating_point()) return fmt::format("{}", n.value<double>().value());  // shortest form
+  if (auto t = n.as_table()) s << "{...}";
+  else if (auto a = n.as_array()) s << *a;
+  else n.visit([&](const auto& v) { s << v; });
+  return s.str();
+}
+
+// Reads one table, remembering which keys were read: finish() rejects the rest.
+class TableReader {
+ public:
+  TableReader(const std::string& file, std::string where, const toml::table& t)
+      : file_(file), where_(std::move(where)), t_(t) {}
+
+  bool has(const std::string& key) {
+    used_.insert(key);
+    return t_.contains(key);
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    const toml::node* n = t_.get(key);
+    if (n) throw SceneError(fmt::format("{}: {} {} = {}: {}", file_, where_, key, show(*n), what));
+    throw SceneError(fmt::format("{}: {} {}: {}", file_, where_, key, what));
+  }
+
+  double number(const std::string& key, std::optional<double> fallback, Range r) {
+    used_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (!n) {
+      if (fallback) return *fallback;
+      fail(key, "missing (a number that " + r.describe().substr(5) + ")");
+    }
+    if (!n->is_number()) fail(key, "must be a number");
+    const double v = n->value<double>().value();
+    if (!std::isfinite(v) || !r.contains(v)) fail(key, r.describe());
+    return v;
+  }
+
+  std::int64_t integer(const std::string& key, std::optional<std::int64_t> fallback, Range r) {
+    used_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (!n) {
+      if (fallback) return *fallback;
+      fail(key, "missing (an integer that " + r.describe().substr(5) + ")");
+    }
+    if (!n->is_integer()) fail(key, "must be an integer");
+    const auto v = n->value<std::int64_t>().value();
+    if (!r.contains(static_cast<double>(v))) fail(key, r.describe());
+    return v;
+  }
+
+  std::string string(const std::string& key, std::optional<std::string> fallback) {
+    used_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (!n) {
+      if (fallback) return *fallback;
+      fail(key, "missing (a string)");
+    }
+    if (!n->is_string()) fail(key, "must be a string");
+    return n->value<std::string>().value();
+  }
+
+  Vec3 vec3(const std::string& key, Vec3 fallback, Range r) {
+    used_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (!n) return fallback;
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3 || !std::all_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_number(); }))
+      fail(key, "must be an array of 3 numbers");
+    double v[3];
+    for (int i = 0; i < 3; ++i) {
+      v[i] = (*a)[i].value<double>().value();
+      if (!std::isfinite(v[i]) || !r.contains(v[i])) fail(key, "each component " + r.describe());
+    }
+    return {v[0], v[1], v[2]};
+  }
+
+  const toml::table* table(const std::string& key) {
+    used_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (n && !n->is_table()) fail(key, "must be a table");
+    return n ? n->as_table() : nullptr;
+  }
+
+  const toml::array* array(const std::string& key) {
+    used_.insert(key);
+    const toml::node* n = t_.get(key);
+    if (n && !n->is_array()) fail(key, "must be an array");
+    return n ? n->as_array() : nullptr;
+  }
+
+  void finish() const {
+    for (const auto& [k, v] : t_) {
+      const std::string key(k.str());
+      if (!used_.count(key))
+        throw SceneError(fmt::format("{}: {} {}: unknown key (allowed: {})", file_, where_, key,
+                                     fmt::join(used_, ", ")));
+    }
+  }
+
+ private:
+  const std::string& file_;
+  std::string where_;
+  const toml::table& t_;
+  std::set<std::string> used_;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SceneError(fmt::format("{}: cannot open the scene file", path));
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string relative_to(const std::string& scene_path, const std::string& p) {
+  if (p.empty() || p[0] == '/') return p;
+  const auto slash = scene_path.find_last_of('/');
+  return slash == std::string::npos ? p : scene_path.substr(0, slash + 1) + p;
+}
+
+// explicit grains from CSV: a header naming the columns, then one grain per line.
+// x_m,y_m,z_m are required; vx_m_s,vy_m_s,vz_m_s, wx_rad_s,wy_rad_s,wz_rad_s and
+// diameter_m are optional.
+std::vector<ExplicitGrain> read_grain_csv(const std::string& scene_file, const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw SceneError(fmt::format("{}: [grains] initial_csv = \"{}\": cannot open the file", scene_file, path));
+  const std::vector<std::string> known = {"x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s",
+                                          "wx_rad_s", "wy_rad_s", "wz_rad_s", "diameter_m"};
+  auto split = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) {
+      const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
+      out.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
+    }
+    return out;
+  };
+  std::string line;
+  if (!std::getline(in, line)) throw SceneError(fmt::format("{}: {}: empty file, expected a header line", scene_file, path));
+  const auto header = split(line);
+  std::vector<int> column_of(known.size(), -1);
+  for (std::size_t c = 0; c < header.size(); ++c) {
+    const auto it = std::find(known.begin(), known.end(), header[c]);
+    if (it == known.end())
+      throw SceneError(fmt::format("{}: {}: line 1: unknown column '{}' (allowed: {})", scene_file, path, header[c], fmt::join(known, ", ")));
+    column_of[it - known.begin()] = static_cast<int>(c);
+  }
+  for (int k = 0; k < 3; ++k)
+    if (column_of[k] < 0) throw SceneError(fmt::format("{}: {}: line 1: column '{}' is required", scene_file, path, known[k]));
+  std::vector<ExplicitGrain> grains;
+  int line_no = 1;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split(line);
+    if (cells.size() != header.size())
+      throw SceneError(fmt::format("{}: {}: line {}: {} values, the header has {}", scene_file, path, line_no, cells.size(), header.size()));
+    double v[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    for (std::size_t k = 0; k < known.size(); ++k) {
+      if (column_of[k] < 0) continue;
+      const std::string& s = cells[column_of[k]];
+      char* end = nullptr;
+      v[k] = std::strtod(s.c_str(), &end);
+      if (s.empty() || *end != '\0' || !std::isfinite(v[k]))
+        throw SceneError(fmt::format("{}: {}: line {}: {} = '{}': must be a finite number", scene_file, path, line_no, known[k], s));
+    }
+    if (column_of[9] >= 0 && !(v[9] > 0))
+      throw SceneError(fmt::format("{}: {}: line {}: diameter_m = {}: must be > 0", scene_file, path, line_no, v[9]));
+    ExplicitGrain g;
+    g.position = {v[0], v[1], v[2]};
+    g.velocity = {v[3], v[4], v[5]};
+    g.spin = {v[6], v[7], v[8]};
+    g.diameter_m = v[9];
+    grains.push_back(g);
+  }
+  if (grains.empty()) throw SceneError(fmt::format("{}: {}: no grains after the header", scene_file, path));
+  return grains;
+}
+
+}  // namespace
+
+// tools/world.cpp
+std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s);
+
+int Scene::material_id(const std::string& n) const {
+  for (std::size_t i = 0; i < material_names.size(); ++i)
+    if (material_names[i] == n) return static_cast<int>(i);
+  return -1;
+}
+
+const ContactCoefficients& Scene::contact(int a, int b) const {
+  return contacts.at({std::min(a, b), std::max(a, b)});
+}
+
+double Scene::gamma() const {
+  const double w = 2 * M_PI * vibration_frequency_hz;
+  return vibration_amplitude_m * w * w / std::sqrt(dot(gravity_m_s2, gravity_m_s2));
+}
+
+std::uint64_t Scene::steps() const { return static_cast<std::uint64_t>(std::llround(duration_s / dt_s)); }
+
+double rayleigh_time_s(const MaterialDef& m, double radius_m, double density_kg_m3) {
+  // t_R = pi R sqrt(2 (1 + nu) rho / Y) / (0.163 nu + 0.8766)
+  return M_PI * radius_m * std::sqrt(2 * (1 + m.poisson_ratio) * density_kg_m3 / m.youngs_modulus_pa) /
+         (0.163 * m.poisson_ratio + 0.8766);
+}
+
+std::vector<std::pair<double, double>> diameter_distribution(const GrainsDef& g) {
+  const int k = g.diameter_components;
+  if (k == 1 || g.diameter_std_fraction == 0) return {{g.diameter_m, 1.0}};
+  // values evenly spaced over +-2 sigma, Gaussian weights, then the spacing rescaled so that
+  // the discrete distribution has exactly the requested standard deviation
+  std::vector<double> z(k), w(k);
+  double wsum = 0, var = 0;
+  for (int i = 0; i < k; ++i) {
+    z[i] = -2.0 + 4.0 * i / (k - 1);
+    w[i] = std::exp(-0.5 * z[i] * z[i]);
+    wsum += w[i];
+  }
+  for (int i = 0; i < k; ++i) var += w[i] / wsum * z[i] * z[i];
+  std::vector<std::pair<double, double>> out;
+  for (int i = 0; i < k; ++i)
+    out.push_back({g.diameter_m * (1 + g.diameter_std_fraction * z[i] / std::sqrt(var)), w[i] / wsum});
+  return out;
+}
+
+Scene load_scene(const std::string& path) {
+  Scene s;
+  s.file = path;
+  s.text = slurp(path);
+  toml::table root;
+  try {
+    root = toml::parse(s.text, path);
+  } catch (const toml::parse_error& e) {
+    throw SceneError(fmt::format("{}:{}:{}: TOML syntax error: {}", path, e.source().begin.line,
+                                 e.source().begin.column, e.description()));
+  }
+  TableReader top(path, "top level:", root);
+  const std::string& f = s.file;
+
+  if (const auto* t = top.table("scene")) {
+    TableReader r(f, "[scene]", *t);
+    s.name = r.string("name", "");
+    s.seed = static_cast<std::uint64_t>(r.integer("seed", 1, kNonNegative));
+    r.finish();
+  }
+
+  const auto* mats = top.table("materials");
+  if (!mats || mats->empty()) top.fail("materials", "missing: at least one [materials.NAME] table with youngs_modulus_pa and poisson_ratio");
+  for (const auto& [k, v] : *mats) {
+    const std::string name(k.str());
+    if (!v.is_table()) throw SceneError(fmt::format("{}: [materials] {}: must be a table", f, name));
+    TableReader r(f, "[materials." + name + "]", *v.as_table());
+    MaterialDef m;
+    m.youngs_modulus_pa = r.number("youngs_modulus_pa", std::nullopt, kPositive);
+    m.poisson_ratio = r.number("poisson_ratio", std::nullopt, Range{-1, 0.5, true, true});
+    r.finish();
+    s.material_names.push_back(name);
+    s.materials.push_back(m);
+  }
+
+  const auto* contacts = top.array("contact");
+  if (!contacts) top.fail("contact", "missing: one [[contact]] table per pair of materials that can touch");
+  int index = 0;
+  for (const auto& node : *contacts) {
+    const std::string where = fmt::format("[[contact]] #{}", ++index);
+    if (!node.is_table()) throw SceneError(fmt::format("{}: {}: must be a table", f, where));
+    TableReader r(f, where, *node.as_table());
+    const auto* between = r.array("between");
+    if (!between || between->size() != 2 || !(*between)[0].is_string() || !(*between)[1].is_string())
+      r.fail("between", "must be two material names, e.g. [\"steel\", \"steel\"]");
+    int ids[2];
+    for (int i = 0; i < 2; ++i) {
+      const std::string n = (*between)[i].value<std::string>().value();
+      ids[i] = s.material_id(n);
+      if (ids[i] < 0) r.fail("between", fmt::format("unknown material '{}' (defined: {})", n, fmt::join(s.material_names, ", ")));
+    }
+    ContactCoefficients c;
+    c.kn_pa = r.number("kn_pa", std::nullopt, kPositive);
+    c.kt_pa = r.number("kt_pa", std::nullopt, kNonNegative);
+    c.gamma_n = r.number("gamma_n_per_s_m", std::nullopt, kNonNegative);
+    c.gamma_t = r.number("gamma_t_per_s_m", std::nullopt, kNonNegative);
+    c.mu = r.number("mu", std::nullopt, kNonNegative);
+    r.finish();
+    const auto key = std::make_pair(std::min(ids[0], ids[1]), std::max(ids[0], ids[1]));
+    if (s.contacts.count(key)) r.fail("between", "this pair of materials already has a [[contact]] table");
+    s.contacts[key] = c;
+  }
+
+  const auto* grains = top.table("grains");
+  if (!grains) top.fail("grains", "missing: a [grains] table");
+  {
+    TableReader r(f, "[grains]", *grains);
+    GrainsDef& g = s.grains;
+    g.initial_csv = r.string("initial_csv", "");
+    g.initial_state = r.string("initial_state", "");
+    if (!g.initial_csv.empty() && !g.initial_state.empty())
+      r.fail("initial_state", "give either initial_csv or initial_state, not both");
+    const bool explicit_positions = !g.initial_csv.empty() || !g.initial_state.empty();
+    g.count = static_cast<int>(r.integer("count", explicit_positions ? std::optional<std::int64_t>(0) : std::nullopt, Range{explicit_positions ? 0.0 : 1.0, 1e7}));
+    g.diameter_m = r.number("diameter_m", std::nullopt, Range{0, 1, true, false});
+    const bool has_density = r.has("density_kg_m3"), has_mass = r.has("mass_kg");
+    if (has_density == has_mass) r.fail(has_mass ? "mass_kg" : "density_kg_m3", "give exactly one of density_kg_m3 and mass_kg");
+    if (has_density) g.density_kg_m3 = r.number("density_kg_m3", std::nullopt, kPositive);
+    else g.density_kg_m3 = r.number("mass_kg", std::nullopt, kPositive) / (M_PI / 6 * std::pow(g.diameter_m, 3));
+    g.material = r.string("material", std::nullopt);
+    if (s.material_id(g.material) < 0) r.fail("material", fmt::format("unknown material (defined: {})", fmt::join(s.material_names, ", ")));
+    g.diameter_std_fraction = r.number("diameter_std_fraction", 0.0, Range{0, 0.3});
+    g.diameter_components = static_cast<int>(r.integer("diameter_components", g.diameter_std_fraction > 0 ? 9 : 1, Range{1, 99}));
+    if (g.diameter_std_fraction > 0 && g.diameter_components < 2) r.fail("diameter_components", "must be >= 2 with diameter_std_fraction > 0");
+    if (g.diameter_std_fraction > 0 && has_mass) r.fail("mass_kg", "a polydisperse bed needs density_kg_m3, not one mass");
+    r.finish();
+    if (!g.initial_csv.empty()) s.explicit_grains = read_grain_csv(f, relative_to(f, g.initial_csv));
+    if (!g.initial_state.empty()) s.explicit_grains = read_state_grains(relative_to(f, g.initial_state), s.state_time_s);
+    if (explicit_positions) {
+      if (g.count != 0 && g.count != static_cast<int>(s.explicit_grains.size()))
+        r.fail("count", fmt::format("= {} but the initial file has {} grains", g.count, s.explicit_grains.size()));
+      g.count = static_cast<int>(s.explicit_grains.size());
+    }
+    const int gm = s.material_id(g.material);
+    if (!s.contacts.count({gm, gm}))
+      throw SceneError(fmt::format("{}: [[contact]]: no table between \"{}\" and \"{}\" (grain-grain)", f, g.material, g.material));
+  }
+
+  if (const auto* t = top.table("container")) {
+    TableReader r(f, "[container]", *t);
+    ContainerDef c;
+    c.radius_m = r.number("radius_m", std::nullopt, Range{0, 10, true, false});
+    c.height_m = r.number("height_m", std::nullopt, Range{0, 10, true, false});
+    c.funnel_depth_m = r.number("funnel_depth_m", 0.0, Range{0, c.height_m, false, true});
+    c.material = r.string("material", std::nullopt);
+    const int cm = s.material_id(c.material);
+    if (cm < 0) r.fail("material", fmt::format("unknown material (defined: {})", fmt::join(s.material_names, ", ")));
+    const double d_max = diameter_distribution(s.grains).back().first;
+    if (c.radius_m <= d_max) r.fail("radius_m", fmt::format("must exceed the largest grain diameter ({} m)", d_max));
+    if (c.height_m - c.funnel_depth_m <= d_max) r.fail("height_m", "leaves no room for a grain above the funnel's rim");
+    r.finish();
+    const int gm = s.material_id(s.grains.material);
+    if (!s.contacts.count({std::min(gm, cm), std::max(gm, cm)}))
+      throw SceneError(fmt::format("{}: [[contact]]: no table between \"{}\" and \"{}\" (grain-container)", f, s.grains.material, c.material));
+    s.container = c;
+  }
+
+  if (const auto* t = top.table("vibration")) {
+    TableReader r(f, "[vibration]", *t);
+    s.vibration_frequency_hz = r.number("frequency_hz", std::nullopt, Range{0, 1e6, true, false});
+    const bool has_gamma = r.has("gamma"), has_amp = r.has("amplitude_m");
+    if (has_gamma == has_amp) r.fail(has_amp ? "amplitude_m" : "gamma", "give exactly one of gamma and amplitude_m");
+    const double w = 2 * M_PI * s.vibration_frequency_hz;
+    if (has_amp) s.vibration_amplitude_m = r.number("amplitude_m", std::nullopt, Range{0, 0.01});
+    // Gamma is defined with g = 9.81 (SPEC.md), whatever the gravity vector
+    else s.vibration_amplitude_m = r.number("gamma", std::nullopt, Range{0, 1000}) * 9.81 / (w * w);
+    r.finish();
+    if (!s.container) throw SceneError(fmt::format("{}: [vibration]: a vibration needs a [container] to shake", f));
+  }
+
+  if (const auto* t = top.table("physics")) {
+    TableReader r(f, "[physics]", *t);
+    s.gravity_m_s2 = r.vec3("gravity_m_s2", s.gravity_m_s2, Range{-1000, 1000});
+    r.finish();
+  }
+
+  const auto* time = top.table("time");
+  if (!time) top.fail("time", "missing: a [time] table with dt_s and duration_s");
+  {
+    TableReader r(f, "[time]", *time);
+    s.dt_s = r.number("dt_s", std::nullopt, Range{0, 1e-2, true, false});
+    s.duration_s = r.number("duration_s", std::nullopt, Range{0, 1e6, true, false});
+    r.finish();
+    if (s.duration_s < s.dt_s) r.fail("duration_s", fmt::format("must be at least one step (dt_s = {})", s.dt_s));
+  }
+
+  if (const auto* t = top.table("neighbor")) {
+    TableReader r(f, "[neighbor]", *t);
+    s.skin_m = r.number("skin_m", s.skin_m, Range{0, s.grains.diameter_m * 5, true, false});
+    s.sort_every_builds = static_cast<int>(r.integer("sort_every_builds", s.sort_every_builds, Range{0, 1e6}));
+    r.finish();
+  }
+  if (const auto* t = top.table("fill")) {
+    TableReader r(f, "[fill]", *t);
+    s.fill.settle_max_s = r.number("settle_max_s", s.fill.settle_max_s, Range{0, 100, true, false});
+    s.fill.settle_ke_per_grain_j = r.number("settle_ke_per_grain_j", s.fill.settle_ke_per_grain_j, kPositive);
+    r.finish();
+  }
+  if (const auto* t = top.table("output")) {
+    TableReader r(f, "[output]", *t);
+    s.status_every_s = r.number("status_every_s", s.status_every_s, kPositive);
+    r.finish();
+  }
+  top.finish();
+  return s;
+}
+
+}  // namespace vd

@@ -1,0 +1,101 @@
+// A scene file parsed into plain data, checked at the boundary.
+//
+// Everything the engine needs is here, in SI units, after validation: a Scene that exists
+// is runnable. Parsing never half-succeeds: bad input throws SceneError with a message that
+// names the file, the key and the allowed range, before anything is computed or written.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "kernel/hertz_mindlin.hpp"
+#include "kernel/vec3.hpp"
+
+namespace vd {
+
+struct SceneError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct MaterialDef {
+  double youngs_modulus_pa = 0;
+  double poisson_ratio = 0;
+};
+
+struct ContainerDef {          // funnel-floored cylinder with a flat lid (SPEC.md section 1)
+  double radius_m = 0.045;
+  double height_m = 0.047;     // inner height on the axis, apex to lid
+  double funnel_depth_m = 0.0127;
+  std::string material;
+};
+
+struct GrainsDef {
+  int count = 0;
+  double diameter_m = 0;       // mean diameter if polydisperse
+  double density_kg_m3 = 0;
+  std::string material;
+  // discrete Gaussian diameter distribution: `components` values, std = fraction * mean
+  double diameter_std_fraction = 0;
+  int diameter_components = 1;
+  std::string initial_csv;     // explicit positions (and optionally velocities, spins, diameters)
+  std::string initial_state;   // an HDF5 file written by `vibrodem fill` or `vibrodem run`
+};
+
+struct FillDef {
+  double settle_max_s = 1.5;           // give up (with an error) after this long
+  double settle_ke_per_grain_j = 1e-7; // settled below this mean kinetic energy
+};
+
+// one grain as given by a CSV or state file
+struct ExplicitGrain {
+  Vec3 position, velocity{0, 0, 0}, spin{0, 0, 0};
+  double diameter_m = 0;   // 0: the scene's diameter
+  double mass_kg = 0;      // 0: from the density
+  int material = -1;       // -1: the scene's grain material
+};
+
+struct Scene {
+  std::string file;        // path as given
+  std::string text;        // the file's contents, stored with every output
+  std::string name;
+  std::uint64_t seed = 1;
+
+  std::vector<std::string> material_names;   // index = material id
+  std::vector<MaterialDef> materials;
+  std::map<std::pair<int, int>, ContactCoefficients> contacts;  // ordered (lo, hi) ids
+
+  std::optional<ContainerDef> container;
+  double vibration_frequency_hz = 0;
+  double vibration_amplitude_m = 0;
+  GrainsDef grains;
+  std::vector<ExplicitGrain> explicit_grains;  // from initial_csv or initial_state
+  double state_time_s = 0;                     // clock of an initial_state file
+
+  Vec3 gravity_m_s2{0, 0, -9.81};
+  double dt_s = 1.35e-5;
+  double duration_s = 1.0;
+  double skin_m = 0.5e-3;
+  int sort_every_builds = 20;
+  double status_every_s = 5.0;   // wall-clock seconds between progress lines
+  FillDef fill;
+
+  int material_id(const std::string& n) const;
+  const ContactCoefficients& contact(int a, int b) const;
+  double gamma() const;          // peak acceleration of the vibration over |g|
+  std::uint64_t steps() const;   // duration_s / dt_s, rounded
+};
+
+// Reads and validates a scene; throws SceneError.
+Scene load_scene(const std::string& path);
+
+// Rayleigh time of a material for spheres of radius r (SPEC.md section 1)
+double rayleigh_time_s(const MaterialDef& m, double radius_m, double density_kg_m3);
+
+// grain diameters of the discrete Gaussian distribution: values and their weights
+std::vector<std::pair<double, double>> diameter_distribution(const GrainsDef& g);
+
+}  // namespace vd

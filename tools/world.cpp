@@ -1,0 +1,259 @@
+#include "tools/world.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "kernel/neighbor_list.hpp"
+#include "observables/bed_summary.hpp"
+#include "observables/h5.hpp"
+
+namespace vd {
+
+namespace {
+
+// explicit grains may touch (a saved bed at rest does) but not overlap by more than this
+// fraction of the smaller radius: anything deeper is an input error, not a contact
+constexpr double kMaxInitialOverlap = 0.01;
+
+double grain_mass(double diameter_m, double density) { return density * M_PI / 6 * std::pow(diameter_m, 3); }
+
+std::vector<ContactCoefficients> wall_coefficients(const Scene& s) {
+  std::vector<ContactCoefficients> out(s.materials.size());
+  if (!s.container) return out;
+  const int cm = s.material_id(s.container->material);
+  for (std::size_t m = 0; m < s.materials.size(); ++m) {
+    const auto key = std::make_pair(std::min<int>(m, cm), std::max<int>(m, cm));
+    if (s.contacts.count(key)) out[m] = s.contacts.at(key);
+  }
+  return out;
+}
+
+CoefficientTable pair_coefficients(const Scene& s) {
+  CoefficientTable t(static_cast<int>(s.materials.size()));
+  for (const auto& [k, c] : s.contacts) t.set(k.first, k.second, c);
+  return t;
+}
+
+const char* wall_name(std::size_t w) {
+  static const char* names[] = {"side wall", "funnel floor", "lid"};
+  return w < 3 ? names[w] : "wall";
+}
+
+}  // namespace
+
+std::vector<WallShape> container_walls(const ContainerDef& c) {
+  return {CylinderSideWall{c.radius_m}, FunnelFloorWall{c.funnel_depth_m, c.radius_m},
+          PlaneWall{{0, 0, c.height_m}, {0, 0, -1}}};
+}
+
+GrainState explicit_grains(const Scene& s) {
+  GrainState g;
+  const int gm = s.material_id(s.grains.material);
+  for (const ExplicitGrain& e : s.explicit_grains) {
+    const double d = e.diameter_m > 0 ? e.diameter_m : s.grains.diameter_m;
+    const double m = e.mass_kg > 0 ? e.mass_kg : grain_mass(d, s.grains.density_kg_m3);
+    const auto slot = g.add(e.position.x, e.position.y, e.position.z, d / 2, m, e.material >= 0 ? e.material : gm);
+    g.vx[slot] = e.velocity.x; g.vy[slot] = e.velocity.y; g.vz[slot] = e.velocity.z;
+    g.wx[slot] = e.spin.x; g.wy[slot] = e.spin.y; g.wz[slot] = e.spin.z;
+  }
+  const std::string source = fmt::format("{}: [grains] {}", s.file,
+      s.grains.initial_csv.empty() ? "initial_state = \"" + s.grains.initial_state + "\"" : "initial_csv = \"" + s.grains.initial_csv + "\"");
+  // overlaps, through the neighbour list with no skin
+  NeighborList list;
+  GrainState copy = g;
+  list.build(copy, 1e-12);
+  for (std::size_t i = 0; i < copy.size(); ++i) {
+    for (auto k = list.begin(i); k < list.end(i); ++k) {
+      const auto j = list.data()[k];
+      const double dist = std::sqrt(std::pow(copy.x[i] - copy.x[j], 2) + std::pow(copy.y[i] - copy.y[j], 2) + std::pow(copy.z[i] - copy.z[j], 2));
+      const double overlap = copy.radius_m[i] + copy.radius_m[j] - dist;
+      if (overlap > kMaxInitialOverlap * std::min(copy.radius_m[i], copy.radius_m[j]))
+        throw SceneError(fmt::format("{}: grains {} and {} overlap by {:.4g} m (allowed: {} of the smaller radius)",
+                                     source, std::min(copy.id[i], copy.id[j]) + 1, std::max(copy.id[i], copy.id[j]) + 1,
+                                     overlap, kMaxInitialOverlap));
+    }
+  }
+  if (s.container) {
+    const double z_c = Vibration{s.vibration_amplitude_m, s.vibration_frequency_hz}.offset_z(s.state_time_s);
+    const auto walls = container_walls(*s.container);
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
+      for (std::size_t w = 0; w < walls.size(); ++w) {
+        SurfaceContact sc[2];
+        const int n = wall_contacts(walls[w], p, sc);
+        for (int m = 0; m < n; ++m)
+          if (sc[m].distance_m < g.radius_m[i] * (1 - kMaxInitialOverlap))
+            throw SceneError(fmt::format("{}: grain {} at ({:.4g}, {:.4g}, {:.4g}) m lies outside the container: its centre is "
+                                         "{:.4g} m from the {} (radius {:.4g} m; the container frame has the funnel's apex at z = 0)",
+                                         source, i + 1, g.x[i], g.y[i], g.z[i], sc[m].distance_m, wall_name(w), g.radius_m[i]));
+      }
+    }
+  }
+  return g;
+}
+
+World make_world(const Scene& s, GrainState grains, double t_s) {
+  EngineSettings settings;
+  settings.dt_s = s.dt_s;
+  settings.gravity_m_s2 = s.gravity_m_s2;
+  settings.skin_m = s.skin_m;
+  settings.sort_every_builds = s.sort_every_builds;
+  World w;
+  w.engine = std::make_unique<Engine>(std::move(grains), pair_coefficients(s), settings);
+  w.engine->set_step_index(static_cast<std::uint64_t>(std::llround(t_s / s.dt_s)));
+  if (s.container) {
+    w.walls = std::make_shared<Walls>(container_walls(*s.container),
+                                      Vibration{s.vibration_amplitude_m, s.vibration_frequency_hz},
+                                      wall_coefficients(s));
+    w.engine->add_boundary(w.walls);
+  }
+  return w;
+}
+
+World fill(const Scene& s, const ProgressFn& progress) {
+  if (!s.container) throw SceneError(fmt::format("{}: [grains]: filling needs a [container]; an open scene needs initial_csv", s.file));
+  const ContainerDef& c = *s.container;
+  const auto sizes = diameter_distribution(s.grains);
+  const double d_max = sizes.back().first, r_max = d_max / 2;
+  const double a = 1.1 * d_max;       // lattice spacing
+  const double jitter = 0.45 * (a - d_max);  // per axis: two sites never come closer than d_max
+  const double margin = 0.05 * a;      // from the walls, more than the jitter
+  const double slope = c.funnel_depth_m / c.radius_m;
+  std::vector<Vec3> sites;
+  const int half = static_cast<int>(c.radius_m / a) + 1;
+  for (int layer = 0; sites.size() < static_cast<std::size_t>(s.grains.count); ++layer) {
+    const double z = r_max + margin + layer * a;
+    for (int ix = -half; ix <= half; ++ix)
+      for (int iy = -half; iy <= half; ++iy) {
+        const double x = ix * a + (layer % 2) * 0.5 * a, y = iy * a;
+        const double r = std::hypot(x, y);
+        if (r > c.radius_m - r_max - margin) continue;
+        if (z < slope * r + r_max * std::sqrt(1 + slope * slope) + margin) continue;
+        sites.push_back({x, y, z});
+      }
+    if (layer > 100000) throw SceneError(fmt::format("{}: [container]: no room to pour grains", s.file));
+  }
+  std::mt19937_64 rng(s.seed);
+  std::uniform_real_distribution<double> u(-jitter, jitter);
+  std::vector<double> weights;
+  for (const auto& [d, w] : sizes) weights.push_back(w);
+  std::discrete_distribution<int> pick(weights.begin(), weights.end());
+  GrainState g;
+  const int gm = s.material_id(s.grains.material);
+  for (int i = 0; i < s.grains.count; ++i) {
+    const double d = sizes[pick(rng)].first;
+    const Vec3& p = sites[i];
+    g.add(p.x + u(rng), p.y + u(rng), p.z + u(rng), d / 2, grain_mass(d, s.grains.density_kg_m3), gm);
+  }
+
+  World w = make_world(s, std::move(g), 0.0);
+  w.walls->set_enabled(kLidWall, false);
+  w.walls->set_motion(Vibration{});
+  Engine& e = *w.engine;
+  const std::uint64_t check_every = std::max<std::uint64_t>(1, std::llround(0.005 / s.dt_s));
+  const std::uint64_t max_steps = std::llround(s.fill.settle_max_s / s.dt_s);
+  const double lid_z = c.height_m;
+  double ke_per_grain = INFINITY, top = INFINITY;
+  constexpr int kCalmChecks = 4;
+  int calm_checks = 0;
+  for (std::uint64_t done = 0; done < max_steps;) {
+    e.run(check_every);
+    done += check_every;
+    const BedSummary b = summarize(e.grains(), s.gravity_m_s2.z);
+    ke_per_grain = (b.kinetic_translational_j + b.kinetic_rotational_j) / e.grains().size();
+    top = b.max_height_m;
+    if (progress && done % (20 * check_every) == 0)
+      progress(fmt::format("fill: t = {:.3f} s, kinetic energy per grain {:.3g} J (settled below {:.3g} J)",
+                           e.time_s(), ke_per_grain, s.fill.settle_ke_per_grain_j));
+    // a falling bed passes through low kinetic energy as it rebounds: settled means below
+    // the threshold for several checks in a row
+    calm_checks = ke_per_grain < s.fill.settle_ke_per_grain_j ? calm_checks + 1 : 0;
+    if (calm_checks == kCalmChecks) break;
+  }
+  if (calm_checks < kCalmChecks)
+    throw SceneError(fmt::format("{}: [fill] settle_max_s = {}: the bed did not settle (kinetic energy per grain {:.3g} J, "
+                                 "target {:.3g} J): raise settle_max_s", s.file, s.fill.settle_max_s, ke_per_grain,
+                                 s.fill.settle_ke_per_grain_j));
+  if (top + r_max > lid_z)
+    throw SceneError(fmt::format("{}: [grains] count = {}: the settled bed reaches z = {:.4g} m, above the lid at {:.4g} m: "
+                                 "too many grains for this container", s.file, s.grains.count, top + r_max, lid_z));
+  if (progress)
+    progress(fmt::format("fill: settled at t = {:.3f} s (kinetic energy per grain {:.3g} J, top of the bed {:.4g} m)",
+                         e.time_s(), ke_per_grain, top + r_max));
+  // the filled bed, at rest: the clock restarts with the vibration
+  GrainState settled = e.grains();
+  for (std::size_t i = 0; i < settled.size(); ++i) {
+    settled.vx[i] = settled.vy[i] = settled.vz[i] = 0;
+    settled.wx[i] = settled.wy[i] = settled.wz[i] = 0;
+  }
+  return make_world(s, std::move(settled), 0.0);
+}
+
+World initial_world(const Scene& s, const ProgressFn& progress) {
+  if (!s.explicit_grains.empty()) return make_world(s, explicit_grains(s), s.state_time_s);
+  return fill(s, progress);
+}
+
+void write_state(std::int64_t parent, const GrainState& g, double t_s, std::uint64_t step) {
+  // rows in permanent-id order, so that files compare independently of the Morton order
+  const std::size_t n = g.size();
+  std::vector<double> pos(3 * n), vel(3 * n), spin(3 * n), radius(n), mass(n);
+  std::vector<std::int64_t> id(n), material(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = g.slot_of_id[k];
+    pos[3 * k] = g.x[i]; pos[3 * k + 1] = g.y[i]; pos[3 * k + 2] = g.z[i];
+    vel[3 * k] = g.vx[i]; vel[3 * k + 1] = g.vy[i]; vel[3 * k + 2] = g.vz[i];
+    spin[3 * k] = g.wx[i]; spin[3 * k + 1] = g.wy[i]; spin[3 * k + 2] = g.wz[i];
+    radius[k] = g.radius_m[i];
+    mass[k] = g.mass_kg[i];
+    id[k] = g.id[i];
+    material[k] = g.material[i];
+  }
+  h5::Handle grp = h5::create_group(parent, "state");
+  h5::write_attribute(grp.id(), "time_s", t_s);
+  h5::write_attribute(grp.id(), "step", static_cast<std::int64_t>(step));
+  h5::write_dataset(grp.id(), "id", id);
+  h5::write_dataset(grp.id(), "position_m", pos, n, 3);
+  h5::write_dataset(grp.id(), "velocity_m_s", vel, n, 3);
+  h5::write_dataset(grp.id(), "spin_rad_s", spin, n, 3);
+  h5::write_dataset(grp.id(), "radius_m", radius, n);
+  h5::write_dataset(grp.id(), "mass_kg", mass, n);
+  h5::write_dataset(grp.id(), "material", material);
+}
+
+std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s) {
+  try {
+    h5::Handle file = h5::open_file_read(path);
+    if (!h5::exists(file.id(), "state"))
+      throw SceneError(fmt::format("{}: no /state group: not a file written by vibrodem fill or run", path));
+    h5::Handle grp = h5::open_group(file.id(), "state");
+    time_s = h5::read_double_attribute(grp.id(), "time_s");
+    std::size_t n = 0, cols = 0, n2 = 0, c2 = 0;
+    const auto pos = h5::read_dataset(grp.id(), "position_m", n, cols);
+    const auto vel = h5::read_dataset(grp.id(), "velocity_m_s", n2, c2);
+    const auto spin = h5::read_dataset(grp.id(), "spin_rad_s", n2, c2);
+    const auto radius = h5::read_dataset(grp.id(), "radius_m", n2, c2);
+    const auto mass = h5::read_dataset(grp.id(), "mass_kg", n2, c2);
+    const auto material = h5::read_dataset(grp.id(), "material", n2, c2);
+    if (cols != 3 || n2 != n) throw SceneError(fmt::format("{}: /state: inconsistent dataset shapes", path));
+    std::vector<ExplicitGrain> out(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      out[i].position = {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]};
+      out[i].velocity = {vel[3 * i], vel[3 * i + 1], vel[3 * i + 2]};
+      out[i].spin = {spin[3 * i], spin[3 * i + 1], spin[3 * i + 2]};
+      out[i].diameter_m = 2 * radius[i];
+      out[i].mass_kg = mass[i];
+      out[i].material = static_cast<int>(material[i]);
+      for (double v : {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], vel[3 * i], vel[3 * i + 1], vel[3 * i + 2], radius[i], mass[i]})
+        if (!std::isfinite(v)) throw SceneError(fmt::format("{}: /state: grain {} has a non-finite value", path, i + 1));
+    }
+    return out;
+  } catch (const h5::Error& e) {
+    throw SceneError(fmt::format("{}: cannot read the state: {}", path, e.what()));
+  }
+}
+
+}  // namespace vd
