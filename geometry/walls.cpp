@@ -7,23 +7,23 @@ namespace vd {
 
 namespace {
 
-int plane_contacts(const PlaneWall& w, const Vec3& p, SurfaceContact out[2]) {
+int contacts_of(const PlaneWall& w, const Vec3& p, SurfaceContact out[2]) {
   out[0] = {dot(p - w.point, w.normal), w.normal};
   return 1;
 }
 
-int cylinder_contacts(const CylinderSideWall& w, const Vec3& p, SurfaceContact out[2]) {
-  const double r = std::hypot(p.x, p.y);
+int contacts_of(const CylinderSideWall& w, const Vec3& p, SurfaceContact out[2]) {
+  const double r = std::sqrt(p.x * p.x + p.y * p.y);
   // on the axis every direction is as near; any grain there is far from a real wall
   const Vec3 inward = r > 0 ? Vec3{-p.x / r, -p.y / r, 0} : Vec3{-1, 0, 0};
   out[0] = {w.radius_m - r, inward};
   return 1;
 }
 
-int funnel_contacts(const FunnelFloorWall& w, const Vec3& p, SurfaceContact out[2]) {
+int contacts_of(const FunnelFloorWall& w, const Vec3& p, SurfaceContact out[2]) {
   const double s = w.depth_m / w.radius_m;  // slope of the generatrix
   const double c = 1.0 / std::sqrt(1.0 + s * s);
-  const double r = std::hypot(p.x, p.y);
+  const double r = std::sqrt(p.x * p.x + p.y * p.y);
   // unit radial direction of the grain's meridional plane (any one on the axis)
   const double ux = r > 0 ? p.x / r : 1.0, uy = r > 0 ? p.y / r : 0.0;
   // near generatrix: line z = s r on the grain's side; the normal points up and inwards
@@ -41,14 +41,7 @@ int funnel_contacts(const FunnelFloorWall& w, const Vec3& p, SurfaceContact out[
 }  // namespace
 
 int wall_contacts(const WallShape& wall, const Vec3& p, SurfaceContact out[2]) {
-  return std::visit(
-      [&](const auto& w) {
-        using W = std::decay_t<decltype(w)>;
-        if constexpr (std::is_same_v<W, PlaneWall>) return plane_contacts(w, p, out);
-        else if constexpr (std::is_same_v<W, CylinderSideWall>) return cylinder_contacts(w, p, out);
-        else return funnel_contacts(w, p, out);
-      },
-      wall);
+  return std::visit([&](const auto& w) { return contacts_of(w, p, out); }, wall);
 }
 
 double Vibration::offset_z(double t_s) const {
@@ -64,39 +57,60 @@ Walls::Walls(std::vector<WallShape> shapes, Vibration motion,
     : shapes_(std::move(shapes)), enabled_(shapes_.size(), true), motion_(motion),
       coefficients_(std::move(wall_coefficients)) {}
 
+namespace {
+
+// the cheap half of each wall's test: false when the grain certainly does not touch it
+inline bool may_touch(const PlaneWall&, const Vec3&, double) { return true; }
+inline bool may_touch(const CylinderSideWall& w, const Vec3& p, double radius) {
+  const double reach = w.radius_m - radius;
+  return p.x * p.x + p.y * p.y > reach * reach;
+}
+inline bool may_touch(const FunnelFloorWall& w, const Vec3& p, double radius) {
+  // the near generatrix is the closer one: no contact while z - radius / c >= s r
+  const double s = w.depth_m / w.radius_m;
+  const double lift = p.z - radius * std::sqrt(1 + s * s);
+  return lift < 0 || lift * lift < s * s * (p.x * p.x + p.y * p.y);
+}
+
+}  // namespace
+
 void Walls::add_forces(GrainState& g, double t_s, double dt_s, std::uint64_t step) {
   const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
   std::uint64_t contacts = 0;
-  for (std::size_t i = 0; i < g.size(); ++i) {
-    const double radius = g.radius_m[i];
-    const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
-    for (std::size_t w = 0; w < shapes_.size(); ++w) {
-      if (!enabled_[w]) continue;
-      SurfaceContact sc[2];
-      const int k = wall_contacts(shapes_[w], p, sc);
-      for (int m = 0; m < k; ++m) {
-        if (sc[m].distance_m >= radius) continue;
-        ++contacts;
-        const Vec3& n = sc[m].normal;
-        const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
-        ContactLawInput<double> in;
-        in.overlap_m = radius - sc[m].distance_m;
-        in.r_eff_m = radius;
-        in.m_eff_kg = g.mass_kg[i];
-        in.n = n;
-        in.g = Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c} - radius * cross(w_i, n);
-        // one history per (grain, wall, contact point of that wall)
-        const auto contact_id = static_cast<std::uint32_t>(2 * w + m);
-        Vec3& shear = history_.touch((std::uint64_t{contact_id} << 32) | g.id[i], step);
-        const ContactCoefficients& c = coefficients_[g.material[i]];
-        const auto out = hertz_mindlin(in, shear, dt_s, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
-        const Vec3 t_unit = cross(n, out.tangential);
-        g.fx[i] += out.force.x; g.fy[i] += out.force.y; g.fz[i] += out.force.z;
-        g.tx[i] -= radius * t_unit.x; g.ty[i] -= radius * t_unit.y; g.tz[i] -= radius * t_unit.z;
+  for (std::size_t w = 0; w < shapes_.size(); ++w) {
+    if (!enabled_[w]) continue;
+    // one dispatch per wall and step, then a loop specialised for its shape
+    std::visit([&](const auto& shape) {
+      for (std::size_t i = 0; i < g.size(); ++i) {
+        const double radius = g.radius_m[i];
+        const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
+        if (!may_touch(shape, p, radius)) continue;
+        SurfaceContact sc[2];
+        const int k = contacts_of(shape, p, sc);
+        for (int m = 0; m < k; ++m) {
+          if (sc[m].distance_m >= radius) continue;
+          ++contacts;
+          const Vec3& n = sc[m].normal;
+          const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
+          ContactLawInput<double> in;
+          in.overlap_m = radius - sc[m].distance_m;
+          in.r_eff_m = radius;
+          in.m_eff_kg = g.mass_kg[i];
+          in.n = n;
+          in.g = Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c} - radius * cross(w_i, n);
+          // one history per (grain, wall, contact point of that wall)
+          const auto contact_id = static_cast<std::uint32_t>(2 * w + m);
+          Vec3& shear = history_.touch((std::uint64_t{contact_id} << 32) | g.id[i], step);
+          const ContactCoefficients& c = coefficients_[g.material[i]];
+          const auto out = hertz_mindlin(in, shear, dt_s, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
+          const Vec3 t_unit = cross(n, out.tangential);
+          g.fx[i] += out.force.x; g.fy[i] += out.force.y; g.fz[i] += out.force.z;
+          g.tx[i] -= radius * t_unit.x; g.ty[i] -= radius * t_unit.y; g.tz[i] -= radius * t_unit.z;
+        }
       }
-    }
+    }, shapes_[w]);
   }
-  history_.sweep(step);
+  if (step % ContactHistory::kSweepEvery == 0) history_.sweep(step);
   contacts_ = contacts;
 }
 

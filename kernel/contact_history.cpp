@@ -20,6 +20,8 @@ Vec3& ContactHistory::touch(PairKey key, std::uint64_t step) {
   if (slots_[i].key == kEmpty) {
     slots_[i] = Entry{key, step, {0, 0, 0}};
     ++size_;
+  } else if (slots_[i].last_step + 1 < step) {
+    slots_[i].shear = {0, 0, 0};  // the pair separated since: a new contact
   }
   slots_[i].last_step = step;
   return slots_[i].shear;

@@ -6,8 +6,11 @@
 // badly under identity hashing. Deletion shifts entries back instead of leaving tombstones,
 // so a long run does not fill the table with dead slots.
 //
-// Each entry carries the step at which its contact was last seen; sweep() drops entries of
-// pairs that separated (LAMMPS: history is born at first overlap and dies at separation).
+// Each entry carries the step at which its contact was last seen. A contact is continuous
+// only if it was seen at the previous step: touch() restarts the shear of a pair that
+// separated and touched again (LAMMPS: history is born at first overlap and dies at
+// separation), so the stale entries of separated pairs change no force and sweep() can
+// collect them at leisure instead of scanning the table every step.
 #pragma once
 
 #include <cstdint>
@@ -35,13 +38,16 @@ class ContactHistory {
 
   explicit ContactHistory(std::size_t initial_capacity = 64);
 
-  // the entry of key, created with zero shear if absent; marks it seen at `step`.
-  // The reference is valid until the next insertion.
+  // the shear of key's contact at `step`: the stored one if the contact was seen at step - 1
+  // (or already at this step), else a fresh zero. Marks it seen at `step`. The reference is
+  // valid until the next insertion.
   Vec3& touch(PairKey key, std::uint64_t step);
   const Vec3* find(PairKey key) const;
   bool erase(PairKey key);
   // drops every entry not touched at `step`
   void sweep(std::uint64_t step);
+  // the cadence at which owners call sweep(): entries live at most this many steps too long
+  static constexpr std::uint64_t kSweepEvery = 64;
   void clear();
 
   std::size_t size() const { return size_; }

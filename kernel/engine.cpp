@@ -58,7 +58,7 @@ void Engine::pair_forces() {
       g.tx[j] -= g.radius_m[j] * t_unit.x; g.ty[j] -= g.radius_m[j] * t_unit.y; g.tz[j] -= g.radius_m[j] * t_unit.z;
     }
   }
-  history_.sweep(step_);
+  if (step_ % ContactHistory::kSweepEvery == 0) history_.sweep(step_);
   counters_.pair_contacts_last_step = contacts;
 }
 

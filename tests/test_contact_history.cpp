@@ -76,5 +76,15 @@ TEST(ContactHistory, SweepDropsOnlyPairsNotSeenThisStep) {
   }
 }
 
+// continuity is by consecutive steps: a pair not seen at the previous step starts afresh,
+// even if sweep() has not yet collected its old entry
+TEST(ContactHistory, ContactSeenAgainAfterAGapStartsFromZero) {
+  ContactHistory h;
+  h.touch(pair_key(1, 2), 10) = {1, 1, 1};
+  EXPECT_EQ(h.touch(pair_key(1, 2), 11).x, 1);  // continued
+  EXPECT_EQ(h.touch(pair_key(1, 2), 11).x, 1);  // seen twice in one step: still continued
+  EXPECT_EQ(h.touch(pair_key(1, 2), 13).x, 0);  // missed step 12: a new contact
+}
+
 }  // namespace
 }  // namespace vd

@@ -78,4 +78,4 @@ for n in NS:
             name=name, gamma=g, n=n, duration="3600.0"))
 (root / "default.toml").write_text(TEMPLATE.format(
     title="Default scene: the paper's blade-free bed, N = 2600, Gamma = 39.8, for a short run.",
-    name="default_N2600_G39.8", gamma=39.8, n=2600, duration="4.0"))
+    name="default_N2600_G39.8", gamma=39.8, n=2600, duration="6.0"))

@@ -102,6 +102,18 @@ void write_output(const std::string& path, const Scene& s, const Engine& e, cons
   std::filesystem::rename(part, path);
 }
 
+// a diverged run stops here, naming the first grain whose state is not finite
+void stop_if_not_finite(const Engine& e) {
+  const GrainState& g = e.grains();
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const double sum = g.x[i] + g.y[i] + g.z[i] + g.vx[i] + g.vy[i] + g.vz[i] + g.wx[i] + g.wy[i] + g.wz[i];
+    if (!std::isfinite(sum))
+      throw std::runtime_error(fmt::format("run: grain {} has a non-finite state at step {} (t = {:.6g} s): the run "
+                                           "diverged, most likely a time step too large for the contact stiffness",
+                                           g.id[i] + 1, e.step_index(), e.time_s()));
+  }
+}
+
 int cmd_check(const std::string& scene_path) {
   const Scene s = load_scene(scene_path);
   describe(s);
@@ -140,6 +152,7 @@ int cmd_run(const std::string& scene_path, std::string out, int threads, double 
   const auto sample = [&] {
     const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
     const BedSummary b = summarize(e.grains(), s.gravity_m_s2.z, z_c);
+    if (!std::isfinite(b.kinetic_translational_j + b.kinetic_rotational_j + b.mean_height_m)) stop_if_not_finite(e);
     series.push_back({e.time_s(), b.kinetic_translational_j, b.kinetic_rotational_j, b.mean_height_m, b.max_speed_m_s});
   };
   say(fmt::format("run: {} steps of {:.4g} s on {} thread{}", steps, s.dt_s, threads, threads > 1 ? "s" : ""));
@@ -164,9 +177,7 @@ int cmd_run(const std::string& scene_path, std::string out, int threads, double 
   }
   const double loop_s = std::chrono::duration<double>(Clock::now() - t0).count();
   const double throughput = n * static_cast<double>(steps) / loop_s;
-  for (std::size_t i = 0; i < e.grains().size(); ++i)
-    if (!std::isfinite(e.grains().x[i] + e.grains().vx[i] + e.grains().z[i] + e.grains().vz[i] + e.grains().y[i] + e.grains().vy[i]))
-      throw std::runtime_error(fmt::format("run: grain {} has a non-finite state at t = {} s: the run diverged", e.grains().id[i] + 1, e.time_s()));
+  stop_if_not_finite(e);
   write_output(out, s, e, series, loop_s, steps, throughput);
   const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
   const BedSummary b = summarize(e.grains(), s.gravity_m_s2.z, z_c);

@@ -1,0 +1,1 @@
+# observer sources: target_sources(vd_observables PRIVATE ...)

@@ -1,0 +1,1 @@
+# observer tests: vd_test(...)
