@@ -74,6 +74,32 @@ inline bool may_touch(const FunnelFloorWall& w, const Vec3& p, double radius) {
 
 }  // namespace
 
+// The funnel's two apex contacts are labelled near and far from the grain's own radial
+// direction u, which flips when its centre crosses the axis. Their histories belong to the
+// physical sides of the ring, so when u turns by more than a right angle between two steps
+// (a crossing; a grain circling the axis turns u smoothly) the two histories swap.
+void Walls::follow_apex_sides(GrainId id, std::size_t slot, std::size_t wall, const Vec3& p) {
+  if (radial_.size() < 2 * (slot + 1)) radial_.resize(2 * (slot + 1), 0.0);
+  const double r = std::sqrt(p.x * p.x + p.y * p.y);
+  const double ux = r > 0 ? p.x / r : 1.0, uy = r > 0 ? p.y / r : 0.0;
+  if (ux * radial_[2 * slot] + uy * radial_[2 * slot + 1] < 0) {
+    const auto near = static_cast<std::uint64_t>(2 * wall), far = near + 1;
+    history_.swap_entries((near << 32) | id, (far << 32) | id);
+  }
+  radial_[2 * slot] = ux;
+  radial_[2 * slot + 1] = uy;
+}
+
+void Walls::on_permute(const std::vector<std::uint32_t>& perm) {
+  if (radial_.empty()) return;
+  radial_.resize(2 * perm.size(), 0.0);
+  const std::vector<double> old = radial_;
+  for (std::size_t s = 0; s < perm.size(); ++s) {
+    radial_[2 * s] = old[2 * perm[s]];
+    radial_[2 * s + 1] = old[2 * perm[s] + 1];
+  }
+}
+
 void Walls::add_forces(GrainState& g, double t_s, double dt_s, std::uint64_t step) {
   const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
   std::uint64_t contacts = 0;
@@ -85,6 +111,8 @@ void Walls::add_forces(GrainState& g, double t_s, double dt_s, std::uint64_t ste
         const double radius = g.radius_m[i];
         const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
         if (!may_touch(shape, p, radius)) continue;
+        if constexpr (std::is_same_v<std::decay_t<decltype(shape)>, FunnelFloorWall>)
+          follow_apex_sides(g.id[i], i, w, p);
         SurfaceContact sc[2];
         const int k = contacts_of(shape, p, sc);
         for (int m = 0; m < k; ++m) {

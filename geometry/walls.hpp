@@ -71,6 +71,7 @@ class Walls : public Boundary {
   Walls(std::vector<WallShape> shapes, Vibration motion, std::vector<ContactCoefficients> wall_coefficients);
 
   void add_forces(GrainState& grains, double t_s, double dt_s, std::uint64_t step) override;
+  void on_permute(const std::vector<std::uint32_t>& perm) override;
 
   const std::vector<WallShape>& shapes() const { return shapes_; }
   const Vibration& motion() const { return motion_; }
@@ -81,8 +82,12 @@ class Walls : public Boundary {
   std::uint64_t contacts_last_step() const { return contacts_; }
 
  private:
+  void follow_apex_sides(GrainId id, std::size_t slot, std::size_t wall, const Vec3& p);
+
   std::vector<WallShape> shapes_;
   std::vector<bool> enabled_;
+  // per grain slot: the radial direction (x, y) at its last funnel check
+  std::vector<double> radial_;
   Vibration motion_;
   std::vector<ContactCoefficients> coefficients_;
   ContactHistory history_;

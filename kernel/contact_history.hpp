@@ -44,6 +44,8 @@ class ContactHistory {
   Vec3& touch(PairKey key, std::uint64_t step);
   const Vec3* find(PairKey key) const;
   bool erase(PairKey key);
+  // exchanges the histories (shear and last step seen) of two keys, either may be absent
+  void swap_entries(PairKey a, PairKey b);
   // drops every entry not touched at `step`
   void sweep(std::uint64_t step);
   // the cadence at which owners call sweep(): entries live at most this many steps too long
