@@ -37,13 +37,18 @@ World& fluidized(int n, double gamma) {
 void BM_EndToEnd(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const double gamma = state.range(1) / 10.0;
+  const int threads = static_cast<int>(state.range(2));
   World& w = fluidized(n, gamma);
-  for (auto _ : state) w.engine->step();
-  state.counters["grain_steps_per_s"] = benchmark::Counter(static_cast<double>(n) * state.iterations(), benchmark::Counter::kIsRate);
+  w.engine->set_threads(threads);
+  // 100 steps an iteration: one OpenMP region per run() call, as in the runner
+  constexpr int kSteps = 100;
+  for (auto _ : state) w.engine->run(kSteps);
+  state.SetItemsProcessed(state.iterations() * kSteps * n);
+  state.counters["grain_steps_per_s"] = benchmark::Counter(static_cast<double>(n) * kSteps * state.iterations(), benchmark::Counter::kIsRate);
   state.counters["gg_contacts_per_grain"] = static_cast<double>(w.engine->counters().pair_contacts_last_step) / n;
-  state.SetLabel(fmt::format("N={} Gamma={}", n, gamma));
+  state.SetLabel(fmt::format("N={} Gamma={} threads={}", n, gamma, threads));
 }
-BENCHMARK(BM_EndToEnd)->ArgsProduct({{300, 1300, 2600}, {195, 398}})->Unit(benchmark::kMicrosecond)->MinTime(3.0);
+BENCHMARK(BM_EndToEnd)->ArgsProduct({{300, 1300, 2600}, {195, 398}, {1, 2}})->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
 
 void BM_NeighborBuild(benchmark::State& state) {
   World& w = fluidized(2600, 39.8);

@@ -11,7 +11,7 @@ LAMMPS_DIR=${LAMMPS_DIR:-../shared/lammps}
 command -v lmp >/dev/null || { echo "compare_lammps: lmp not found (apt-get install lammps)"; exit 2; }
 G10=$(/usr/bin/python3 -c "print(round($G*10))")
 lammps=$("$LAMMPS_DIR/run_bench.sh" "$N" "$G" "$STEPS" serial | awk '/particle-steps\/s:/{print $2}')
-vibro=$(build/bench/bench_engine --benchmark_filter="BM_EndToEnd/$N/$G10/" --benchmark_format=json 2>/dev/null |
+vibro=$(build/bench/bench_engine --benchmark_filter="BM_EndToEnd/$N/$G10/1/" --benchmark_format=json 2>/dev/null |
         /usr/bin/python3 -c "import json,sys; print(json.load(sys.stdin)['benchmarks'][0]['grain_steps_per_s'])")
 /usr/bin/python3 - "$N" "$G" "$lammps" "$vibro" <<'PY'
 import sys, platform

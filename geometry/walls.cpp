@@ -57,41 +57,16 @@ Walls::Walls(std::vector<WallShape> shapes, Vibration motion,
     : shapes_(std::move(shapes)), enabled_(shapes_.size(), true), motion_(motion),
       coefficients_(std::move(wall_coefficients)) {}
 
-namespace {
-
-// the cheap half of each wall's test: false when the grain certainly does not touch it
-inline bool may_touch(const PlaneWall&, const Vec3&, double) { return true; }
-inline bool may_touch(const CylinderSideWall& w, const Vec3& p, double radius) {
-  const double reach = w.radius_m - radius;
-  return p.x * p.x + p.y * p.y > reach * reach;
-}
-inline bool may_touch(const FunnelFloorWall& w, const Vec3& p, double radius) {
-  // the near generatrix is the closer one: no contact while z - radius / c >= s r
-  const double s = w.depth_m / w.radius_m;
-  const double lift = p.z - radius * std::sqrt(1 + s * s);
-  return lift < 0 || lift * lift < s * s * (p.x * p.x + p.y * p.y);
-}
-
-}  // namespace
-
-// The funnel's two apex contacts are labelled near and far from the grain's own radial
-// direction u, which flips when its centre crosses the axis. Their histories belong to the
-// physical sides of the ring, so when u turns by more than a right angle between two steps
-// (a crossing; a grain circling the axis turns u smoothly) the two histories swap.
-void Walls::follow_apex_sides(GrainId id, std::size_t slot, std::size_t wall, const Vec3& p) {
-  if (radial_.size() < 2 * (slot + 1)) radial_.resize(2 * (slot + 1), 0.0);
-  const double r = std::sqrt(p.x * p.x + p.y * p.y);
-  const double ux = r > 0 ? p.x / r : 1.0, uy = r > 0 ? p.y / r : 0.0;
-  if (ux * radial_[2 * slot] + uy * radial_[2 * slot + 1] < 0) {
-    const auto near = static_cast<std::uint64_t>(2 * wall), far = near + 1;
-    history_.swap_entries((near << 32) | id, (far << 32) | id);
-  }
-  radial_[2 * slot] = ux;
-  radial_[2 * slot + 1] = uy;
+void Walls::save_histories(const GrainState& g) {
+  saved_.clear();
+  for (const Part& part : parts_)
+    for (const Candidate& c : part.list)
+      for (int m = 0; m < 2; ++m)
+        if (c.touching[m]) saved_.touch(key(c.wall, m, c.id), 0) = c.shear[m];
+  radial_.resize(2 * g.size(), 0.0);
 }
 
 void Walls::on_permute(const std::vector<std::uint32_t>& perm) {
-  if (radial_.empty()) return;
   radial_.resize(2 * perm.size(), 0.0);
   const std::vector<double> old = radial_;
   for (std::size_t s = 0; s < perm.size(); ++s) {
@@ -100,46 +75,100 @@ void Walls::on_permute(const std::vector<std::uint32_t>& perm) {
   }
 }
 
-void Walls::add_forces(GrainState& g, double t_s, double dt_s, std::uint64_t step) {
-  const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
-  std::uint64_t contacts = 0;
-  for (std::size_t w = 0; w < shapes_.size(); ++w) {
-    if (!enabled_[w]) continue;
-    // one dispatch per wall and step, then a loop specialised for its shape
-    std::visit([&](const auto& shape) {
-      for (std::size_t i = 0; i < g.size(); ++i) {
-        const double radius = g.radius_m[i];
-        const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
-        if (!may_touch(shape, p, radius)) continue;
-        if constexpr (std::is_same_v<std::decay_t<decltype(shape)>, FunnelFloorWall>)
-          follow_apex_sides(g.id[i], i, w, p);
-        SurfaceContact sc[2];
-        const int k = contacts_of(shape, p, sc);
-        for (int m = 0; m < k; ++m) {
-          if (sc[m].distance_m >= radius) continue;
-          ++contacts;
-          const Vec3& n = sc[m].normal;
-          const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
-          ContactLawInput<double> in;
-          in.overlap_m = radius - sc[m].distance_m;
-          in.r_eff_m = radius;
-          in.m_eff_kg = g.mass_kg[i];
-          in.n = n;
-          in.g = Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c} - radius * cross(w_i, n);
-          // one history per (grain, wall, contact point of that wall)
-          const auto contact_id = static_cast<std::uint32_t>(2 * w + m);
-          Vec3& shear = history_.touch((std::uint64_t{contact_id} << 32) | g.id[i], step);
-          const ContactCoefficients& c = coefficients_[g.material[i]];
-          const auto out = hertz_mindlin(in, shear, dt_s, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
-          const Vec3 t_unit = cross(n, out.tangential);
-          g.fx[i] += out.force.x; g.fy[i] += out.force.y; g.fz[i] += out.force.z;
-          g.tx[i] -= radius * t_unit.x; g.ty[i] -= radius * t_unit.y; g.tz[i] -= radius * t_unit.z;
+void Walls::rebuild(const GrainState& g, double t_s, double skin_m, int part, std::size_t i0,
+                    std::size_t i1) {
+  const double z_c = motion_.offset_z(t_s);
+  const double margin = 0.5 * skin_m + 2 * std::abs(motion_.amplitude_m);
+  std::vector<Candidate>& list = parts_[part].list;
+  list.clear();
+  for (std::size_t i = i0; i < i1; ++i) {
+    const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
+    for (std::size_t w = 0; w < shapes_.size(); ++w) {
+      if (!enabled_[w]) continue;
+      SurfaceContact sc[2];
+      const int k = wall_contacts(shapes_[w], p, sc);
+      double nearest = sc[0].distance_m;
+      for (int m = 1; m < k; ++m) nearest = std::min(nearest, sc[m].distance_m);
+      if (nearest >= g.radius_m[i] + margin) continue;
+      Candidate c{static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(w), g.id[i], {0, 0}, {{0, 0, 0}, {0, 0, 0}}};
+      for (int m = 0; m < 2; ++m) {
+        if (const Vec3* s = saved_.find(key(w, m, g.id[i]))) {
+          c.shear[m] = *s;
+          c.touching[m] = 1;
         }
       }
-    }, shapes_[w]);
+      list.push_back(c);
+    }
   }
-  if (step % ContactHistory::kSweepEvery == 0) history_.sweep(step);
-  contacts_ = contacts;
+}
+
+// The funnel's two apex contacts are labelled near and far from the grain's own radial
+// direction u, which flips when its centre crosses the axis. Their histories belong to the
+// physical sides of the ring, so when u turns by more than a right angle between two steps
+// (a crossing; a grain circling the axis turns u smoothly) the two histories swap.
+void Walls::follow_apex_sides(Candidate& c, const Vec3& p) {
+  const double r = std::sqrt(p.x * p.x + p.y * p.y);
+  const double ux = r > 0 ? p.x / r : 1.0, uy = r > 0 ? p.y / r : 0.0;
+  double* prev = &radial_[2 * c.slot];
+  if (ux * prev[0] + uy * prev[1] < 0) {
+    std::swap(c.shear[0], c.shear[1]);
+    std::swap(c.touching[0], c.touching[1]);
+  }
+  prev[0] = ux;
+  prev[1] = uy;
+}
+
+void Walls::add_forces(const GrainState& g, ForceBuffer& f, double t_s, double dt_s, int part,
+                       std::size_t, std::size_t) {
+  const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
+  std::uint64_t contacts = 0;
+  for (Candidate& c : parts_[part].list) {
+    const std::size_t i = c.slot;
+    const double radius = g.radius_m[i];
+    const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
+    if (std::holds_alternative<FunnelFloorWall>(shapes_[c.wall])) follow_apex_sides(c, p);
+    SurfaceContact sc[2];
+    const int k = wall_contacts(shapes_[c.wall], p, sc);
+    for (int m = 0; m < 2; ++m) {
+      if (m >= k || sc[m].distance_m >= radius) {  // not touching: the history ends
+        c.touching[m] = 0;
+        c.shear[m] = {0, 0, 0};
+        continue;
+      }
+      ++contacts;
+      c.touching[m] = 1;
+      const Vec3& n = sc[m].normal;
+      const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
+      ContactLawInput<double> in;
+      in.overlap_m = radius - sc[m].distance_m;
+      in.r_eff_m = radius;
+      in.m_eff_kg = g.mass_kg[i];
+      in.n = n;
+      in.g = Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c} - radius * cross(w_i, n);
+      const ContactCoefficients& cc = coefficients_[g.material[i]];
+      const auto out = hertz_mindlin(in, c.shear[m], dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu);
+      const Vec3 t_unit = cross(n, out.tangential);
+      f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
+      f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
+    }
+  }
+  parts_[part].contacts = contacts;
+  if (part == 0) last_step_ = static_cast<std::uint64_t>(std::llround(t_s / dt_s));
+}
+
+ContactHistory Walls::history() const {
+  ContactHistory out;
+  for (const Part& part : parts_)
+    for (const Candidate& c : part.list)
+      for (int m = 0; m < 2; ++m)
+        if (c.touching[m]) out.touch(key(c.wall, m, c.id), last_step_) = c.shear[m];
+  return out;
+}
+
+std::uint64_t Walls::contacts_last_step() const {
+  std::uint64_t n = 0;
+  for (const Part& part : parts_) n += part.contacts;
+  return n;
 }
 
 }  // namespace vd

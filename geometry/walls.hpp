@@ -64,34 +64,54 @@ struct Vibration {
   double velocity_z(double t_s) const;
 };
 
-// The walls of a scene, checked against every grain each step.
+// The walls of a scene. At each neighbour-list rebuild a partition lists the grains that
+// may touch a wall before the next one: those within a radius plus half the skin (their
+// own travel) plus twice the vibration amplitude (the wall's travel) of it. Only these are
+// tested each step, each with one shear history per contact point.
 class Walls : public Boundary {
  public:
   // wall_coefficients[m]: grain-wall coefficients for grain material m
   Walls(std::vector<WallShape> shapes, Vibration motion, std::vector<ContactCoefficients> wall_coefficients);
 
-  void add_forces(GrainState& grains, double t_s, double dt_s, std::uint64_t step) override;
+  void save_histories(const GrainState& grains) override;
   void on_permute(const std::vector<std::uint32_t>& perm) override;
+  void rebuild(const GrainState& grains, double t_s, double skin_m, int part, std::size_t i0,
+               std::size_t i1) override;
+  void add_forces(const GrainState& grains, ForceBuffer& f, double t_s, double dt_s, int part,
+                  std::size_t i0, std::size_t i1) override;
 
   const std::vector<WallShape>& shapes() const { return shapes_; }
   const Vibration& motion() const { return motion_; }
-  void set_motion(const Vibration& v) { motion_ = v; }
-  // turn a wall on or off (filling keeps the lid open until the bed has settled)
+  // turn a wall on or off, before the first step (filling keeps the lid open)
   void set_enabled(std::size_t wall, bool on) { enabled_.at(wall) = on; }
-  ContactHistory& history() { return history_; }
-  std::uint64_t contacts_last_step() const { return contacts_; }
+  // the touching contacts, keyed (2 wall + contact point) << 32 | grain id, seen last step
+  ContactHistory history() const;
+  std::uint64_t contacts_last_step() const;
 
  private:
-  void follow_apex_sides(GrainId id, std::size_t slot, std::size_t wall, const Vec3& p);
+  struct Candidate {
+    std::uint32_t slot, wall;
+    GrainId id;
+    std::uint8_t touching[2];
+    Vec3 shear[2];  // near and far point of the funnel's apex ring; [0] for the other walls
+  };
+  struct Part {
+    std::vector<Candidate> list;
+    std::uint64_t contacts = 0;
+  };
+  static std::uint64_t key(std::size_t wall, int point, GrainId id) {
+    return (static_cast<std::uint64_t>(2 * wall + point) << 32) | id;
+  }
+  void follow_apex_sides(Candidate& c, const Vec3& p);
 
   std::vector<WallShape> shapes_;
   std::vector<bool> enabled_;
-  // per grain slot: the radial direction (x, y) at its last funnel check
-  std::vector<double> radial_;
   Vibration motion_;
   std::vector<ContactCoefficients> coefficients_;
-  ContactHistory history_;
-  std::uint64_t contacts_ = 0;
+  Part parts_[kPartitions];
+  ContactHistory saved_;       // shears in transit across a rebuild
+  std::vector<double> radial_; // per grain slot: radial direction (x, y) at its last funnel check
+  std::uint64_t last_step_ = 0;
 };
 
 }  // namespace vd

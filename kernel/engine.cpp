@@ -1,107 +1,289 @@
 #include "kernel/engine.hpp"
 
+#include <omp.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
 namespace vd {
 
-Engine::Engine(GrainState grains, CoefficientTable pair_coefficients, EngineSettings settings)
-    : grains_(std::move(grains)), coefficients_(std::move(pair_coefficients)), settings_(settings),
-      history_(2 * grains_.size()) {}
+void ForceBuffer::resize(std::size_t n) {
+  for (auto* a : {&fx, &fy, &fz, &tx, &ty, &tz}) a->assign(n, 0.0);
+}
 
-void Engine::rebuild() {
-  const bool sort = settings_.sort_every_builds > 0 &&
-                    counters_.list_builds % settings_.sort_every_builds == 0;
-  if (sort) {
-    const auto perm = list_.morton_permutation(grains_, settings_.skin_m);
-    grains_.permute(perm);
+void ForceBuffer::zero(std::size_t from, std::size_t to) {
+  for (auto* a : {&fx, &fy, &fz, &tx, &ty, &tz}) std::fill(a->begin() + from, a->begin() + to, 0.0);
+}
+
+Engine::Engine(GrainState grains, CoefficientTable table, EngineSettings settings)
+    : grains_(std::move(grains)), settings_(settings) {
+  const int m = table.materials();
+  coefficients_.materials = m;
+  for (int a = 0; a < m; ++a)
+    for (int b = 0; b < m; ++b) {
+      const ContactCoefficients& c = table.get(a, b);
+      coefficients_.kn.push_back(c.kn_pa);
+      coefficients_.kt.push_back(c.kt_pa);
+      coefficients_.gamma_n.push_back(c.gamma_n);
+      coefficients_.gamma_t.push_back(c.gamma_t);
+      coefficients_.mu.push_back(c.mu);
+    }
+  set_threads(settings.threads);
+  split_partitions();
+}
+
+void Engine::add_boundary(std::shared_ptr<Boundary> b) {
+  boundaries_.push_back(std::move(b));
+  list_ready_ = forces_ready_ = false;
+}
+
+void Engine::set_threads(int threads) {
+  if (threads < 1 || threads > kPartitions)
+    throw std::invalid_argument("Engine: threads = " + std::to_string(threads) + ": must be in [1, " +
+                                std::to_string(kPartitions) + "]");
+  settings_.threads = threads;
+}
+
+void Engine::split_partitions() {
+  const std::size_t n = grains_.size();
+  for (int p = 0; p < kPartitions; ++p) {
+    parts_[p].i0 = n * p / kPartitions;
+    parts_[p].i1 = n * (p + 1) / kPartitions;
+    parts_[p].f.resize(n);
+  }
+}
+
+void Engine::prepare_rebuild() {
+  GrainState& g = grains_;
+  saved_.clear();
+  for (const Partition& P : parts_) {
+    for (std::size_t i = P.rows.i0; i < P.rows.i1; ++i) {
+      for (std::uint32_t k = P.rows.first[i - P.rows.i0]; k < P.rows.first[i - P.rows.i0 + 1]; ++k) {
+        if (!P.touching[k]) continue;
+        const std::uint32_t j = P.rows.j[k];
+        const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;  // stored as seen from the lower id
+        saved_.touch(pair_key(g.id[i], g.id[j]), 0) = sign * Vec3{P.shear.x[k], P.shear.y[k], P.shear.z[k]};
+      }
+    }
+  }
+  for (auto& b : boundaries_) b->save_histories(g);
+  if (settings_.sort_every_builds > 0 && counters_.list_builds % settings_.sort_every_builds == 0) {
+    const auto perm = list_.morton_permutation(g, settings_.skin_m);
+    g.permute(perm);
     for (auto& b : boundaries_) b->on_permute(perm);
     ++counters_.sorts;
   }
-  list_.build(grains_, settings_.skin_m);
+  list_.bin(g, settings_.skin_m);
   ++counters_.list_builds;
   list_ready_ = true;
 }
 
-void Engine::pair_forces() {
+void Engine::build_partition(int p, double t_s) {
   GrainState& g = grains_;
-  const double dt = settings_.dt_s;
-  std::uint64_t contacts = 0;
-  for (std::size_t i = 0; i < g.size(); ++i) {
-    for (std::uint32_t k = list_.begin(i); k < list_.end(i); ++k) {
-      const std::uint32_t j = list_.data()[k];
-      const Vec3 d{g.x[i] - g.x[j], g.y[i] - g.y[j], g.z[i] - g.z[j]};
-      const double r_sum = g.radius_m[i] + g.radius_m[j];
-      const double r2 = dot(d, d);
-      if (r2 >= r_sum * r_sum) continue;
-      ++contacts;
-      const double r = std::sqrt(r2);
-      const Vec3 n = (1.0 / r) * d;
-      const Vec3 w_sum{g.radius_m[i] * g.wx[i] + g.radius_m[j] * g.wx[j],
-                       g.radius_m[i] * g.wy[i] + g.radius_m[j] * g.wy[j],
-                       g.radius_m[i] * g.wz[i] + g.radius_m[j] * g.wz[j]};
-      const Vec3 v_rel{g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.vz[i] - g.vz[j]};
-      ContactLawInput<double> in;
-      in.overlap_m = r_sum - r;
-      in.r_eff_m = g.radius_m[i] * g.radius_m[j] / r_sum;
-      in.m_eff_kg = g.mass_kg[i] * g.mass_kg[j] / (g.mass_kg[i] + g.mass_kg[j]);
-      in.n = n;
-      in.g = v_rel - cross(w_sum, n);
-      // the history is stored as seen from the lower id: flip it when i has the higher one
-      const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
-      Vec3& stored = history_.touch(pair_key(g.id[i], g.id[j]), step_);
-      Vec3 shear = sign * stored;
-      const ContactCoefficients& c = coefficients_.get(g.material[i], g.material[j]);
-      const auto out = hertz_mindlin(in, shear, dt, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
-      stored = sign * shear;
-      const Vec3 t_unit = cross(n, out.tangential);  // torque per unit radius, with a minus
-      g.fx[i] += out.force.x; g.fy[i] += out.force.y; g.fz[i] += out.force.z;
-      g.fx[j] -= out.force.x; g.fy[j] -= out.force.y; g.fz[j] -= out.force.z;
-      g.tx[i] -= g.radius_m[i] * t_unit.x; g.ty[i] -= g.radius_m[i] * t_unit.y; g.tz[i] -= g.radius_m[i] * t_unit.z;
-      g.tx[j] -= g.radius_m[j] * t_unit.x; g.ty[j] -= g.radius_m[j] * t_unit.y; g.tz[j] -= g.radius_m[j] * t_unit.z;
+  Partition& P = parts_[p];
+  list_.rows(g, settings_.skin_m, P.i0, P.i1, P.rows);
+  const std::size_t nk = P.rows.j.size();
+  P.shear.assign(nk);
+  P.touching.assign(nk, 0);
+  if (saved_.size() > 0) {
+    for (std::size_t i = P.i0; i < P.i1; ++i) {
+      for (std::uint32_t k = P.rows.first[i - P.i0]; k < P.rows.first[i - P.i0 + 1]; ++k) {
+        const std::uint32_t j = P.rows.j[k];
+        const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j], dz = g.z[i] - g.z[j];
+        const double r_sum = g.radius_m[i] + g.radius_m[j];
+        if (dx * dx + dy * dy + dz * dz >= r_sum * r_sum) continue;  // not touching: no history
+        const Vec3* s = saved_.find(pair_key(g.id[i], g.id[j]));
+        if (!s) continue;
+        const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
+        P.shear.x[k] = sign * s->x;
+        P.shear.y[k] = sign * s->y;
+        P.shear.z[k] = sign * s->z;
+        P.touching[k] = 1;
+      }
     }
   }
-  if (step_ % ContactHistory::kSweepEvery == 0) history_.sweep(step_);
-  counters_.pair_contacts_last_step = contacts;
+  for (std::size_t i = P.i0; i < P.i1; ++i) {
+    g.x_built[i] = g.x[i]; g.y_built[i] = g.y[i]; g.z_built[i] = g.z[i];
+  }
+  P.max_moved2 = 0;
+  for (auto& b : boundaries_) b->rebuild(g, t_s, settings_.skin_m, p, P.i0, P.i1);
+}
+
+void Engine::partition_forces(int p, double t_s) {
+  const GrainState& g = grains_;
+  Partition& P = parts_[p];
+  P.f.zero(P.i0, g.size());
+  ContactList& c = P.contacts;
+  c.clear();
+  const int m = coefficients_.materials;
+  const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
+  const double* __restrict z = g.z.data(); const double* __restrict radius = g.radius_m.data();
+  const std::uint32_t* __restrict first = P.rows.first.data();
+  const std::uint32_t* __restrict rows_j = P.rows.j.data();
+  std::uint8_t* __restrict touching = P.touching.data();
+  // candidate test, branch-free: a flag per candidate. A pair that stopped touching loses
+  // its history (LAMMPS: history dies at separation).
+  for (std::size_t i = P.i0; i < P.i1; ++i) {
+    const double xi = x[i], yi = y[i], zi = z[i], ri = radius[i];
+    for (std::uint32_t k = first[i - P.i0]; k < first[i - P.i0 + 1]; ++k) {
+      const std::uint32_t j = rows_j[k];
+      const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
+      const double r_sum = ri + radius[j];
+      const std::uint8_t touch = dx * dx + dy * dy + dz * dz < r_sum * r_sum;
+      touching[k] = touch | (touching[k] << 1);  // bit 0: now, bit 1: at the last step
+    }
+  }
+  // the touching pairs go to the kernel, in candidate order
+  for (std::size_t i = P.i0; i < P.i1; ++i) {
+    for (std::uint32_t k = first[i - P.i0]; k < first[i - P.i0 + 1]; ++k) {
+      const std::uint8_t t = touching[k];
+      if (t == 2) P.shear.x[k] = P.shear.y[k] = P.shear.z[k] = 0;  // separated: history ends
+      touching[k] = t & 1;
+      if (t & 1) c.push(i, rows_j[k], k, g.material[i] * m + g.material[rows_j[k]]);
+    }
+  }
+  if (settings_.simd) {
+    c.pad(simd_width());
+    contact_forces_simd(g, coefficients_, settings_.dt_s, c, P.shear);
+  } else {
+    c.pad(1);
+    contact_forces_scalar(g, coefficients_, settings_.dt_s, c, P.shear);
+  }
+  ForceBuffer& f = P.f;
+  for (std::size_t q = 0; q < c.count; ++q) {
+    const auto i = c.i[q], j = c.j[q];
+    f.fx[i] += c.fx[q]; f.fy[i] += c.fy[q]; f.fz[i] += c.fz[q];
+    f.fx[j] -= c.fx[q]; f.fy[j] -= c.fy[q]; f.fz[j] -= c.fz[q];
+    const double ri = g.radius_m[i], rj = g.radius_m[j];
+    f.tx[i] -= ri * c.ux[q]; f.ty[i] -= ri * c.uy[q]; f.tz[i] -= ri * c.uz[q];
+    f.tx[j] -= rj * c.ux[q]; f.ty[j] -= rj * c.uy[q]; f.tz[j] -= rj * c.uz[q];
+  }
+  for (auto& b : boundaries_) b->add_forces(g, f, t_s, settings_.dt_s, p, P.i0, P.i1);
+}
+
+// The per-grain loops below go through __restrict pointers: without them GCC cannot prove
+// that the arrays do not overlap and keeps them scalar (MACHINE.md: 6.3 ns against 1.9 ns).
+void Engine::total_force_and_kick(int p, bool kick) {
+  GrainState& g = grains_;
+  const Partition& P = parts_[p];
+  const Vec3 grav = settings_.gravity_m_s2;
+  const double half = kick ? 0.5 * settings_.dt_s : 0.0;
+  double* __restrict fx = g.fx.data(); double* __restrict fy = g.fy.data(); double* __restrict fz = g.fz.data();
+  double* __restrict tx = g.tx.data(); double* __restrict ty = g.ty.data(); double* __restrict tz = g.tz.data();
+  double* __restrict vx = g.vx.data(); double* __restrict vy = g.vy.data(); double* __restrict vz = g.vz.data();
+  double* __restrict wx = g.wx.data(); double* __restrict wy = g.wy.data(); double* __restrict wz = g.wz.data();
+  const double* __restrict m = g.mass_kg.data();
+  const double* __restrict inv_m = g.inv_mass.data();
+  const double* __restrict inv_i = g.inv_inertia.data();
+  const std::size_t i0 = P.i0, i1 = P.i1;
+#pragma omp simd
+  for (std::size_t i = i0; i < i1; ++i) {
+    fx[i] = m[i] * grav.x; fy[i] = m[i] * grav.y; fz[i] = m[i] * grav.z;
+    tx[i] = 0; ty[i] = 0; tz[i] = 0;
+  }
+  for (int q = 0; q <= p; ++q) {  // buffers of this and earlier partitions, in order
+    const ForceBuffer& f = parts_[q].f;
+    const double* __restrict bfx = f.fx.data(); const double* __restrict bfy = f.fy.data();
+    const double* __restrict bfz = f.fz.data(); const double* __restrict btx = f.tx.data();
+    const double* __restrict bty = f.ty.data(); const double* __restrict btz = f.tz.data();
+#pragma omp simd
+    for (std::size_t i = i0; i < i1; ++i) {
+      fx[i] += bfx[i]; fy[i] += bfy[i]; fz[i] += bfz[i];
+      tx[i] += btx[i]; ty[i] += bty[i]; tz[i] += btz[i];
+    }
+  }
+  if (!kick) return;
+#pragma omp simd
+  for (std::size_t i = i0; i < i1; ++i) {
+    vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
+    wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
+  }
+}
+
+void Engine::kick_drift(int p) {
+  GrainState& g = grains_;
+  Partition& P = parts_[p];
+  const double dt = settings_.dt_s, half = 0.5 * dt;
+  const double* __restrict fx = g.fx.data(); const double* __restrict fy = g.fy.data(); const double* __restrict fz = g.fz.data();
+  const double* __restrict tx = g.tx.data(); const double* __restrict ty = g.ty.data(); const double* __restrict tz = g.tz.data();
+  double* __restrict vx = g.vx.data(); double* __restrict vy = g.vy.data(); double* __restrict vz = g.vz.data();
+  double* __restrict wx = g.wx.data(); double* __restrict wy = g.wy.data(); double* __restrict wz = g.wz.data();
+  double* __restrict x = g.x.data(); double* __restrict y = g.y.data(); double* __restrict z = g.z.data();
+  const double* __restrict xb = g.x_built.data(); const double* __restrict yb = g.y_built.data();
+  const double* __restrict zb = g.z_built.data();
+  const double* __restrict inv_m = g.inv_mass.data();
+  const double* __restrict inv_i = g.inv_inertia.data();
+  double moved2 = 0;  // displacement is measured from x_built: the current maximum is the one since the build
+#pragma omp simd reduction(max : moved2)
+  for (std::size_t i = P.i0; i < P.i1; ++i) {
+    vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
+    wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
+    x[i] += dt * vx[i]; y[i] += dt * vy[i]; z[i] += dt * vz[i];
+    const double dx = x[i] - xb[i], dy = y[i] - yb[i], dz = z[i] - zb[i];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    moved2 = moved2 > d2 ? moved2 : d2;
+  }
+  P.max_moved2 = moved2;
 }
 
 void Engine::compute_forces() {
-  if (!list_ready_) rebuild();
-  GrainState& g = grains_;
-  g.zero_forces();
-  const Vec3 grav = settings_.gravity_m_s2;
-  for (std::size_t i = 0; i < g.size(); ++i) {
-    g.fx[i] = g.mass_kg[i] * grav.x; g.fy[i] = g.mass_kg[i] * grav.y; g.fz[i] = g.mass_kg[i] * grav.z;
+  const double t = time_s();
+  if (!list_ready_) {
+    prepare_rebuild();
+    for (int p = 0; p < kPartitions; ++p) build_partition(p, t);
   }
-  pair_forces();
-  for (auto& b : boundaries_) b->add_forces(g, time_s(), settings_.dt_s, step_);
+  for (int p = 0; p < kPartitions; ++p) partition_forces(p, t);
+  for (int p = 0; p < kPartitions; ++p) total_force_and_kick(p, false);
+  counters_.pair_contacts_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
   forces_ready_ = true;
 }
 
-void Engine::step() {
+void Engine::run(std::uint64_t steps) {
+  if (steps == 0) return;
   if (!forces_ready_) compute_forces();
-  GrainState& g = grains_;
-  const double dt = settings_.dt_s, half = 0.5 * dt;
-  const std::size_t n = g.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    g.vx[i] += half * g.fx[i] * g.inv_mass[i];
-    g.vy[i] += half * g.fy[i] * g.inv_mass[i];
-    g.vz[i] += half * g.fz[i] * g.inv_mass[i];
-    g.wx[i] += half * g.tx[i] * g.inv_inertia[i];
-    g.wy[i] += half * g.ty[i] * g.inv_inertia[i];
-    g.wz[i] += half * g.tz[i] * g.inv_inertia[i];
-    g.x[i] += dt * g.vx[i];
-    g.y[i] += dt * g.vy[i];
-    g.z[i] += dt * g.vz[i];
+  const std::uint64_t step0 = step_;
+  const double dt = settings_.dt_s;
+  const double limit2 = 0.25 * settings_.skin_m * settings_.skin_m;
+  const int threads = settings_.threads;
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    const int tid = omp_get_thread_num(), stride = omp_get_num_threads();
+    for (std::uint64_t s = 1; s <= steps; ++s) {
+      const double t = static_cast<double>(step0 + s) * dt;
+      for (int p = tid; p < kPartitions; p += stride) kick_drift(p);
+#pragma omp barrier
+      // every thread reaches the same decision from the partitions' displacements
+      bool rebuild = settings_.rebuild_every_step;
+      for (const Partition& P : parts_) rebuild = rebuild || P.max_moved2 > limit2;
+      if (rebuild) {
+#pragma omp single
+        prepare_rebuild();
+        for (int p = tid; p < kPartitions; p += stride) build_partition(p, t);
+      }
+      for (int p = tid; p < kPartitions; p += stride) partition_forces(p, t);
+#pragma omp barrier
+      for (int p = tid; p < kPartitions; p += stride) total_force_and_kick(p, true);
+    }
   }
-  ++step_;
-  if (settings_.rebuild_every_step || NeighborList::needs_rebuild(g, settings_.skin_m)) rebuild();
-  compute_forces();
-  for (std::size_t i = 0; i < n; ++i) {
-    g.vx[i] += half * g.fx[i] * g.inv_mass[i];
-    g.vy[i] += half * g.fy[i] * g.inv_mass[i];
-    g.vz[i] += half * g.fz[i] * g.inv_mass[i];
-    g.wx[i] += half * g.tx[i] * g.inv_inertia[i];
-    g.wy[i] += half * g.ty[i] * g.inv_inertia[i];
-    g.wz[i] += half * g.tz[i] * g.inv_inertia[i];
+  step_ = step0 + steps;
+  counters_.pair_contacts_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
+}
+
+ContactHistory Engine::pair_history() const {
+  const GrainState& g = grains_;
+  ContactHistory out;
+  for (const Partition& P : parts_) {
+    for (std::size_t i = P.rows.i0; i < P.rows.i1; ++i) {
+      for (std::uint32_t k = P.rows.first[i - P.rows.i0]; k < P.rows.first[i - P.rows.i0 + 1]; ++k) {
+        if (!P.touching[k]) continue;
+        const std::uint32_t j = P.rows.j[k];
+        const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
+        out.touch(pair_key(g.id[i], g.id[j]), step_) = sign * Vec3{P.shear.x[k], P.shear.y[k], P.shear.z[k]};
+      }
+    }
   }
+  return out;
 }
 
 }  // namespace vd

@@ -1,38 +1,74 @@
-// The time loop: velocity Verlet for translation and rotation, grain-grain contacts
-// from the Verlet list, and the boundaries (walls) a scene declares.
+// The time loop: velocity Verlet for translation and rotation, grain-grain contacts from
+// the Verlet list, and the boundaries (walls, the blade) a scene declares.
 //
 // The force evaluation follows LAMMPS `fix nve/sphere` + `pair gran/hertz/history`: forces
 // at step n+1 use positions at n+1 and the half-step velocities v^{n+1/2}, which is what
 // makes the engine comparable to the paper's runs number for number.
+//
+// Threads. The grains are split into kPartitions fixed ranges of slots (Morton order, so
+// each is a compact region). A partition owns the half-list rows of its grains, their shear
+// histories and a force buffer, and writes nothing else: no two threads ever write the same
+// memory. A pair (i, j) of the half list has i in the partition, j >= i anywhere after it,
+// so buffer p covers slots from the partition's start to the end; the total force of a grain
+// is gravity + buffer 0 + buffer 1, always in this order. Results depend on the partitions,
+// never on the number of threads: 1 and 2 threads give bitwise-identical states.
+// One OpenMP region spans a whole run() call with two barriers a step (three more on the
+// steps that rebuild the lists): MACHINE.md measured a fork-join region at ~3.3 us against
+// ~50-100 us of work per step.
+//
+// Contact history between rebuilds lives in arrays aligned with the neighbour rows; at each
+// rebuild the touching pairs' shears go through a hash table keyed by permanent ids, so they
+// survive the new list and the Morton re-sort.
 #pragma once
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "kernel/contact_history.hpp"
+#include "kernel/contact_kernel.hpp"
 #include "kernel/grains.hpp"
 #include "kernel/hertz_mindlin.hpp"
 #include "kernel/neighbor_list.hpp"
 
 namespace vd {
 
-// Something outside the grains that pushes on them (walls, the blade). Called once a step,
-// after the grain-grain forces, with the state at time t_s.
+inline constexpr int kPartitions = 2;
+
+// per-slot force and torque of one partition's contributions
+struct ForceBuffer {
+  AlignedVector<double> fx, fy, fz, tx, ty, tz;
+  void resize(std::size_t n);
+  void zero(std::size_t from, std::size_t to);
+};
+
+// Something outside the grains that pushes on them (walls, the blade). Its candidate lists
+// are rebuilt with the neighbour list; rebuild() and add_forces() are called once per
+// partition, concurrently, and must write only that partition's data and grains [i0, i1).
 class Boundary {
  public:
   virtual ~Boundary() = default;
-  virtual void add_forces(GrainState& grains, double t_s, double dt_s, std::uint64_t step) = 0;
-  // grains were re-sorted: per-grain data kept by the boundary must follow
+  // serial, before the lists are rebuilt: keep the touching contacts' histories by id
+  virtual void save_histories(const GrainState& grains) = 0;
+  // serial: grains were re-sorted (new slot s holds old slot perm[s])
   virtual void on_permute(const std::vector<std::uint32_t>& /*perm*/) {}
+  // candidates among grains [i0, i1) for the steps until the next rebuild; positions at t_s
+  virtual void rebuild(const GrainState& grains, double t_s, double skin_m, int part,
+                       std::size_t i0, std::size_t i1) = 0;
+  // forces at t_s on the partition's grains, added into f
+  virtual void add_forces(const GrainState& grains, ForceBuffer& f, double t_s, double dt_s,
+                          int part, std::size_t i0, std::size_t i1) = 0;
 };
 
 struct EngineSettings {
   double dt_s = 1.35e-5;
   Vec3 gravity_m_s2{0, 0, -9.81};
   double skin_m = 0.5e-3;
-  int sort_every_builds = 20;  // Morton re-sort every this many list builds; 0 = never
+  int sort_every_builds = 20;       // Morton re-sort every this many list builds; 0 = never
   bool rebuild_every_step = false;  // for tests: the reference against the skin criterion
+  int threads = 1;                  // 1 .. kPartitions
+  bool simd = true;                 // the xsimd contact kernel; false: the scalar reference
 };
 
 // grain-grain coefficients, per ordered pair of material indices
@@ -57,32 +93,51 @@ class Engine {
  public:
   Engine(GrainState grains, CoefficientTable pair_coefficients, EngineSettings settings);
 
-  void add_boundary(std::shared_ptr<Boundary> b) { boundaries_.push_back(std::move(b)); }
-  void step();
-  void run(std::uint64_t steps) { for (std::uint64_t k = 0; k < steps; ++k) step(); }
+  // before the first step
+  void add_boundary(std::shared_ptr<Boundary> b);
+  void step() { run(1); }
+  void run(std::uint64_t steps);
 
   double time_s() const { return static_cast<double>(step_) * settings_.dt_s; }
   std::uint64_t step_index() const { return step_; }
   // a state restored from a file continues its clock
   void set_step_index(std::uint64_t s) { step_ = s; forces_ready_ = false; }
   const EngineSettings& settings() const { return settings_; }
+  void set_threads(int threads);
   GrainState& grains() { return grains_; }
   const GrainState& grains() const { return grains_; }
-  ContactHistory& pair_history() { return history_; }
   const EngineCounters& counters() const { return counters_; }
   // forces at the current positions and velocities (done lazily before the first step)
   void compute_forces();
+  // the touching pairs' shear histories, keyed by id pair and seen from the lower id,
+  // marked as seen at the current step
+  ContactHistory pair_history() const;
 
  private:
-  void rebuild();
-  void pair_forces();
+  struct Partition {
+    std::size_t i0 = 0, i1 = 0;
+    PairRows rows;
+    ShearArrays shear;
+    std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
+    ContactList contacts;
+    ForceBuffer f;
+    double max_moved2 = 0;  // largest squared displacement since the last build
+  };
+
+  void split_partitions();
+  void prepare_rebuild();                 // serial: save histories, maybe sort, bin
+  void build_partition(int p, double t_s);
+  void partition_forces(int p, double t_s);
+  void kick_drift(int p);
+  void total_force_and_kick(int p, bool kick);
 
   GrainState grains_;
-  CoefficientTable coefficients_;
+  CoefficientArrays coefficients_;
   EngineSettings settings_;
   std::vector<std::shared_ptr<Boundary>> boundaries_;
   NeighborList list_;
-  ContactHistory history_;
+  Partition parts_[kPartitions];
+  ContactHistory saved_;  // shears in transit across a rebuild
   EngineCounters counters_;
   std::uint64_t step_ = 0;
   bool forces_ready_ = false;

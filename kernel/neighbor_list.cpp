@@ -79,38 +79,42 @@ std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g,
   return perm;
 }
 
-void NeighborList::build(GrainState& g, double skin_m) {
-  bin(g, skin_m);
-  const std::size_t n = g.size();
-  first_.assign(n + 1, 0);
-  neighbors_.clear();
-  for (std::size_t i = 0; i < n; ++i) {
-    first_[i] = static_cast<std::uint32_t>(neighbors_.size());
+void NeighborList::rows(const GrainState& g, double skin_m, std::size_t i0, std::size_t i1,
+                        PairRows& out) const {
+  out.i0 = i0;
+  out.i1 = i1;
+  out.first.assign(i1 - i0 + 1, 0);
+  out.j.clear();
+  for (std::size_t i = i0; i < i1; ++i) {
+    out.first[i - i0] = static_cast<std::uint32_t>(out.j.size());
     const std::uint32_t c = cell_of_[i];
     const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
-    for (int dz = -1; dz <= 1; ++dz) {
-      const int z = cz + dz;
-      if (z < 0 || z >= dims_[2]) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        const int y = cy + dy;
-        if (y < 0 || y >= dims_[1]) continue;
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int x = cx + dx;
-          if (x < 0 || x >= dims_[0]) continue;
-          const std::size_t cell = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x;
-          for (std::uint32_t k = cell_start_[cell]; k < cell_start_[cell + 1]; ++k) {
-            const std::uint32_t j = cell_grains_[k];
-            if (j <= i) continue;
-            const double ddx = g.x[i] - g.x[j], ddy = g.y[i] - g.y[j], ddz = g.z[i] - g.z[j];
-            const double cut = g.radius_m[i] + g.radius_m[j] + skin_m;
-            if (ddx * ddx + ddy * ddy + ddz * ddz < cut * cut) neighbors_.push_back(j);
-          }
+    const double xi = g.x[i], yi = g.y[i], zi = g.z[i], ri = g.radius_m[i] + skin_m;
+    for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims_[2] - 1); ++z) {
+      for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y) {
+        // the three cells of a row are contiguous: one range of grains
+        const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
+        const std::size_t lo = row + std::max(cx - 1, 0), hi = row + std::min(cx + 1, dims_[0] - 1);
+        for (std::uint32_t k = cell_start_[lo]; k < cell_start_[hi + 1]; ++k) {
+          const std::uint32_t j = cell_grains_[k];
+          if (j <= i) continue;
+          const double dx = xi - g.x[j], dy = yi - g.y[j], dz = zi - g.z[j];
+          const double cut = ri + g.radius_m[j];
+          if (dx * dx + dy * dy + dz * dz < cut * cut) out.j.push_back(j);
         }
       }
     }
   }
-  first_[n] = static_cast<std::uint32_t>(neighbors_.size());
-  for (std::size_t i = 0; i < n; ++i) {
+  out.first[i1 - i0] = static_cast<std::uint32_t>(out.j.size());
+}
+
+void NeighborList::build(GrainState& g, double skin_m) {
+  bin(g, skin_m);
+  PairRows all;
+  rows(g, skin_m, 0, g.size(), all);
+  first_ = std::move(all.first);
+  neighbors_ = std::move(all.j);
+  for (std::size_t i = 0; i < g.size(); ++i) {
     g.x_built[i] = g.x[i]; g.y_built[i] = g.y[i]; g.z_built[i] = g.z[i];
   }
 }

@@ -14,10 +14,21 @@
 
 namespace vd {
 
+// candidates of a range of grains [i0, i1), in compressed rows: those of grain i are
+// j[first[i - i0]] .. j[first[i - i0 + 1] - 1]
+struct PairRows {
+  std::size_t i0 = 0, i1 = 0;
+  std::vector<std::uint32_t> first, j;
+};
+
 class NeighborList {
  public:
   // Half list: each pair within R_i + R_j + skin appears once, under its lower slot.
   void build(GrainState& grains, double skin_m);
+  // The two halves of a build, for building the rows of several ranges in parallel:
+  // bin() once, then rows() for each range (const, so concurrent calls are safe).
+  void bin(const GrainState& grains, double skin_m);
+  void rows(const GrainState& grains, double skin_m, std::size_t i0, std::size_t i1, PairRows& out) const;
   // Permutation (new slot -> old slot) sorting the grains by the Morton code of their cell.
   std::vector<std::uint32_t> morton_permutation(const GrainState& grains, double skin_m);
   // True when some grain moved more than half the skin since the last build.
@@ -30,8 +41,6 @@ class NeighborList {
   const std::uint32_t* data() const { return neighbors_.data(); }
 
  private:
-  void bin(const GrainState& grains, double skin_m);
-
   // grid
   double origin_[3] = {0, 0, 0};
   double cell_m_ = 0;

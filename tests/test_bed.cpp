@@ -296,8 +296,9 @@ TEST(HistoryAcrossRebuilds, PushedContactMatchesBetweenRebuildEveryStepAndSortEv
   EXPECT_GT(travelled, 2 * (kDiameter + a.settings().skin_m));
 
   // the stored shear is a real load: its spring carries a good part of the Coulomb limit
-  const Vec3* sa = a.pair_history().find(pair_key(0, 1));
-  const Vec3* sb = b.pair_history().find(pair_key(0, 1));
+  const ContactHistory ha = a.pair_history(), hb = b.pair_history();  // snapshots
+  const Vec3* sa = ha.find(pair_key(0, 1));
+  const Vec3* sb = hb.find(pair_key(0, 1));
   ASSERT_NE(sa, nullptr);
   ASSERT_NE(sb, nullptr);
   const auto& ga = a.grains();
@@ -368,8 +369,9 @@ Engine settling_bed(int sort_every_builds, bool nudge) {
 // largest shear difference over the pairs of a; the pair sets must agree
 double history_difference(Engine& a, Engine& b) {
   double d = 0;
+  const ContactHistory hb = b.pair_history();
   for (const auto& entry : a.pair_history().entries()) {
-    const Vec3* other = b.pair_history().find(entry.key);
+    const Vec3* other = hb.find(entry.key);
     if (other == nullptr) return INFINITY;
     d = std::max(d, norm(entry.shear - *other));
   }
@@ -458,8 +460,9 @@ TEST(HistoryAcrossRebuilds, StoredShearIsUnchangedByAForcedSort) {
   EXPECT_EQ(twice.counters().sorts, 2u);
   EXPECT_LT(twice.grains().slot_of_id[1], twice.grains().slot_of_id[0]);  // B first now
   EXPECT_LT(once.grains().slot_of_id[0], once.grains().slot_of_id[1]);
-  const Vec3* s1 = once.pair_history().find(pair_key(0, 1));
-  const Vec3* s2 = twice.pair_history().find(pair_key(1, 0));
+  const ContactHistory h1 = once.pair_history(), h2 = twice.pair_history();
+  const Vec3* s1 = h1.find(pair_key(0, 1));
+  const Vec3* s2 = h2.find(pair_key(1, 0));
   ASSERT_NE(s1, nullptr);
   ASSERT_NE(s2, nullptr);
   ASSERT_TRUE(is_live(twice.pair_history(), pair_key(0, 1), twice.step_index()));  // still touching

@@ -146,6 +146,7 @@ int cmd_run(const std::string& scene_path, std::string out, int threads, double 
   describe(s);
   World w = initial_world(s, say);
   Engine& e = *w.engine;
+  e.set_threads(threads);
   const std::uint64_t steps = s.steps();
   const std::uint64_t sample_every = std::max<std::uint64_t>(1, std::llround(0.01 / s.dt_s));
   std::vector<std::array<double, 5>> series;
@@ -160,10 +161,13 @@ int cmd_run(const std::string& scene_path, std::string out, int threads, double 
   auto last_status = t0;
   const double n = static_cast<double>(e.grains().size());
   sample();
-  for (std::uint64_t k = 1; k <= steps; ++k) {
-    e.step();
+  // the engine runs in chunks between samples: one OpenMP region per chunk, not per step
+  for (std::uint64_t k = 0; k < steps;) {
+    const std::uint64_t chunk = std::min(sample_every - k % sample_every, steps - k);
+    e.run(chunk);
+    k += chunk;
     if (k % sample_every == 0) sample();
-    if (k % 256 == 0 || k == steps) {
+    {
       const auto now = Clock::now();
       if (std::chrono::duration<double>(now - last_status).count() >= s.status_every_s || k == steps) {
         last_status = now;
@@ -204,7 +208,7 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "fill (or load) the scene's bed and run it; writes FILE.h5");
   run->add_option("scene", scene, "scene file (TOML)")->required()->check(CLI::ExistingFile);
   run->add_option("--out", out, "output file (default: SCENE's name with .h5, in the current directory)");
-  run->add_option("--threads", threads, "threads for the time loop")->check(CLI::Range(1, 1));
+  run->add_option("--threads", threads, "threads for the time loop (results are identical for 1 and 2)")->check(CLI::Range(1, vd::kPartitions));
   run->add_option("--duration-s", duration, "simulated time in s, overriding [time] duration_s")->check(CLI::PositiveNumber);
 
   auto* fill = app.add_subcommand("fill", "pour and settle the scene's grains; writes the bed for [grains] initial_state");

@@ -95,7 +95,7 @@ GrainState explicit_grains(const Scene& s) {
   return g;
 }
 
-World make_world(const Scene& s, GrainState grains, double t_s) {
+World make_world(const Scene& s, GrainState grains, double t_s, WorldMode mode) {
   EngineSettings settings;
   settings.dt_s = s.dt_s;
   settings.gravity_m_s2 = s.gravity_m_s2;
@@ -105,9 +105,12 @@ World make_world(const Scene& s, GrainState grains, double t_s) {
   w.engine = std::make_unique<Engine>(std::move(grains), pair_coefficients(s), settings);
   w.engine->set_step_index(static_cast<std::uint64_t>(std::llround(t_s / s.dt_s)));
   if (s.container) {
+    // the pour: no vibration, lid open
+    const bool pour = mode == WorldMode::kPour;
     w.walls = std::make_shared<Walls>(container_walls(*s.container),
-                                      Vibration{s.vibration_amplitude_m, s.vibration_frequency_hz},
+                                      pour ? Vibration{} : Vibration{s.vibration_amplitude_m, s.vibration_frequency_hz},
                                       wall_coefficients(s));
+    if (pour) w.walls->set_enabled(kLidWall, false);
     w.engine->add_boundary(w.walls);
   }
   return w;
@@ -149,9 +152,7 @@ World fill(const Scene& s, const ProgressFn& progress) {
     g.add(p.x + u(rng), p.y + u(rng), p.z + u(rng), d / 2, grain_mass(d, s.grains.density_kg_m3), gm);
   }
 
-  World w = make_world(s, std::move(g), 0.0);
-  w.walls->set_enabled(kLidWall, false);
-  w.walls->set_motion(Vibration{});
+  World w = make_world(s, std::move(g), 0.0, WorldMode::kPour);
   Engine& e = *w.engine;
   const std::uint64_t check_every = std::max<std::uint64_t>(1, std::llround(0.005 / s.dt_s));
   const std::uint64_t max_steps = std::llround(s.fill.settle_max_s / s.dt_s);

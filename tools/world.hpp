@@ -25,8 +25,9 @@ inline constexpr std::size_t kLidWall = 2;
 // container; throws SceneError
 GrainState explicit_grains(const Scene& s);
 
+enum class WorldMode { kRun, kPour };
 // Engine and walls for the scene around the given grains, clock at `t_s`
-World make_world(const Scene& s, GrainState grains, double t_s);
+World make_world(const Scene& s, GrainState grains, double t_s, WorldMode mode = WorldMode::kRun);
 
 // Pours the scene's grains into the open container (lid off, no vibration) on a jittered
 // lattice, lets them settle, closes the lid: the bed at rest at t = 0. Throws SceneError if

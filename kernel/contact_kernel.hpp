@@ -1,0 +1,60 @@
+// The grain-grain contact kernel: Hertz-Mindlin forces over a list of touching pairs.
+//
+// The time step's pair work is split in three: a scalar candidate test that appends the
+// touching pairs of the neighbour list to a ContactList, this kernel, which evaluates the
+// contact law for all of them (and writes back their shear histories), and a scalar
+// accumulation of the per-contact forces into the grains, in list order. The kernel comes
+// twice from one template (contact_kernel_impl.hpp): a scalar reference, and an xsimd
+// version of the width of the machine it was built for (-march=native). The list is padded
+// to that width with copies of its last contact, so the SIMD loop has no tail and no masks:
+// a copy recomputes an identical result and writes the same shear to the same place.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "kernel/aligned.hpp"
+#include "kernel/grains.hpp"
+#include "kernel/hertz_mindlin.hpp"
+
+namespace vd {
+
+// coefficients per ordered pair of materials, flattened: index a * materials + b
+struct CoefficientArrays {
+  int materials = 0;
+  AlignedVector<double> kn, kt, gamma_n, gamma_t, mu;
+};
+
+// shear histories aligned with a neighbour list: entry k belongs to candidate pair k, seen
+// from its first grain (the lower slot)
+struct ShearArrays {
+  AlignedVector<double> x, y, z;
+  void assign(std::size_t n) { x.assign(n, 0.0); y.assign(n, 0.0); z.assign(n, 0.0); }
+};
+
+struct ContactList {
+  // inputs: slots i < j, candidate index k, coefficient index m; padded to the SIMD width
+  AlignedVector<std::int64_t> i, j, k, m;
+  // outputs per contact: force on i, and n x F_t (torque on grain g is -R_g n x F_t)
+  AlignedVector<double> fx, fy, fz, ux, uy, uz;
+  std::size_t count = 0;
+
+  void clear() { count = 0; i.clear(); j.clear(); k.clear(); m.clear(); }
+  void push(std::int64_t si, std::int64_t sj, std::int64_t sk, std::int64_t sm) {
+    i.push_back(si); j.push_back(sj); k.push_back(sk); m.push_back(sm);
+    ++count;
+  }
+  // pads the inputs to a multiple of `width` and sizes the outputs
+  void pad(std::size_t width);
+  std::size_t padded() const { return i.size(); }
+};
+
+// the SIMD lane count of the build (1 if xsimd has no vector unit for this machine)
+std::size_t simd_width();
+
+void contact_forces_scalar(const GrainState& g, const CoefficientArrays& c, double dt_s,
+                           ContactList& list, ShearArrays& shear);
+void contact_forces_simd(const GrainState& g, const CoefficientArrays& c, double dt_s,
+                         ContactList& list, ShearArrays& shear);
+
+}  // namespace vd

@@ -1,0 +1,49 @@
+// The one template behind both contact kernels; included only by contact_kernel_*.cpp.
+// `Ops` says how to load, gather, scatter and store a lane group of its number type.
+#pragma once
+
+#include <cmath>
+
+#include "kernel/contact_kernel.hpp"
+
+namespace vd {
+
+template <class Ops>
+void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double dt_s,
+                         ContactList& l, ShearArrays& s) {
+  using B = typename Ops::Real;
+  using I = typename Ops::Index;
+  using std::sqrt;
+  const B dt(dt_s), one(1.0);
+  for (std::size_t q = 0; q < l.padded(); q += Ops::width) {
+    const I i = Ops::load_index(&l.i[q]), j = Ops::load_index(&l.j[q]);
+    const I k = Ops::load_index(&l.k[q]), m = Ops::load_index(&l.m[q]);
+    const auto at = [](const AlignedVector<double>& a, const I& idx) { return Ops::gather(a.data(), idx); };
+    const B ri = at(g.radius_m, i), rj = at(g.radius_m, j);
+    const B mi = at(g.mass_kg, i), mj = at(g.mass_kg, j);
+    const Vec3T<B> d{at(g.x, i) - at(g.x, j), at(g.y, i) - at(g.y, j), at(g.z, i) - at(g.z, j)};
+    const B r = sqrt(dot(d, d));
+    const B r_sum = ri + rj;
+    const Vec3T<B> n = (one / r) * d;
+    ContactLawInput<B> in;
+    in.overlap_m = r_sum - r;
+    in.r_eff_m = ri * rj / r_sum;
+    in.m_eff_kg = mi * mj / (mi + mj);
+    in.n = n;
+    const Vec3T<B> w_sum{ri * at(g.wx, i) + rj * at(g.wx, j), ri * at(g.wy, i) + rj * at(g.wy, j),
+                         ri * at(g.wz, i) + rj * at(g.wz, j)};
+    const Vec3T<B> v_rel{at(g.vx, i) - at(g.vx, j), at(g.vy, i) - at(g.vy, j), at(g.vz, i) - at(g.vz, j)};
+    in.g = v_rel - cross(w_sum, n);
+    Vec3T<B> shear{at(s.x, k), at(s.y, k), at(s.z, k)};
+    const auto out = hertz_mindlin(in, shear, dt, at(c.kn, m), at(c.kt, m), at(c.gamma_n, m),
+                                   at(c.gamma_t, m), at(c.mu, m));
+    Ops::scatter(shear.x, s.x.data(), k);
+    Ops::scatter(shear.y, s.y.data(), k);
+    Ops::scatter(shear.z, s.z.data(), k);
+    const Vec3T<B> u = cross(n, out.tangential);
+    Ops::store(out.force.x, &l.fx[q]); Ops::store(out.force.y, &l.fy[q]); Ops::store(out.force.z, &l.fz[q]);
+    Ops::store(u.x, &l.ux[q]); Ops::store(u.y, &l.uy[q]); Ops::store(u.z, &l.uz[q]);
+  }
+}
+
+}  // namespace vd
