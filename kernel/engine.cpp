@@ -235,6 +235,7 @@ void Engine::compute_forces() {
   }
   for (int p = 0; p < kPartitions; ++p) partition_forces(p, t);
   for (int p = 0; p < kPartitions; ++p) total_force_and_kick(p, false);
+  for (auto& b : boundaries_) b->finish_step(0.0);
   counters_.pair_contacts_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
   forces_ready_ = true;
 }
@@ -252,6 +253,8 @@ void Engine::run(std::uint64_t steps) {
     for (std::uint64_t s = 1; s <= steps; ++s) {
       const double t = static_cast<double>(step0 + s) * dt;
       for (int p = tid; p < kPartitions; p += stride) kick_drift(p);
+      if (tid == 0)
+        for (auto& b : boundaries_) b->kick_drift(dt);
 #pragma omp barrier
       // every thread reaches the same decision from the partitions' displacements
       bool rebuild = settings_.rebuild_every_step;
@@ -264,6 +267,8 @@ void Engine::run(std::uint64_t steps) {
       for (int p = tid; p < kPartitions; p += stride) partition_forces(p, t);
 #pragma omp barrier
       for (int p = tid; p < kPartitions; p += stride) total_force_and_kick(p, true);
+      if (tid == 0)
+        for (auto& b : boundaries_) b->finish_step(0.5 * dt);
     }
   }
   step_ = step0 + steps;

@@ -59,6 +59,13 @@ class Boundary {
   // forces at t_s on the partition's grains, added into f
   virtual void add_forces(const GrainState& grains, ForceBuffer& f, double t_s, double dt_s,
                           int part, std::size_t i0, std::size_t i1) = 0;
+  // A boundary with its own degrees of freedom (the blade) integrates them with the grains'
+  // velocity Verlet. Both hooks run on one thread: kick_drift() with the grains' first half
+  // kick and drift, before the forces at t + dt; finish_step() after all partitions' forces,
+  // to collect their reactions and apply the second half kick (half_dt_s = 0 when forces
+  // are only evaluated, not integrated).
+  virtual void kick_drift(double /*dt_s*/) {}
+  virtual void finish_step(double /*half_dt_s*/) {}
 };
 
 struct EngineSettings {
