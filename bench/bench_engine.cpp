@@ -45,6 +45,8 @@ void BM_EndToEnd(benchmark::State& state) {
   for (auto _ : state) w.engine->run(kSteps);
   state.SetItemsProcessed(state.iterations() * kSteps * n);
   state.counters["grain_steps_per_s"] = benchmark::Counter(static_cast<double>(n) * kSteps * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["candidates_part0"] = static_cast<double>(w.engine->counters().candidates[0]);
+  state.counters["candidates_part1"] = static_cast<double>(w.engine->counters().candidates[1]);
   state.counters["gg_contacts_per_grain"] = static_cast<double>(w.engine->counters().pair_contacts_last_step) / n;
   state.SetLabel(fmt::format("N={} Gamma={} threads={}", n, gamma, threads));
 }

@@ -118,7 +118,7 @@ void Walls::follow_apex_sides(Candidate& c, const Vec3& p) {
   prev[1] = uy;
 }
 
-void Walls::add_forces(const GrainState& g, ForceBuffer& f, double t_s, double dt_s, int part,
+void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s, int part,
                        std::size_t, std::size_t) {
   const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
   std::uint64_t contacts = 0;

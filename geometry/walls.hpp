@@ -77,7 +77,7 @@ class Walls : public Boundary {
   void on_permute(const std::vector<std::uint32_t>& perm) override;
   void rebuild(const GrainState& grains, double t_s, double skin_m, int part, std::size_t i0,
                std::size_t i1) override;
-  void add_forces(const GrainState& grains, ForceBuffer& f, double t_s, double dt_s, int part,
+  void add_forces(const GrainState& grains, ForceView f, double t_s, double dt_s, int part,
                   std::size_t i0, std::size_t i1) override;
 
   const std::vector<WallShape>& shapes() const { return shapes_; }

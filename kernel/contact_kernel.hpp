@@ -39,14 +39,14 @@ struct ContactList {
   AlignedVector<double> fx, fy, fz, ux, uy, uz;
   std::size_t count = 0;
 
-  void clear() { count = 0; i.clear(); j.clear(); k.clear(); m.clear(); }
-  void push(std::int64_t si, std::int64_t sj, std::int64_t sk, std::int64_t sm) {
-    i.push_back(si); j.push_back(sj); k.push_back(sk); m.push_back(sm);
-    ++count;
-  }
-  // pads the inputs to a multiple of `width` and sizes the outputs
+  // room for n contacts, written by index, then count set
+  void reserve(std::size_t n);
+  // pads the first `count` inputs to a multiple of `width` with copies of the last
   void pad(std::size_t width);
-  std::size_t padded() const { return i.size(); }
+  std::size_t padded() const { return padded_; }
+
+ private:
+  std::size_t padded_ = 0;
 };
 
 // the SIMD lane count of the build (1 if xsimd has no vector unit for this machine)

@@ -15,12 +15,18 @@ struct ScalarOps {
 };
 }  // namespace
 
+void ContactList::reserve(std::size_t n) {
+  if (i.size() >= n) return;
+  for (auto* a : {&i, &j, &k, &m}) a->resize(n);
+  for (auto* a : {&fx, &fy, &fz, &ux, &uy, &uz}) a->resize(n);
+}
+
 void ContactList::pad(std::size_t width) {
-  while (count > 0 && i.size() % width != 0) {
-    i.push_back(i[count - 1]); j.push_back(j[count - 1]);
-    k.push_back(k[count - 1]); m.push_back(m[count - 1]);
+  padded_ = (count + width - 1) / width * width;
+  reserve(padded_);
+  for (std::size_t q = count; q < padded_; ++q) {
+    i[q] = i[count - 1]; j[q] = j[count - 1]; k[q] = k[count - 1]; m[q] = m[count - 1];
   }
-  for (auto* a : {&fx, &fy, &fz, &ux, &uy, &uz}) a->resize(i.size());
 }
 
 void contact_forces_scalar(const GrainState& g, const CoefficientArrays& c, double dt_s,

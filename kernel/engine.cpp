@@ -8,14 +8,6 @@
 
 namespace vd {
 
-void ForceBuffer::resize(std::size_t n) {
-  for (auto* a : {&fx, &fy, &fz, &tx, &ty, &tz}) a->assign(n, 0.0);
-}
-
-void ForceBuffer::zero(std::size_t from, std::size_t to) {
-  for (auto* a : {&fx, &fy, &fz, &tx, &ty, &tz}) std::fill(a->begin() + from, a->begin() + to, 0.0);
-}
-
 Engine::Engine(GrainState grains, CoefficientTable table, EngineSettings settings)
     : grains_(std::move(grains)), settings_(settings) {
   const int m = table.materials();
@@ -50,7 +42,6 @@ void Engine::split_partitions() {
   for (int p = 0; p < kPartitions; ++p) {
     parts_[p].i0 = n * p / kPartitions;
     parts_[p].i1 = n * (p + 1) / kPartitions;
-    parts_[p].f.resize(n);
   }
 }
 
@@ -84,6 +75,7 @@ void Engine::build_partition(int p, double t_s) {
   Partition& P = parts_[p];
   list_.rows(g, settings_.skin_m, P.i0, P.i1, P.rows);
   const std::size_t nk = P.rows.j.size();
+  counters_.candidates[p] = nk;
   P.shear.assign(nk);
   P.touching.assign(nk, 0);
   if (saved_.size() > 0) {
@@ -111,96 +103,105 @@ void Engine::build_partition(int p, double t_s) {
 }
 
 void Engine::partition_forces(int p, double t_s) {
-  const GrainState& g = grains_;
+  GrainState& g = grains_;
   Partition& P = parts_[p];
-  P.f.zero(P.i0, g.size());
+  const ForceView f{g.fx.data(), g.fy.data(), g.fz.data(), g.tx.data(), g.ty.data(), g.tz.data()};
+  {
+    const Vec3 grav = settings_.gravity_m_s2;
+    const double* __restrict mass = g.mass_kg.data();
+    double* __restrict fx = f.fx; double* __restrict fy = f.fy; double* __restrict fz = f.fz;
+    double* __restrict tx = f.tx; double* __restrict ty = f.ty; double* __restrict tz = f.tz;
+#pragma omp simd
+    for (std::size_t i = P.i0; i < P.i1; ++i) {
+      fx[i] = mass[i] * grav.x; fy[i] = mass[i] * grav.y; fz[i] = mass[i] * grav.z;
+      tx[i] = 0; ty[i] = 0; tz[i] = 0;
+    }
+  }
   ContactList& c = P.contacts;
-  c.clear();
+  const std::size_t nk = P.rows.j.size();
+  c.reserve(nk + simd_width());
   const int m = coefficients_.materials;
   const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
   const double* __restrict z = g.z.data(); const double* __restrict radius = g.radius_m.data();
+  const std::int32_t* __restrict material = g.material.data();
   const std::uint32_t* __restrict first = P.rows.first.data();
   const std::uint32_t* __restrict rows_j = P.rows.j.data();
   std::uint8_t* __restrict touching = P.touching.data();
-  // candidate test, branch-free: a flag per candidate. A pair that stopped touching loses
-  // its history (LAMMPS: history dies at separation).
+  double* __restrict sx = P.shear.x.data(); double* __restrict sy = P.shear.y.data();
+  double* __restrict sz = P.shear.z.data();
+  std::int64_t* __restrict ci = c.i.data(); std::int64_t* __restrict cj = c.j.data();
+  std::int64_t* __restrict ck = c.k.data(); std::int64_t* __restrict cm = c.m.data();
+  std::size_t n = 0;
+  // candidate test; a pair that stopped touching loses its history (LAMMPS: history dies
+  // at separation)
   for (std::size_t i = P.i0; i < P.i1; ++i) {
     const double xi = x[i], yi = y[i], zi = z[i], ri = radius[i];
     for (std::uint32_t k = first[i - P.i0]; k < first[i - P.i0 + 1]; ++k) {
       const std::uint32_t j = rows_j[k];
       const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
       const double r_sum = ri + radius[j];
-      const std::uint8_t touch = dx * dx + dy * dy + dz * dz < r_sum * r_sum;
-      touching[k] = touch | (touching[k] << 1);  // bit 0: now, bit 1: at the last step
+      const bool touch = dx * dx + dy * dy + dz * dz < r_sum * r_sum;
+      if (touch) {
+        ci[n] = static_cast<std::int64_t>(i); cj[n] = j; ck[n] = k; cm[n] = material[i] * m + material[j];
+        ++n;
+      } else if (touching[k]) {
+        sx[k] = sy[k] = sz[k] = 0;
+      }
+      touching[k] = touch;
     }
   }
-  // the touching pairs go to the kernel, in candidate order
-  for (std::size_t i = P.i0; i < P.i1; ++i) {
-    for (std::uint32_t k = first[i - P.i0]; k < first[i - P.i0 + 1]; ++k) {
-      const std::uint8_t t = touching[k];
-      if (t == 2) P.shear.x[k] = P.shear.y[k] = P.shear.z[k] = 0;  // separated: history ends
-      touching[k] = t & 1;
-      if (t & 1) c.push(i, rows_j[k], k, g.material[i] * m + g.material[rows_j[k]]);
-    }
-  }
-  if (settings_.simd) {
-    c.pad(simd_width());
-    contact_forces_simd(g, coefficients_, settings_.dt_s, c, P.shear);
-  } else {
-    c.pad(1);
-    contact_forces_scalar(g, coefficients_, settings_.dt_s, c, P.shear);
-  }
-  ForceBuffer& f = P.f;
+  c.count = n;
+  const std::size_t width = settings_.simd ? simd_width() : 1;
+  c.pad(width);
+  if (settings_.simd) contact_forces_simd(g, coefficients_, settings_.dt_s, c, P.shear);
+  else contact_forces_scalar(g, coefficients_, settings_.dt_s, c, P.shear);
+  P.cross.clear();
   for (std::size_t q = 0; q < c.count; ++q) {
     const auto i = c.i[q], j = c.j[q];
+    const double ri = radius[i];
     f.fx[i] += c.fx[q]; f.fy[i] += c.fy[q]; f.fz[i] += c.fz[q];
-    f.fx[j] -= c.fx[q]; f.fy[j] -= c.fy[q]; f.fz[j] -= c.fz[q];
-    const double ri = g.radius_m[i], rj = g.radius_m[j];
     f.tx[i] -= ri * c.ux[q]; f.ty[i] -= ri * c.uy[q]; f.tz[i] -= ri * c.uz[q];
+    if (static_cast<std::size_t>(j) >= P.i1) {  // j belongs to a later partition: its share waits
+      P.cross.push_back(static_cast<std::uint32_t>(q));
+      continue;
+    }
+    const double rj = radius[j];
+    f.fx[j] -= c.fx[q]; f.fy[j] -= c.fy[q]; f.fz[j] -= c.fz[q];
     f.tx[j] -= rj * c.ux[q]; f.ty[j] -= rj * c.uy[q]; f.tz[j] -= rj * c.uz[q];
   }
   for (auto& b : boundaries_) b->add_forces(g, f, t_s, settings_.dt_s, p, P.i0, P.i1);
 }
 
-// The per-grain loops below go through __restrict pointers: without them GCC cannot prove
-// that the arrays do not overlap and keeps them scalar (MACHINE.md: 6.3 ns against 1.9 ns).
-void Engine::total_force_and_kick(int p, bool kick) {
+void Engine::add_shares_and_kick(int p, bool kick) {
   GrainState& g = grains_;
   const Partition& P = parts_[p];
-  const Vec3 grav = settings_.gravity_m_s2;
-  const double half = kick ? 0.5 * settings_.dt_s : 0.0;
-  double* __restrict fx = g.fx.data(); double* __restrict fy = g.fy.data(); double* __restrict fz = g.fz.data();
-  double* __restrict tx = g.tx.data(); double* __restrict ty = g.ty.data(); double* __restrict tz = g.tz.data();
-  double* __restrict vx = g.vx.data(); double* __restrict vy = g.vy.data(); double* __restrict vz = g.vz.data();
-  double* __restrict wx = g.wx.data(); double* __restrict wy = g.wy.data(); double* __restrict wz = g.wz.data();
-  const double* __restrict m = g.mass_kg.data();
-  const double* __restrict inv_m = g.inv_mass.data();
-  const double* __restrict inv_i = g.inv_inertia.data();
-  const std::size_t i0 = P.i0, i1 = P.i1;
-#pragma omp simd
-  for (std::size_t i = i0; i < i1; ++i) {
-    fx[i] = m[i] * grav.x; fy[i] = m[i] * grav.y; fz[i] = m[i] * grav.z;
-    tx[i] = 0; ty[i] = 0; tz[i] = 0;
-  }
-  for (int q = 0; q <= p; ++q) {  // buffers of this and earlier partitions, in order
-    const ForceBuffer& f = parts_[q].f;
-    const double* __restrict bfx = f.fx.data(); const double* __restrict bfy = f.fy.data();
-    const double* __restrict bfz = f.fz.data(); const double* __restrict btx = f.tx.data();
-    const double* __restrict bty = f.ty.data(); const double* __restrict btz = f.tz.data();
-#pragma omp simd
-    for (std::size_t i = i0; i < i1; ++i) {
-      fx[i] += bfx[i]; fy[i] += bfy[i]; fz[i] += bfz[i];
-      tx[i] += btx[i]; ty[i] += bty[i]; tz[i] += btz[i];
+  for (int r = 0; r < p; ++r) {  // earlier partitions' shares, in their order
+    const ContactList& c = parts_[r].contacts;
+    for (std::uint32_t q : parts_[r].cross) {
+      const auto j = static_cast<std::size_t>(c.j[q]);
+      if (j < P.i0 || j >= P.i1) continue;
+      const double rj = g.radius_m[j];
+      g.fx[j] -= c.fx[q]; g.fy[j] -= c.fy[q]; g.fz[j] -= c.fz[q];
+      g.tx[j] -= rj * c.ux[q]; g.ty[j] -= rj * c.uy[q]; g.tz[j] -= rj * c.uz[q];
     }
   }
   if (!kick) return;
+  const double half = 0.5 * settings_.dt_s;
+  const double* __restrict fx = g.fx.data(); const double* __restrict fy = g.fy.data(); const double* __restrict fz = g.fz.data();
+  const double* __restrict tx = g.tx.data(); const double* __restrict ty = g.ty.data(); const double* __restrict tz = g.tz.data();
+  double* __restrict vx = g.vx.data(); double* __restrict vy = g.vy.data(); double* __restrict vz = g.vz.data();
+  double* __restrict wx = g.wx.data(); double* __restrict wy = g.wy.data(); double* __restrict wz = g.wz.data();
+  const double* __restrict inv_m = g.inv_mass.data();
+  const double* __restrict inv_i = g.inv_inertia.data();
 #pragma omp simd
-  for (std::size_t i = i0; i < i1; ++i) {
+  for (std::size_t i = P.i0; i < P.i1; ++i) {
     vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
     wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
   }
 }
 
+// The per-grain loops go through __restrict pointers: without them GCC cannot prove that
+// the arrays do not overlap and keeps them scalar (MACHINE.md: 6.3 ns against 1.9 ns).
 void Engine::kick_drift(int p) {
   GrainState& g = grains_;
   Partition& P = parts_[p];
@@ -234,7 +235,7 @@ void Engine::compute_forces() {
     for (int p = 0; p < kPartitions; ++p) build_partition(p, t);
   }
   for (int p = 0; p < kPartitions; ++p) partition_forces(p, t);
-  for (int p = 0; p < kPartitions; ++p) total_force_and_kick(p, false);
+  for (int p = 0; p < kPartitions; ++p) add_shares_and_kick(p, false);
   for (auto& b : boundaries_) b->finish_step(0.0);
   counters_.pair_contacts_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
   forces_ready_ = true;
@@ -266,7 +267,7 @@ void Engine::run(std::uint64_t steps) {
       }
       for (int p = tid; p < kPartitions; p += stride) partition_forces(p, t);
 #pragma omp barrier
-      for (int p = tid; p < kPartitions; p += stride) total_force_and_kick(p, true);
+      for (int p = tid; p < kPartitions; p += stride) add_shares_and_kick(p, true);
       if (tid == 0)
         for (auto& b : boundaries_) b->finish_step(0.5 * dt);
     }

@@ -7,10 +7,11 @@
 //
 // Threads. The grains are split into kPartitions fixed ranges of slots (Morton order, so
 // each is a compact region). A partition owns the half-list rows of its grains, their shear
-// histories and a force buffer, and writes nothing else: no two threads ever write the same
-// memory. A pair (i, j) of the half list has i in the partition, j >= i anywhere after it,
-// so buffer p covers slots from the partition's start to the end; the total force of a grain
-// is gravity + buffer 0 + buffer 1, always in this order. Results depend on the partitions,
+// histories and their forces, and writes nothing else: no two threads ever write the same
+// memory. A pair (i, j) of the half list has i in the partition and j >= i; when j lies in a
+// later partition, its share is left in a list that j's partition adds after the barrier.
+// A grain's force is therefore summed in a fixed order (gravity, its partition's pairs in
+// list order, walls, then the earlier partitions' shares) that depends on the partitions,
 // never on the number of threads: 1 and 2 threads give bitwise-identical states.
 // One OpenMP region spans a whole run() call with two barriers a step (three more on the
 // steps that rebuild the lists): MACHINE.md measured a fork-join region at ~3.3 us against
@@ -36,11 +37,9 @@ namespace vd {
 
 inline constexpr int kPartitions = 2;
 
-// per-slot force and torque of one partition's contributions
-struct ForceBuffer {
-  AlignedVector<double> fx, fy, fz, tx, ty, tz;
-  void resize(std::size_t n);
-  void zero(std::size_t from, std::size_t to);
+// where a partition's forces go: the grains' own force and torque arrays
+struct ForceView {
+  double *fx, *fy, *fz, *tx, *ty, *tz;
 };
 
 // Something outside the grains that pushes on them (walls, the blade). Its candidate lists
@@ -56,8 +55,8 @@ class Boundary {
   // candidates among grains [i0, i1) for the steps until the next rebuild; positions at t_s
   virtual void rebuild(const GrainState& grains, double t_s, double skin_m, int part,
                        std::size_t i0, std::size_t i1) = 0;
-  // forces at t_s on the partition's grains, added into f
-  virtual void add_forces(const GrainState& grains, ForceBuffer& f, double t_s, double dt_s,
+  // forces at t_s on the partition's grains [i0, i1), added into f
+  virtual void add_forces(const GrainState& grains, ForceView f, double t_s, double dt_s,
                           int part, std::size_t i0, std::size_t i1) = 0;
   // A boundary with its own degrees of freedom (the blade) integrates them with the grains'
   // velocity Verlet. Both hooks run on one thread: kick_drift() with the grains' first half
@@ -94,6 +93,7 @@ class CoefficientTable {
 struct EngineCounters {
   std::uint64_t list_builds = 0, sorts = 0;
   std::uint64_t pair_contacts_last_step = 0;
+  std::uint64_t candidates[kPartitions] = {};  // neighbour-list pairs per partition, last build
 };
 
 class Engine {
@@ -127,7 +127,7 @@ class Engine {
     ShearArrays shear;
     std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
     ContactList contacts;
-    ForceBuffer f;
+    std::vector<std::uint32_t> cross;  // contacts whose j lies in a later partition
     double max_moved2 = 0;  // largest squared displacement since the last build
   };
 
@@ -136,7 +136,7 @@ class Engine {
   void build_partition(int p, double t_s);
   void partition_forces(int p, double t_s);
   void kick_drift(int p);
-  void total_force_and_kick(int p, bool kick);
+  void add_shares_and_kick(int p, bool kick);
 
   GrainState grains_;
   CoefficientArrays coefficients_;
