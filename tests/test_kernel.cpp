@@ -1,0 +1,180 @@
+// The vectorised contact kernel against the scalar reference, and the threaded engine
+// against itself on one thread.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+
+#include "geometry/walls.hpp"
+#include "kernel/contact_kernel.hpp"
+#include "tests/scenes_for_tests.hpp"
+
+namespace vd::testing {
+namespace {
+
+// Random touching pairs over two materials and a range of sizes, with random velocities,
+// spins and shear histories, from gentle to far beyond the Coulomb cone (so that both the
+// sticking and the capped branch run in every SIMD batch).
+struct RandomContacts {
+  GrainState grains;
+  CoefficientArrays coefficients;
+  ContactList list;
+  ShearArrays shear;
+};
+
+RandomContacts random_contacts(int pairs, std::uint64_t seed) {
+  RandomContacts r;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const ContactCoefficients table[2][2] = {{grain_grain(), {100e6, 200e6, 5e4, 2e4, 0.3}},
+                                           {{100e6, 200e6, 5e4, 2e4, 0.3}, grain_wall()}};
+  r.coefficients.materials = 2;
+  for (const auto& row : table)
+    for (const auto& c : row) {
+      r.coefficients.kn.push_back(c.kn_pa); r.coefficients.kt.push_back(c.kt_pa);
+      r.coefficients.gamma_n.push_back(c.gamma_n); r.coefficients.gamma_t.push_back(c.gamma_t);
+      r.coefficients.mu.push_back(c.mu);
+    }
+  r.list.reserve(pairs);
+  r.shear.assign(pairs);
+  for (int q = 0; q < pairs; ++q) {
+    const double ri = 0.002 * (1 + 0.2 * u(rng)), rj = 0.002 * (1 + 0.2 * u(rng));
+    Vec3 dir{u(rng), u(rng), u(rng)};
+    dir = (1 / std::sqrt(dot(dir, dir))) * dir;
+    const double dist = (ri + rj) * (1 - 0.01 * (0.5 + 0.5 * u(rng)));  // overlaps up to 1 %
+    const Vec3 pi{0.01 * u(rng), 0.01 * u(rng), 0.02 + 0.01 * u(rng)};
+    const Vec3 pj = pi - dist * dir;
+    const int mi = q % 2, mj = (q / 2) % 2;
+    const auto i = r.grains.add(pi.x, pi.y, pi.z, ri, grain_mass() * std::pow(ri / 0.002, 3), mi);
+    const auto j = r.grains.add(pj.x, pj.y, pj.z, rj, grain_mass() * std::pow(rj / 0.002, 3), mj);
+    for (auto s : {i, j}) {
+      r.grains.vx[s] = u(rng); r.grains.vy[s] = u(rng); r.grains.vz[s] = u(rng);
+      r.grains.wx[s] = 300 * u(rng); r.grains.wy[s] = 300 * u(rng); r.grains.wz[s] = 300 * u(rng);
+    }
+    const double scale = std::pow(10.0, -8 + 4 * (0.5 + 0.5 * u(rng)));  // 1e-8 .. 1e-4 m
+    r.shear.x[q] = scale * u(rng); r.shear.y[q] = scale * u(rng); r.shear.z[q] = scale * u(rng);
+    r.list.i[q] = i; r.list.j[q] = j; r.list.k[q] = q; r.list.m[q] = mi * 2 + mj;
+  }
+  r.list.count = pairs;
+  return r;
+}
+
+// Both kernels evaluate the same template; they may differ only where the compiler fuses a
+// multiply and an add in one and not the other (FMA contraction): one rounding of the
+// larger operand each time. The law subtracts nearly equal terms (the damping against the
+// spring, the normal part of g against g, and xi = R_i + R_j - r itself, a difference of
+// lengths 100x larger), so the error scale is that of the terms, not of the result:
+// sqrt(R xi) (k_n (R_i + R_j) + m gamma_n |g| + k_t |s| + m gamma_t |g|) for the force,
+// |s| + |g| dt for the shear, with |g| bounded by the speeds of both surfaces. Around 60
+// dependent operations, each rounding differently where one kernel fused: we allow 1e-13 of
+// that scale (~900 ulps; measured worst 1.2e-14 on these 1400 contacts). A wrong lane, a
+// missed select or a lost padding copy is off by order one.
+TEST(ContactKernel, SimdMatchesScalarReference) {
+  int capped = 0;
+  double worst_force = 0, worst_shear = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    RandomContacts a = random_contacts(61 + static_cast<int>(seed), seed);  // never a multiple of 8
+    RandomContacts b = a;
+    const ShearArrays before = a.shear;
+    a.list.pad(1);
+    b.list.pad(simd_width());
+    contact_forces_scalar(a.grains, a.coefficients, kDt, a.list, a.shear);
+    contact_forces_simd(b.grains, b.coefficients, kDt, b.list, b.shear);
+    const GrainState& g = a.grains;
+    for (std::size_t q = 0; q < a.list.count; ++q) {
+      const auto i = a.list.i[q], j = a.list.j[q], m = a.list.m[q];
+      const double dist = std::sqrt(std::pow(g.x[i] - g.x[j], 2) + std::pow(g.y[i] - g.y[j], 2) + std::pow(g.z[i] - g.z[j], 2));
+      const double xi = g.radius_m[i] + g.radius_m[j] - dist;
+      const double r_eff = g.radius_m[i] * g.radius_m[j] / (g.radius_m[i] + g.radius_m[j]);
+      const double m_eff = g.mass_kg[i] * g.mass_kg[j] / (g.mass_kg[i] + g.mass_kg[j]);
+      const auto speed = [&](std::size_t s) {
+        return std::sqrt(g.vx[s] * g.vx[s] + g.vy[s] * g.vy[s] + g.vz[s] * g.vz[s]) +
+               g.radius_m[s] * std::sqrt(g.wx[s] * g.wx[s] + g.wy[s] * g.wy[s] + g.wz[s] * g.wz[s]);
+      };
+      const double g_max = speed(i) + speed(j);
+      const double s_mag = std::sqrt(before.x[q] * before.x[q] + before.y[q] * before.y[q] + before.z[q] * before.z[q]);
+      const auto& c = a.coefficients;
+      const double f_scale = std::sqrt(r_eff * xi) * (c.kn[m] * (g.radius_m[i] + g.radius_m[j]) + m_eff * c.gamma_n[m] * g_max +
+                                                      c.kt[m] * (s_mag + g_max * kDt) + m_eff * c.gamma_t[m] * g_max);
+      const double s_scale = s_mag + g_max * kDt;
+      const double df = std::max({std::abs(a.list.fx[q] - b.list.fx[q]), std::abs(a.list.fy[q] - b.list.fy[q]),
+                                  std::abs(a.list.fz[q] - b.list.fz[q]), std::abs(a.list.ux[q] - b.list.ux[q]),
+                                  std::abs(a.list.uy[q] - b.list.uy[q]), std::abs(a.list.uz[q] - b.list.uz[q])});
+      const double ds = std::max({std::abs(a.shear.x[q] - b.shear.x[q]), std::abs(a.shear.y[q] - b.shear.y[q]),
+                                  std::abs(a.shear.z[q] - b.shear.z[q])});
+      EXPECT_LE(df, 1e-13 * f_scale) << "seed " << seed << " contact " << q;
+      EXPECT_LE(ds, 1e-13 * s_scale) << "seed " << seed << " contact " << q;
+      worst_force = std::max(worst_force, df / f_scale);
+      worst_shear = std::max(worst_shear, ds / s_scale);
+      // contacts at the Coulomb cap: |F_t| = mu |F_n|, with u = n x F_t so |u| = |F_t|
+      const double ut = std::sqrt(a.list.ux[q] * a.list.ux[q] + a.list.uy[q] * a.list.uy[q] + a.list.uz[q] * a.list.uz[q]);
+      const double ft = std::sqrt(a.list.fx[q] * a.list.fx[q] + a.list.fy[q] * a.list.fy[q] + a.list.fz[q] * a.list.fz[q]);
+      const double fn = std::sqrt(std::max(0.0, ft * ft - ut * ut));
+      if (std::abs(ut - c.mu[m] * fn) < 1e-9 * ft) ++capped;
+    }
+  }
+  std::printf("SIMD width %zu: worst difference %.2e of the force scale, %.2e of the shear scale; %d capped contacts\n",
+              simd_width(), worst_force, worst_shear, capped);
+  EXPECT_GT(capped, 100);  // the sliding branch ran, beside the sticking one
+}
+
+// A vibrated bed in the funnel container: grains fall from a lattice into the floor at
+// Gamma = 39.8 and collide for 20000 steps, across neighbour rebuilds, Morton sorts, wall
+// and pair histories. One and two threads must give the same bits.
+Engine vibrated_bed(int threads, bool simd) {
+  GrainState g;
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> jitter(-1e-4, 1e-4);
+  for (int k = 0; k < 400; ++k) {
+    const int layer = k / 50, a = k % 50;
+    const double x = -0.0315 + 0.0045 * (a % 10) + jitter(rng), y = -0.009 + 0.0045 * (a / 10) + jitter(rng);
+    g.add(x, y, 0.015 + 0.0045 * layer + jitter(rng), kDiameter / 2, grain_mass(), 0);
+  }
+  EngineSettings s = free_space(kDt);
+  s.gravity_m_s2 = {0, 0, -9.81};
+  s.threads = threads;
+  s.simd = simd;
+  CoefficientTable table(1);
+  table.set(0, 0, grain_grain());
+  Engine e(std::move(g), table, s);
+  const double amplitude = 39.8 * 9.81 / std::pow(2 * M_PI * 200, 2);
+  e.add_boundary(std::make_shared<Walls>(
+      std::vector<WallShape>{CylinderSideWall{0.045}, FunnelFloorWall{0.0127, 0.045}, PlaneWall{{0, 0, 0.047}, {0, 0, -1}}},
+      Vibration{amplitude, 200}, std::vector<ContactCoefficients>{grain_wall()}));
+  return e;
+}
+
+std::vector<double> state_by_id(const Engine& e) {
+  const GrainState& g = e.grains();
+  std::vector<double> out;
+  for (std::size_t id = 0; id < g.size(); ++id) {
+    const std::size_t i = g.slot_of_id[id];
+    for (const auto* a : {&g.x, &g.y, &g.z, &g.vx, &g.vy, &g.vz, &g.wx, &g.wy, &g.wz, &g.fx, &g.fz, &g.tz})
+      out.push_back((*a)[i]);
+  }
+  return out;
+}
+
+TEST(Threads, OneAndTwoThreadsGiveTheSameBits) {
+  Engine one = vibrated_bed(1, true), two = vibrated_bed(2, true);
+  for (int chunk = 0; chunk < 20; ++chunk) {
+    one.run(1000);
+    two.run(1000);
+  }
+  const auto a = state_by_id(one), b = state_by_id(two);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+  // and the run was not trivial
+  EXPECT_GT(one.counters().list_builds, 50u);
+  EXPECT_GT(one.counters().sorts, 2u);
+  const ContactHistory h1 = one.pair_history(), h2 = two.pair_history();
+  EXPECT_EQ(h1.size(), h2.size());
+  for (const auto& entry : h1.entries()) {
+    const Vec3* other = h2.find(entry.key);
+    ASSERT_NE(other, nullptr);
+    EXPECT_EQ(std::memcmp(&entry.shear, other, sizeof(Vec3)), 0);
+  }
+}
+
+}  // namespace
+}  // namespace vd::testing
