@@ -75,12 +75,13 @@ void Walls::on_permute(const std::vector<std::uint32_t>& perm) {
   }
 }
 
-void Walls::rebuild(const GrainState& g, double t_s, double skin_m, int part, std::size_t i0,
-                    std::size_t i1) {
+void Walls::rebuild(const GrainState& g, double t_s, double skin_m, int part,
+                    const SlotRanges& owned) {
   const double z_c = motion_.offset_z(t_s);
   const double margin = 0.5 * skin_m + 2 * std::abs(motion_.amplitude_m);
   std::vector<Candidate>& list = parts_[part].list;
   list.clear();
+  for (const auto& [i0, i1] : owned)
   for (std::size_t i = i0; i < i1; ++i) {
     const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
     for (std::size_t w = 0; w < shapes_.size(); ++w) {
@@ -118,8 +119,7 @@ void Walls::follow_apex_sides(Candidate& c, const Vec3& p) {
   prev[1] = uy;
 }
 
-void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s, int part,
-                       std::size_t, std::size_t) {
+void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s, int part) {
   const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
   std::uint64_t contacts = 0;
   for (Candidate& c : parts_[part].list) {

@@ -75,10 +75,9 @@ class Walls : public Boundary {
 
   void save_histories(const GrainState& grains) override;
   void on_permute(const std::vector<std::uint32_t>& perm) override;
-  void rebuild(const GrainState& grains, double t_s, double skin_m, int part, std::size_t i0,
-               std::size_t i1) override;
-  void add_forces(const GrainState& grains, ForceView f, double t_s, double dt_s, int part,
-                  std::size_t i0, std::size_t i1) override;
+  void rebuild(const GrainState& grains, double t_s, double skin_m, int part,
+               const SlotRanges& owned) override;
+  void add_forces(const GrainState& grains, ForceView f, double t_s, double dt_s, int part) override;
 
   const std::vector<WallShape>& shapes() const { return shapes_; }
   const Vibration& motion() const { return motion_; }

@@ -22,7 +22,6 @@ Engine::Engine(GrainState grains, CoefficientTable table, EngineSettings setting
       coefficients_.mu.push_back(c.mu);
     }
   set_threads(settings.threads);
-  split_partitions();
 }
 
 void Engine::add_boundary(std::shared_ptr<Boundary> b) {
@@ -37,20 +36,27 @@ void Engine::set_threads(int threads) {
   settings_.threads = threads;
 }
 
-void Engine::split_partitions() {
+void Engine::split_partitions(std::size_t split) {
+  static_assert(kPartitions == 2, "owner() and the split assume two partitions");
   const std::size_t n = grains_.size();
-  for (int p = 0; p < kPartitions; ++p) {
-    parts_[p].i0 = n * p / kPartitions;
-    parts_[p].i1 = n * (p + 1) / kPartitions;
-  }
+  // at a cache-line boundary of the per-grain arrays: a line written by both threads would
+  // travel between the cores at every step (~220 ns a trip, MACHINE.md), and the loops of
+  // partition 1 start aligned
+  constexpr std::size_t kLine = kAlignBytes / sizeof(double);
+  split_ = std::min(n, (split + kLine / 2) / kLine * kLine);
+  parts_[0].owned = {{0, split_}};
+  parts_[1].owned = {{split_, n}};
+  counters_.grains[0] = split_;
+  counters_.grains[1] = n - split_;
 }
 
 void Engine::prepare_rebuild() {
   GrainState& g = grains_;
   saved_.clear();
   for (const Partition& P : parts_) {
-    for (std::size_t i = P.rows.i0; i < P.rows.i1; ++i) {
-      for (std::uint32_t k = P.rows.first[i - P.rows.i0]; k < P.rows.first[i - P.rows.i0 + 1]; ++k) {
+    for (std::size_t a = 0; a < P.rows.slots.size(); ++a) {
+      const std::size_t i = P.rows.slots[a];
+      for (std::uint32_t k = P.rows.first[a]; k < P.rows.first[a + 1]; ++k) {
         if (!P.touching[k]) continue;
         const std::uint32_t j = P.rows.j[k];
         const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;  // stored as seen from the lower id
@@ -62,10 +68,12 @@ void Engine::prepare_rebuild() {
   if (settings_.sort_every_builds > 0 && counters_.list_builds % settings_.sort_every_builds == 0) {
     const auto perm = list_.morton_permutation(g, settings_.skin_m);
     g.permute(perm);
+    split_partitions(list_.left_half());  // the partitions meet where the halves do
     for (auto& b : boundaries_) b->on_permute(perm);
     ++counters_.sorts;
   }
   list_.bin(g, settings_.skin_m);
+  if (!list_ready_ && counters_.sorts == 0) split_partitions(g.size() / 2);  // never sorted
   ++counters_.list_builds;
   list_ready_ = true;
 }
@@ -73,14 +81,15 @@ void Engine::prepare_rebuild() {
 void Engine::build_partition(int p, double t_s) {
   GrainState& g = grains_;
   Partition& P = parts_[p];
-  list_.rows(g, settings_.skin_m, P.i0, P.i1, P.rows);
+  list_.rows(g, settings_.skin_m, P.owned, P.rows);
   const std::size_t nk = P.rows.j.size();
   counters_.candidates[p] = nk;
   P.shear.assign(nk);
   P.touching.assign(nk, 0);
   if (saved_.size() > 0) {
-    for (std::size_t i = P.i0; i < P.i1; ++i) {
-      for (std::uint32_t k = P.rows.first[i - P.i0]; k < P.rows.first[i - P.i0 + 1]; ++k) {
+    for (std::size_t a = 0; a < P.rows.slots.size(); ++a) {
+      const std::size_t i = P.rows.slots[a];
+      for (std::uint32_t k = P.rows.first[a]; k < P.rows.first[a + 1]; ++k) {
         const std::uint32_t j = P.rows.j[k];
         const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j], dz = g.z[i] - g.z[j];
         const double r_sum = g.radius_m[i] + g.radius_m[j];
@@ -95,11 +104,12 @@ void Engine::build_partition(int p, double t_s) {
       }
     }
   }
-  for (std::size_t i = P.i0; i < P.i1; ++i) {
-    g.x_built[i] = g.x[i]; g.y_built[i] = g.y[i]; g.z_built[i] = g.z[i];
-  }
+  for (const auto& [i0, i1] : P.owned)
+    for (std::size_t i = i0; i < i1; ++i) {
+      g.x_built[i] = g.x[i]; g.y_built[i] = g.y[i]; g.z_built[i] = g.z[i];
+    }
   P.max_moved2 = 0;
-  for (auto& b : boundaries_) b->rebuild(g, t_s, settings_.skin_m, p, P.i0, P.i1);
+  for (auto& b : boundaries_) b->rebuild(g, t_s, settings_.skin_m, p, P.owned);
 }
 
 void Engine::partition_forces(int p, double t_s) {
@@ -111,10 +121,12 @@ void Engine::partition_forces(int p, double t_s) {
     const double* __restrict mass = g.mass_kg.data();
     double* __restrict fx = f.fx; double* __restrict fy = f.fy; double* __restrict fz = f.fz;
     double* __restrict tx = f.tx; double* __restrict ty = f.ty; double* __restrict tz = f.tz;
+    for (const auto& [i0, i1] : P.owned) {
 #pragma omp simd
-    for (std::size_t i = P.i0; i < P.i1; ++i) {
-      fx[i] = mass[i] * grav.x; fy[i] = mass[i] * grav.y; fz[i] = mass[i] * grav.z;
-      tx[i] = 0; ty[i] = 0; tz[i] = 0;
+      for (std::size_t i = i0; i < i1; ++i) {
+        fx[i] = mass[i] * grav.x; fy[i] = mass[i] * grav.y; fz[i] = mass[i] * grav.z;
+        tx[i] = 0; ty[i] = 0; tz[i] = 0;
+      }
     }
   }
   ContactList& c = P.contacts;
@@ -124,6 +136,7 @@ void Engine::partition_forces(int p, double t_s) {
   const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
   const double* __restrict z = g.z.data(); const double* __restrict radius = g.radius_m.data();
   const std::int32_t* __restrict material = g.material.data();
+  const std::uint32_t* __restrict slots = P.rows.slots.data();
   const std::uint32_t* __restrict first = P.rows.first.data();
   const std::uint32_t* __restrict rows_j = P.rows.j.data();
   std::uint8_t* __restrict touching = P.touching.data();
@@ -134,9 +147,11 @@ void Engine::partition_forces(int p, double t_s) {
   std::size_t n = 0;
   // candidate test; a pair that stopped touching loses its history (LAMMPS: history dies
   // at separation)
-  for (std::size_t i = P.i0; i < P.i1; ++i) {
+  const std::size_t n_rows = P.rows.slots.size();
+  for (std::size_t a = 0; a < n_rows; ++a) {
+    const std::size_t i = slots[a];
     const double xi = x[i], yi = y[i], zi = z[i], ri = radius[i];
-    for (std::uint32_t k = first[i - P.i0]; k < first[i - P.i0 + 1]; ++k) {
+    for (std::uint32_t k = first[a]; k < first[a + 1]; ++k) {
       const std::uint32_t j = rows_j[k];
       const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
       const double r_sum = ri + radius[j];
@@ -161,7 +176,7 @@ void Engine::partition_forces(int p, double t_s) {
     const double ri = radius[i];
     f.fx[i] += c.fx[q]; f.fy[i] += c.fy[q]; f.fz[i] += c.fz[q];
     f.tx[i] -= ri * c.ux[q]; f.ty[i] -= ri * c.uy[q]; f.tz[i] -= ri * c.uz[q];
-    if (static_cast<std::size_t>(j) >= P.i1) {  // j belongs to a later partition: its share waits
+    if (owner(static_cast<std::size_t>(j)) != p) {  // j belongs to another partition: its share waits
       P.cross.push_back(static_cast<std::uint32_t>(q));
       continue;
     }
@@ -169,17 +184,18 @@ void Engine::partition_forces(int p, double t_s) {
     f.fx[j] -= c.fx[q]; f.fy[j] -= c.fy[q]; f.fz[j] -= c.fz[q];
     f.tx[j] -= rj * c.ux[q]; f.ty[j] -= rj * c.uy[q]; f.tz[j] -= rj * c.uz[q];
   }
-  for (auto& b : boundaries_) b->add_forces(g, f, t_s, settings_.dt_s, p, P.i0, P.i1);
+  for (auto& b : boundaries_) b->add_forces(g, f, t_s, settings_.dt_s, p);
 }
 
 void Engine::add_shares_and_kick(int p, bool kick) {
   GrainState& g = grains_;
   const Partition& P = parts_[p];
-  for (int r = 0; r < p; ++r) {  // earlier partitions' shares, in their order
+  for (int r = 0; r < kPartitions; ++r) {  // the other partitions' shares, in their order
+    if (r == p) continue;
     const ContactList& c = parts_[r].contacts;
     for (std::uint32_t q : parts_[r].cross) {
       const auto j = static_cast<std::size_t>(c.j[q]);
-      if (j < P.i0 || j >= P.i1) continue;
+      if (owner(j) != p) continue;
       const double rj = g.radius_m[j];
       g.fx[j] -= c.fx[q]; g.fy[j] -= c.fy[q]; g.fz[j] -= c.fz[q];
       g.tx[j] -= rj * c.ux[q]; g.ty[j] -= rj * c.uy[q]; g.tz[j] -= rj * c.uz[q];
@@ -193,10 +209,12 @@ void Engine::add_shares_and_kick(int p, bool kick) {
   double* __restrict wx = g.wx.data(); double* __restrict wy = g.wy.data(); double* __restrict wz = g.wz.data();
   const double* __restrict inv_m = g.inv_mass.data();
   const double* __restrict inv_i = g.inv_inertia.data();
+  for (const auto& [i0, i1] : P.owned) {
 #pragma omp simd
-  for (std::size_t i = P.i0; i < P.i1; ++i) {
-    vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
-    wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
+    for (std::size_t i = i0; i < i1; ++i) {
+      vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
+      wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
+    }
   }
 }
 
@@ -216,14 +234,16 @@ void Engine::kick_drift(int p) {
   const double* __restrict inv_m = g.inv_mass.data();
   const double* __restrict inv_i = g.inv_inertia.data();
   double moved2 = 0;  // displacement is measured from x_built: the current maximum is the one since the build
+  for (const auto& [i0, i1] : P.owned) {
 #pragma omp simd reduction(max : moved2)
-  for (std::size_t i = P.i0; i < P.i1; ++i) {
+  for (std::size_t i = i0; i < i1; ++i) {
     vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
     wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
     x[i] += dt * vx[i]; y[i] += dt * vy[i]; z[i] += dt * vz[i];
     const double dx = x[i] - xb[i], dy = y[i] - yb[i], dz = z[i] - zb[i];
     const double d2 = dx * dx + dy * dy + dz * dz;
     moved2 = moved2 > d2 ? moved2 : d2;
+  }
   }
   P.max_moved2 = moved2;
 }
@@ -280,8 +300,9 @@ ContactHistory Engine::pair_history() const {
   const GrainState& g = grains_;
   ContactHistory out;
   for (const Partition& P : parts_) {
-    for (std::size_t i = P.rows.i0; i < P.rows.i1; ++i) {
-      for (std::uint32_t k = P.rows.first[i - P.rows.i0]; k < P.rows.first[i - P.rows.i0 + 1]; ++k) {
+    for (std::size_t a = 0; a < P.rows.slots.size(); ++a) {
+      const std::size_t i = P.rows.slots[a];
+      for (std::uint32_t k = P.rows.first[a]; k < P.rows.first[a + 1]; ++k) {
         if (!P.touching[k]) continue;
         const std::uint32_t j = P.rows.j[k];
         const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;

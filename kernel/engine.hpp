@@ -5,13 +5,16 @@
 // at step n+1 use positions at n+1 and the half-step velocities v^{n+1/2}, which is what
 // makes the engine comparable to the paper's runs number for number.
 //
-// Threads. The grains are split into kPartitions fixed ranges of slots (Morton order, so
-// each is a compact region). A partition owns the half-list rows of its grains, their shear
+// Threads. The grains are split into kPartitions ranges of slots: at each Morton sort, the
+// left and the right half of the bed (NeighborList::morton_permutation), which meet on a
+// vertical plane and hold mirror-equal work (a cut by slot count along the plain Morton
+// curve, i.e. bottom against top, left the bottom partition with 1.6x the work).
+// A partition owns the half-list rows of its grains, their shear
 // histories and their forces, and writes nothing else: no two threads ever write the same
-// memory. A pair (i, j) of the half list has i in the partition and j >= i; when j lies in a
-// later partition, its share is left in a list that j's partition adds after the barrier.
-// A grain's force is therefore summed in a fixed order (gravity, its partition's pairs in
-// list order, walls, then the earlier partitions' shares) that depends on the partitions,
+// memory. A pair (i, j) of the half list has i in the partition; when j belongs to another,
+// its share is left in a list that j's partition adds after the barrier. A grain's force is
+// therefore summed in a fixed order (gravity, its partition's pairs in list order, walls,
+// then the other partitions' shares in partition order) that depends on the partitions,
 // never on the number of threads: 1 and 2 threads give bitwise-identical states.
 // One OpenMP region spans a whole run() call with two barriers a step (three more on the
 // steps that rebuild the lists): MACHINE.md measured a fork-join region at ~3.3 us against
@@ -44,7 +47,7 @@ struct ForceView {
 
 // Something outside the grains that pushes on them (walls, the blade). Its candidate lists
 // are rebuilt with the neighbour list; rebuild() and add_forces() are called once per
-// partition, concurrently, and must write only that partition's data and grains [i0, i1).
+// partition, concurrently, and must write only that partition's data and grains.
 class Boundary {
  public:
   virtual ~Boundary() = default;
@@ -52,12 +55,12 @@ class Boundary {
   virtual void save_histories(const GrainState& grains) = 0;
   // serial: grains were re-sorted (new slot s holds old slot perm[s])
   virtual void on_permute(const std::vector<std::uint32_t>& /*perm*/) {}
-  // candidates among grains [i0, i1) for the steps until the next rebuild; positions at t_s
+  // candidates among the partition's grains `owned` until the next rebuild; positions at t_s
   virtual void rebuild(const GrainState& grains, double t_s, double skin_m, int part,
-                       std::size_t i0, std::size_t i1) = 0;
-  // forces at t_s on the partition's grains [i0, i1), added into f
+                       const SlotRanges& owned) = 0;
+  // forces at t_s on the partition's grains, added into f
   virtual void add_forces(const GrainState& grains, ForceView f, double t_s, double dt_s,
-                          int part, std::size_t i0, std::size_t i1) = 0;
+                          int part) = 0;
   // A boundary with its own degrees of freedom (the blade) integrates them with the grains'
   // velocity Verlet. Both hooks run on one thread: kick_drift() with the grains' first half
   // kick and drift, before the forces at t + dt; finish_step() after all partitions' forces,
@@ -94,6 +97,7 @@ struct EngineCounters {
   std::uint64_t list_builds = 0, sorts = 0;
   std::uint64_t pair_contacts_last_step = 0;
   std::uint64_t candidates[kPartitions] = {};  // neighbour-list pairs per partition, last build
+  std::uint64_t grains[kPartitions] = {};
 };
 
 class Engine {
@@ -122,7 +126,7 @@ class Engine {
 
  private:
   struct Partition {
-    std::size_t i0 = 0, i1 = 0;
+    SlotRanges owned;
     PairRows rows;
     ShearArrays shear;
     std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
@@ -131,7 +135,8 @@ class Engine {
     double max_moved2 = 0;  // largest squared displacement since the last build
   };
 
-  void split_partitions();
+  void split_partitions(std::size_t split);
+  int owner(std::size_t slot) const { return slot < split_ ? 0 : 1; }
   void prepare_rebuild();                 // serial: save histories, maybe sort, bin
   void build_partition(int p, double t_s);
   void partition_forces(int p, double t_s);
@@ -146,6 +151,7 @@ class Engine {
   Partition parts_[kPartitions];
   ContactHistory saved_;  // shears in transit across a rebuild
   EngineCounters counters_;
+  std::size_t split_ = 0;  // first slot of partition 1
   std::uint64_t step_ = 0;
   bool forces_ready_ = false;
   bool list_ready_ = false;

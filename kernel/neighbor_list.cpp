@@ -68,50 +68,63 @@ std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g,
   bin(g, skin_m);
   const std::size_t n = g.size();
   std::vector<std::uint64_t> code(n);
+  std::size_t left = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t c = cell_of_[i];
     const std::uint32_t ix = c % dims_[0], iy = (c / dims_[0]) % dims_[1], iz = c / (dims_[0] * dims_[1]);
-    code[i] = morton_code(ix, iy, iz);
+    // The two halves of the grid across x first, then Morton order within each: the two
+    // threads' partitions meet on a vertical plane through the middle, the smallest cut
+    // through a wide, shallow bed, with mirror-equal shares of floor, wall and bulk. The
+    // right half starts with its column of cells next to the plane: the half list makes the
+    // left partition read those grains' positions every step, and packed together they
+    // fill few cache lines (scattered, they made every step pull ~400 lines across cores).
+    const std::uint32_t mid = static_cast<std::uint32_t>(dims_[0]) / 2;
+    const std::uint64_t right = ix >= mid, inner = ix > mid;
+    code[i] = right << 63 | inner << 62 | morton_code(ix, iy, iz);
+    left += !right;
   }
   std::vector<std::uint32_t> perm(n);
   std::iota(perm.begin(), perm.end(), 0u);
   std::stable_sort(perm.begin(), perm.end(), [&](auto a, auto b) { return code[a] < code[b]; });
+  left_half_ = left;
   return perm;
 }
 
-void NeighborList::rows(const GrainState& g, double skin_m, std::size_t i0, std::size_t i1,
+void NeighborList::rows(const GrainState& g, double skin_m, const SlotRanges& ranges,
                         PairRows& out) const {
-  out.i0 = i0;
-  out.i1 = i1;
-  out.first.assign(i1 - i0 + 1, 0);
+  out.slots.clear();
+  out.first.clear();
   out.j.clear();
-  for (std::size_t i = i0; i < i1; ++i) {
-    out.first[i - i0] = static_cast<std::uint32_t>(out.j.size());
-    const std::uint32_t c = cell_of_[i];
-    const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
-    const double xi = g.x[i], yi = g.y[i], zi = g.z[i], ri = g.radius_m[i] + skin_m;
-    for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims_[2] - 1); ++z) {
-      for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y) {
-        // the three cells of a row are contiguous: one range of grains
-        const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
-        const std::size_t lo = row + std::max(cx - 1, 0), hi = row + std::min(cx + 1, dims_[0] - 1);
-        for (std::uint32_t k = cell_start_[lo]; k < cell_start_[hi + 1]; ++k) {
-          const std::uint32_t j = cell_grains_[k];
-          if (j <= i) continue;
-          const double dx = xi - g.x[j], dy = yi - g.y[j], dz = zi - g.z[j];
-          const double cut = ri + g.radius_m[j];
-          if (dx * dx + dy * dy + dz * dz < cut * cut) out.j.push_back(j);
+  for (const auto& [i0, i1] : ranges) {
+    for (std::size_t i = i0; i < i1; ++i) {
+      out.slots.push_back(static_cast<std::uint32_t>(i));
+      out.first.push_back(static_cast<std::uint32_t>(out.j.size()));
+      const std::uint32_t c = cell_of_[i];
+      const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
+      const double xi = g.x[i], yi = g.y[i], zi = g.z[i], ri = g.radius_m[i] + skin_m;
+      for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims_[2] - 1); ++z) {
+        for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y) {
+          // the three cells of a row are contiguous: one range of grains
+          const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
+          const std::size_t lo = row + std::max(cx - 1, 0), hi = row + std::min(cx + 1, dims_[0] - 1);
+          for (std::uint32_t k = cell_start_[lo]; k < cell_start_[hi + 1]; ++k) {
+            const std::uint32_t j = cell_grains_[k];
+            if (j <= i) continue;
+            const double dx = xi - g.x[j], dy = yi - g.y[j], dz = zi - g.z[j];
+            const double cut = ri + g.radius_m[j];
+            if (dx * dx + dy * dy + dz * dz < cut * cut) out.j.push_back(j);
+          }
         }
       }
     }
   }
-  out.first[i1 - i0] = static_cast<std::uint32_t>(out.j.size());
+  out.first.push_back(static_cast<std::uint32_t>(out.j.size()));
 }
 
 void NeighborList::build(GrainState& g, double skin_m) {
   bin(g, skin_m);
   PairRows all;
-  rows(g, skin_m, 0, g.size(), all);
+  rows(g, skin_m, {{0, g.size()}}, all);
   first_ = std::move(all.first);
   neighbors_ = std::move(all.j);
   for (std::size_t i = 0; i < g.size(); ++i) {

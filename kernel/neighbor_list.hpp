@@ -14,11 +14,13 @@
 
 namespace vd {
 
-// candidates of a range of grains [i0, i1), in compressed rows: those of grain i are
-// j[first[i - i0]] .. j[first[i - i0 + 1] - 1]
+// ranges [begin, end) of grain slots
+using SlotRanges = std::vector<std::pair<std::size_t, std::size_t>>;
+
+// candidates of a set of grains, in compressed rows: grain slots[a] has the candidates
+// j[first[a]] .. j[first[a + 1] - 1]
 struct PairRows {
-  std::size_t i0 = 0, i1 = 0;
-  std::vector<std::uint32_t> first, j;
+  std::vector<std::uint32_t> slots, first, j;
 };
 
 class NeighborList {
@@ -28,9 +30,12 @@ class NeighborList {
   // The two halves of a build, for building the rows of several ranges in parallel:
   // bin() once, then rows() for each range (const, so concurrent calls are safe).
   void bin(const GrainState& grains, double skin_m);
-  void rows(const GrainState& grains, double skin_m, std::size_t i0, std::size_t i1, PairRows& out) const;
-  // Permutation (new slot -> old slot) sorting the grains by the Morton code of their cell.
+  void rows(const GrainState& grains, double skin_m, const SlotRanges& ranges, PairRows& out) const;
+  // Permutation (new slot -> old slot) sorting the grains by the Morton code of their cell,
+  // within the left and then the right half of the grid (see the .cpp)
   std::vector<std::uint32_t> morton_permutation(const GrainState& grains, double skin_m);
+  // grains in the left half at the last morton_permutation(): they come first
+  std::size_t left_half() const { return left_half_; }
   // True when some grain moved more than half the skin since the last build.
   static bool needs_rebuild(const GrainState& grains, double skin_m);
 
@@ -45,6 +50,7 @@ class NeighborList {
   double origin_[3] = {0, 0, 0};
   double cell_m_ = 0;
   int dims_[3] = {1, 1, 1};
+  std::size_t left_half_ = 0;
   std::vector<std::uint32_t> cell_of_;      // per grain
   std::vector<std::uint32_t> cell_start_;   // per cell + 1, counting-sort offsets
   std::vector<std::uint32_t> cell_grains_;  // grains ordered by cell

@@ -520,7 +520,7 @@ TEST(MortonCode, InterleavesTheBitsOfTheThreeIndices) {
   }
 }
 
-// morton_permutation on 2000 random grains: a permutation of the slots, in non-decreasing
+// morton_permutation on 2000 random grains: a permutation of the slots, by halves and in non-decreasing
 // Morton order of the grains' cells (side 2 r_max + skin from the bounding box's corner:
 // 20 mm / 4.5 mm gives 5^3 cells, fewer than the 8 per grain at which the grid would coarsen),
 // and GrainState::permute carries every per-grain array and the id map along.
@@ -550,12 +550,26 @@ TEST(MortonCode, PermutationSortsGrainsByCell) {
     lo[1] = std::min(lo[1], g.y[i]);
     lo[2] = std::min(lo[2], g.z[i]);
   }
+  // the order: the left half of the grid in x, then the right half's column of cells next to
+  // the middle, then the rest of the right half; Morton order within each of the three
   const double cell = kDiameter + skin;
+  double hi_x = -INFINITY;
+  for (int i = 0; i < n; ++i) hi_x = std::max(hi_x, g.x[i]);
+  const auto mid = static_cast<std::uint32_t>((std::floor((hi_x - lo[0]) / cell) + 1)) / 2;
+  const auto cell_x = [&](std::uint32_t i) { return static_cast<std::uint32_t>((g.x[i] - lo[0]) / cell); };
+  const auto group_of = [&](std::uint32_t i) { return cell_x(i) < mid ? 0 : cell_x(i) == mid ? 1 : 2; };
   const auto code_of = [&](std::uint32_t i) {
-    return morton_code(static_cast<std::uint32_t>((g.x[i] - lo[0]) / cell), static_cast<std::uint32_t>((g.y[i] - lo[1]) / cell),
+    return morton_code(cell_x(i), static_cast<std::uint32_t>((g.y[i] - lo[1]) / cell),
                        static_cast<std::uint32_t>((g.z[i] - lo[2]) / cell));
   };
-  for (int s = 1; s < n; ++s) ASSERT_LE(code_of(perm[s - 1]), code_of(perm[s])) << "slot " << s;
+  std::size_t left = 0;
+  for (int s = 0; s < n; ++s) left += group_of(perm[s]) == 0;
+  EXPECT_EQ(list.left_half(), left);
+  for (int s = 1; s < n; ++s) {
+    const int a = group_of(perm[s - 1]), b = group_of(perm[s]);
+    ASSERT_LE(a, b) << "slot " << s;
+    if (a == b) ASSERT_LE(code_of(perm[s - 1]), code_of(perm[s])) << "slot " << s;
+  }
 
   GrainState p = g;
   p.permute(perm);
