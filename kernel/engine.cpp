@@ -136,8 +136,6 @@ void Engine::partition_forces(int p, double t_s) {
   const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
   const double* __restrict z = g.z.data(); const double* __restrict radius = g.radius_m.data();
   const std::int32_t* __restrict material = g.material.data();
-  const std::uint32_t* __restrict slots = P.rows.slots.data();
-  const std::uint32_t* __restrict first = P.rows.first.data();
   const std::uint32_t* __restrict rows_j = P.rows.j.data();
   std::uint8_t* __restrict touching = P.touching.data();
   double* __restrict sx = P.shear.x.data(); double* __restrict sy = P.shear.y.data();
@@ -147,23 +145,19 @@ void Engine::partition_forces(int p, double t_s) {
   std::size_t n = 0;
   // candidate test; a pair that stopped touching loses its history (LAMMPS: history dies
   // at separation)
-  const std::size_t n_rows = P.rows.slots.size();
-  for (std::size_t a = 0; a < n_rows; ++a) {
-    const std::size_t i = slots[a];
-    const double xi = x[i], yi = y[i], zi = z[i], ri = radius[i];
-    for (std::uint32_t k = first[a]; k < first[a + 1]; ++k) {
-      const std::uint32_t j = rows_j[k];
-      const double dx = xi - x[j], dy = yi - y[j], dz = zi - z[j];
-      const double r_sum = ri + radius[j];
-      const bool touch = dx * dx + dy * dy + dz * dz < r_sum * r_sum;
-      if (touch) {
-        ci[n] = static_cast<std::int64_t>(i); cj[n] = j; ck[n] = k; cm[n] = material[i] * m + material[j];
-        ++n;
-      } else if (touching[k]) {
-        sx[k] = sy[k] = sz[k] = 0;
-      }
-      touching[k] = touch;
+  const std::uint32_t* __restrict rows_i = P.rows.i.data();
+  for (std::size_t k = 0; k < nk; ++k) {
+    const std::uint32_t i = rows_i[k], j = rows_j[k];
+    const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+    const double r_sum = radius[i] + radius[j];
+    const bool touch = dx * dx + dy * dy + dz * dz < r_sum * r_sum;
+    if (touch) {
+      ci[n] = i; cj[n] = j; ck[n] = static_cast<std::int64_t>(k); cm[n] = material[i] * m + material[j];
+      ++n;
+    } else if (touching[k]) {
+      sx[k] = sy[k] = sz[k] = 0;
     }
+    touching[k] = touch;
   }
   c.count = n;
   const std::size_t width = settings_.simd ? simd_width() : 1;

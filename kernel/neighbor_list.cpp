@@ -94,6 +94,7 @@ void NeighborList::rows(const GrainState& g, double skin_m, const SlotRanges& ra
                         PairRows& out) const {
   out.slots.clear();
   out.first.clear();
+  out.i.clear();
   out.j.clear();
   for (const auto& [i0, i1] : ranges) {
     for (std::size_t i = i0; i < i1; ++i) {
@@ -119,6 +120,9 @@ void NeighborList::rows(const GrainState& g, double skin_m, const SlotRanges& ra
     }
   }
   out.first.push_back(static_cast<std::uint32_t>(out.j.size()));
+  out.i.resize(out.j.size());
+  for (std::size_t a = 0; a + 1 < out.first.size(); ++a)
+    std::fill(out.i.begin() + out.first[a], out.i.begin() + out.first[a + 1], out.slots[a]);
 }
 
 void NeighborList::build(GrainState& g, double skin_m) {

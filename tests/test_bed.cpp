@@ -568,7 +568,9 @@ TEST(MortonCode, PermutationSortsGrainsByCell) {
   for (int s = 1; s < n; ++s) {
     const int a = group_of(perm[s - 1]), b = group_of(perm[s]);
     ASSERT_LE(a, b) << "slot " << s;
-    if (a == b) ASSERT_LE(code_of(perm[s - 1]), code_of(perm[s])) << "slot " << s;
+    if (a == b) {
+      ASSERT_LE(code_of(perm[s - 1]), code_of(perm[s])) << "slot " << s;
+    }
   }
 
   GrainState p = g;
