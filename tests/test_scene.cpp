@@ -250,5 +250,123 @@ TEST_F(SceneFiles, RunnerWritesOutputOnlyForGoodRuns) {
   EXPECT_NEAR(h5::read_double_attribute(st.id(), "time_s"), 0.01, 1.35e-5);
 }
 
+// the shipped blade scenes: the same beds as scenes/paper/ with the paper's probe
+TEST_F(SceneFiles, ShippedBladeScenesLoadWithThePapersBlade) {
+  int count = 0;
+  const auto check = [&](const fs::path& p) {
+    const Scene s = load_scene(p.string());
+    ASSERT_TRUE(s.container && s.blade) << p;
+    const BladeDef& b = *s.blade;
+    EXPECT_EQ(b.z_bottom_m, 0.006) << p;
+    EXPECT_EQ(b.length_m, 0.035);
+    EXPECT_EQ(b.thickness_m, 0.006);
+    EXPECT_EQ(b.height_m, 0.015);
+    EXPECT_EQ(b.moment_of_inertia_kg_m2, 3.53e-7);
+    EXPECT_EQ(b.material, "plexiglas");
+    EXPECT_EQ(b.initial_omega_rad_s, 0.0);
+  };
+  for (const auto& entry : fs::directory_iterator(fs::path(VD_SOURCE_DIR) / "scenes" / "paper-blade")) {
+    check(entry.path());
+    const Scene s = load_scene(entry.path().string());
+    EXPECT_EQ(s.steps(), 266666667u);
+    ++count;
+  }
+  EXPECT_EQ(count, 28);
+  check(fs::path(VD_SOURCE_DIR) / "scenes" / "blade_N2600_G39.8.toml");
+}
+
+// every class of bad [blade] input; the base container is 20 mm in radius, 40 mm high, its
+// funnel 5 mm deep, vibrated at Gamma = 10 (A = 62 um)
+TEST_F(SceneFiles, BladeInputIsChecked) {
+  const auto blade = [&](const std::string& lines) { return variant("[time]", "[blade]\n" + lines + "\n\n[time]"); };
+  // a good one, with the defaults
+  {
+    const Scene s = load_scene(blade("z_bottom_m = 0.006"));
+    ASSERT_TRUE(s.blade);
+    EXPECT_EQ(s.blade->material, "plexiglas");  // the container's
+    EXPECT_EQ(s.blade->length_m, 0.035);
+    EXPECT_EQ(s.blade->moment_of_inertia_kg_m2, 3.53e-7);
+  }
+  // unknown keys, wrong types, missing keys
+  expect_error(blade("z_bottom_m = 0.006\nwidth_m = 0.01"), {"scene.toml: [blade] width_m", "unknown key", "z_bottom_m"});
+  expect_error(blade("z_bottom_m = \"low\""), {"[blade] z_bottom_m", "must be a number"});
+  expect_error(blade("z_bottom_m = 0.006\nmaterial = 3"), {"[blade] material", "must be a string"});
+  expect_error(blade("length_m = 0.035"), {"[blade] z_bottom_m: missing"});
+  // out of range
+  expect_error(blade("z_bottom_m = 0.05"), {"[blade] z_bottom_m = 0.05: must be in (0, 0.04)"});
+  expect_error(blade("z_bottom_m = 0.006\nlength_m = -0.01"), {"[blade] length_m = -0.01: must be in (0, 0.04)"});
+  expect_error(blade("z_bottom_m = 0.006\nheight_m = 0"), {"[blade] height_m = 0: must be in (0, 0.04)"});
+  expect_error(blade("z_bottom_m = 0.006\nmoment_of_inertia_kg_m2 = 0.0"), {"[blade] moment_of_inertia_kg_m2 = 0: must be > 0"});
+  expect_error(blade("z_bottom_m = 0.006\ninitial_omega_rad_s = 1e5"), {"[blade] initial_omega_rad_s", "[-10000, 10000]"});
+  // the box inside the container: its corners sweep r = 17.76 mm, where the floor is at
+  // 4.44 mm, 4.50 mm with the vibration; the lid at 40 mm, 39.94 mm with the vibration
+  expect_error(blade("z_bottom_m = 0.0045"), {"[blade] z_bottom_m = 0.0045", "must be > 0.004501", "funnel floor",
+                                              "under the blade's corners"});
+  expect_error(blade("z_bottom_m = 0.025"), {"[blade] z_bottom_m = 0.025", "upper edge", "0.04 m", "lid"});
+  expect_error(blade("z_bottom_m = 0.006\nlength_m = 0.0399"), {"[blade] length_m = 0.0399", "corners sweep a circle",
+                                                                "radius_m = 0.02"});
+  // materials and contacts
+  expect_error(blade("z_bottom_m = 0.006\nmaterial = \"glass\""), {"[blade] material", "unknown material", "plexiglas, steel"});
+  expect_error(variant("[time]", "[materials.wood]\nyoungs_modulus_pa = 1e9\npoisson_ratio = 0.3\n\n"
+                                 "[blade]\nz_bottom_m = 0.006\nmaterial = \"wood\"\n\n[time]"),
+               {"[[contact]]", "no table between \"steel\" and \"wood\" (grain-blade)"});
+  // a blade needs a container (the base's [container] and [vibration] removed)
+  {
+    std::string t = kBase;
+    const auto from = t.find("[container]"), to = t.find("[grains]");
+    t.erase(from, to - from);
+    t += "\n[blade]\nz_bottom_m = 0.006\n";
+    expect_error(write("scene.toml", t), {"[blade]", "inside a [container]"});
+  }
+}
+
+TEST_F(SceneFiles, ExplicitGrainsMustNotOverlapTheBlade) {
+  // the blade spans z = 6 ... 21 mm; at its initial angle 0 its length lies along x
+  const auto scene = [&](const std::string& csv, const std::string& blade_lines) {
+    std::string t = kBase;
+    t.replace(t.find("count = 60"), 10, "initial_csv = \"" + csv + "\"");
+    t.replace(t.find("[time]"), 6, "[blade]\nz_bottom_m = 0.006\n" + blade_lines + "\n\n[time]");
+    return write("scene.toml", t);
+  };
+  // a centre inside the box, 3 mm from its nearest face
+  write("inside.csv", "x_m,y_m,z_m\n0.01,0,0.0135\n");
+  expect_error(scene("inside.csv", ""), {"initial_csv", "grain 1", "overlaps the blade", "-0.003 m from", "the blade at theta = 0 rad"});
+  // the same grain beside the blade turned by 90 degrees, 7 mm from its face
+  EXPECT_NO_THROW(explicit_grains(load_scene(scene("inside.csv", "initial_theta_rad = 1.5707963267948966"))));
+  // 1 mm into the side face
+  write("deep.csv", "x_m,y_m,z_m\n0,0.004,0.0135\n");
+  expect_error(scene("deep.csv", ""), {"grain 1", "overlaps the blade", "0.001 m from the blade's surface"});
+  // resting on top of it is allowed
+  write("on_top.csv", "x_m,y_m,z_m\n0,0,0.023\n");
+  EXPECT_NO_THROW(explicit_grains(load_scene(scene("on_top.csv", ""))));
+}
+
+// a bed poured around the blade, saved with the blade's state and reused: the blade comes
+// back at the angle the grains settled around, and the bed passes the overlap checks
+TEST_F(SceneFiles, FilledBedAroundTheBladeIsSavedAndReused) {
+  const std::string blade = "[blade]\nz_bottom_m = 0.006\ninitial_omega_rad_s = 2.0\n\n[time]";
+  std::string text = kBase;
+  text.replace(text.find("[time]"), 6, blade);
+  const Scene s = load_scene(write("scene.toml", text));
+  World w = fill(s, nullptr);
+  ASSERT_TRUE(w.blade);
+  EXPECT_EQ(w.blade->omega(), 2.0);  // the run starts with the scene's angular velocity
+  const std::string state = (dir_ / "filled.h5").string();
+  {
+    h5::Handle f = h5::create_file(state);
+    write_state(f.id(), w.engine->grains(), 0.0, 0, w.blade.get());
+  }
+  std::string again = text;
+  again.replace(again.find("count = 60"), 10, "initial_state = \"filled.h5\"");
+  const Scene s2 = load_scene(write("again.toml", again));
+  ASSERT_TRUE(s2.blade && s2.state_blade);
+  EXPECT_EQ(s2.blade->initial_theta_rad, w.blade->theta());
+  EXPECT_EQ(s2.blade->initial_omega_rad_s, 2.0);
+  EXPECT_NO_THROW(explicit_grains(s2));
+  World w2 = initial_world(s2, nullptr);
+  EXPECT_EQ(w2.blade->theta(), w.blade->theta());
+  EXPECT_EQ(w2.blade->omega(), 2.0);
+}
+
 }  // namespace
 }  // namespace vd

@@ -1,7 +1,11 @@
 #!/usr/bin/python3
-"""Writes the paper's blade-free scenes (SPEC.md section 1) under scenes/paper/, and
-scenes/default.toml. Run from the project root; the files are committed, so this is only
-needed when the template changes."""
+"""Writes the paper's scenes (SPEC.md section 1): blade-free under scenes/paper/, with the
+blade under scenes/paper-blade/, and the short-run scenes/default.toml (blade-free) and
+scenes/blade_N2600_G39.8.toml. Run from the project root; the files are committed, so this
+is only needed when the template changes.
+
+The blade scenes live in their own folder so that scenes/paper/ keeps exactly the 28
+blade-free files that tests/test_scene.cpp counts."""
 import pathlib
 
 NS = [300, 350, 700, 1300, 1600, 2000, 2600]
@@ -57,7 +61,7 @@ gamma_n_per_s_m = 3e7
 gamma_t_per_s_m = 1e5
 mu = 0.5
 
-[physics]
+{blade}[physics]
 gravity_m_s2 = [0.0, 0.0, -9.81]
 
 [time]
@@ -68,6 +72,19 @@ duration_s = {duration}
 skin_m = 0.5e-3
 """
 
+# the paper's probe, defaults of tools/scene.cpp written out
+BLADE = """\
+[blade]                   # free-turning probe, fixed in the lab frame (does not vibrate)
+z_bottom_m = 0.006        # lower edge above the funnel's apex; the upper edge at 21 mm
+length_m = 0.035          # through the axis: spans r = 0 ... 17.5 mm
+thickness_m = 0.006
+height_m = 0.015
+moment_of_inertia_kg_m2 = 3.53e-7
+material = "plexiglas"
+initial_omega_rad_s = 0.0
+
+"""
+
 root = pathlib.Path("scenes")
 (root / "paper").mkdir(parents=True, exist_ok=True)
 for n in NS:
@@ -75,7 +92,17 @@ for n in NS:
         name = f"blade-free_N{n}_G{g}"
         (root / "paper" / f"{name}.toml").write_text(TEMPLATE.format(
             title=f"Paper scene, no blade: N = {n}, Gamma = {g}, the production length 3600 s.",
-            name=name, gamma=g, n=n, duration="3600.0"))
+            name=name, gamma=g, n=n, duration="3600.0", blade=""))
+(root / "paper-blade").mkdir(parents=True, exist_ok=True)
+for n in NS:
+    for g in GAMMAS:
+        name = f"blade_N{n}_G{g}"
+        (root / "paper-blade" / f"{name}.toml").write_text(TEMPLATE.format(
+            title=f"Paper scene, with the blade: N = {n}, Gamma = {g}, the production length 3600 s.",
+            name=name, gamma=g, n=n, duration="3600.0", blade=BLADE))
 (root / "default.toml").write_text(TEMPLATE.format(
     title="Default scene: the paper's blade-free bed, N = 2600, Gamma = 39.8, for a short run.",
-    name="default_N2600_G39.8", gamma=39.8, n=2600, duration="6.0"))
+    name="default_N2600_G39.8", gamma=39.8, n=2600, duration="6.0", blade=""))
+(root / "blade_N2600_G39.8.toml").write_text(TEMPLATE.format(
+    title="Blade scene: the paper's bed around the free blade, N = 2600, Gamma = 39.8, for a short run.",
+    name="blade-short_N2600_G39.8", gamma=39.8, n=2600, duration="6.0", blade=BLADE))

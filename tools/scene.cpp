@@ -32,7 +32,7 @@ constexpr Range kNonNegative{0, INFINITY, false, false};
 std::string show(const toml::node& n) {
   std::ostringstream s;
   if (n.is_floating_point()) return fmt::format("{}", n.value<double>().value());  // shortest form
-  if (auto t = n.as_table()) s << "{...}";
+  if (n.is_table()) s << "{...}";
   else if (auto a = n.as_array()) s << *a;
   else n.visit([&](const auto& v) { s << v; });
   return s.str();
@@ -214,7 +214,7 @@ std::vector<ExplicitGrain> read_grain_csv(const std::string& scene_file, const s
 }  // namespace
 
 // tools/world.cpp
-std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s);
+std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s, std::optional<BladeState>* blade);
 
 int Scene::material_id(const std::string& n) const {
   for (std::size_t i = 0; i < material_names.size(); ++i)
@@ -345,7 +345,7 @@ Scene load_scene(const std::string& path) {
     if (g.diameter_std_fraction > 0 && has_mass) r.fail("mass_kg", "a polydisperse bed needs density_kg_m3, not one mass");
     r.finish();
     if (!g.initial_csv.empty()) s.explicit_grains = read_grain_csv(f, relative_to(f, g.initial_csv));
-    if (!g.initial_state.empty()) s.explicit_grains = read_state_grains(relative_to(f, g.initial_state), s.state_time_s);
+    if (!g.initial_state.empty()) s.explicit_grains = read_state_grains(relative_to(f, g.initial_state), s.state_time_s, &s.state_blade);
     if (explicit_positions) {
       if (g.count != 0 && g.count != static_cast<int>(s.explicit_grains.size()))
         r.fail("count", fmt::format("= {} but the initial file has {} grains", g.count, s.explicit_grains.size()));
@@ -386,6 +386,52 @@ Scene load_scene(const std::string& path) {
     else s.vibration_amplitude_m = r.number("gamma", std::nullopt, Range{0, 1000}) * 9.81 / (w * w);
     r.finish();
     if (!s.container) throw SceneError(fmt::format("{}: [vibration]: a vibration needs a [container] to shake", f));
+  }
+
+  // after [vibration]: the blade stays put while the container moves by the amplitude
+  if (const auto* t = top.table("blade")) {
+    if (!s.container) throw SceneError(fmt::format("{}: [blade]: the blade turns inside a [container]; add one", f));
+    const ContainerDef& c = *s.container;
+    TableReader r(f, "[blade]", *t);
+    BladeDef b;
+    b.z_bottom_m = r.number("z_bottom_m", std::nullopt, Range{0, c.height_m, true, true});
+    b.length_m = r.number("length_m", b.length_m, Range{0, 2 * c.radius_m, true, true});
+    b.thickness_m = r.number("thickness_m", b.thickness_m, Range{0, 2 * c.radius_m, true, true});
+    b.height_m = r.number("height_m", b.height_m, Range{0, c.height_m, true, true});
+    b.moment_of_inertia_kg_m2 = r.number("moment_of_inertia_kg_m2", b.moment_of_inertia_kg_m2, kPositive);
+    b.material = r.string("material", c.material);
+    const int bm = s.material_id(b.material);
+    if (bm < 0) r.fail("material", fmt::format("unknown material (defined: {})", fmt::join(s.material_names, ", ")));
+    b.initial_omega_rad_s = r.number("initial_omega_rad_s", 0.0, Range{-1e4, 1e4});
+    b.initial_theta_rad = r.number("initial_theta_rad", 0.0, Range{-1e9, 1e9});
+    // the box sweeps the cylinder of its plan's half-diagonal; it must clear the side wall,
+    // the funnel floor under its corners (highest there) and the lid, with the container
+    // displaced by the vibration amplitude either way
+    const double reach = 0.5 * std::hypot(b.length_m, b.thickness_m);
+    if (reach >= c.radius_m)
+      r.fail(r.has("length_m") || !r.has("thickness_m") ? "length_m" : "thickness_m",
+             fmt::format("the blade's corners sweep a circle of radius {:.4g} m (half the diagonal of length_m x thickness_m): "
+                         "must be inside the container's radius_m = {} m", reach, c.radius_m));
+    const double amplitude = s.vibration_amplitude_m;
+    const double floor = c.funnel_depth_m / c.radius_m * reach + amplitude;
+    if (b.z_bottom_m <= floor)
+      r.fail("z_bottom_m", fmt::format("must be > {:.4g}: the funnel floor rises to {:.4g} m under the blade's corners (r = {:.4g} m), "
+                                       "plus the vibration amplitude {:.4g} m", floor, floor - amplitude, reach, amplitude));
+    const double lid = c.height_m - amplitude;
+    if (b.z_bottom_m + b.height_m >= lid)
+      r.fail("z_bottom_m", fmt::format("the blade's upper edge z_bottom_m + height_m = {:.4g} m must be below {:.4g} m: the lid "
+                                       "at height_m = {} m less the vibration amplitude {:.4g} m", b.z_bottom_m + b.height_m,
+                                       lid, c.height_m, amplitude));
+    r.finish();
+    const int gm = s.material_id(s.grains.material);
+    if (!s.contacts.count({std::min(gm, bm), std::max(gm, bm)}))
+      throw SceneError(fmt::format("{}: [[contact]]: no table between \"{}\" and \"{}\" (grain-blade)", f, s.grains.material, b.material));
+    // a saved bed settled around the blade where the file says it is
+    if (s.state_blade) {
+      b.initial_theta_rad = s.state_blade->theta_rad;
+      b.initial_omega_rad_s = s.state_blade->omega_rad_s;
+    }
+    s.blade = b;
   }
 
   if (const auto* t = top.table("physics")) {

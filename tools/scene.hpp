@@ -33,6 +33,25 @@ struct ContainerDef {          // funnel-floored cylinder with a flat lid (SPEC.
   std::string material;
 };
 
+// The free-turning probe (SPEC.md section 1): a box centred on the container's axis, fixed in
+// the lab frame (it does not vibrate), turning about z.
+struct BladeDef {
+  double z_bottom_m = 0;       // lower edge above the funnel's apex
+  double length_m = 0.035;     // along the blade, through the axis
+  double thickness_m = 0.006;
+  double height_m = 0.015;
+  double moment_of_inertia_kg_m2 = 3.53e-7;
+  std::string material;        // default: the container's
+  double initial_omega_rad_s = 0;
+  double initial_theta_rad = 0;  // the angle explicit grains were placed around
+  // an initial_state file's blade state, when it has one, replaces both initial values
+};
+
+// the blade's degree of freedom as an initial_state file records it
+struct BladeState {
+  double theta_rad = 0, omega_rad_s = 0;
+};
+
 struct GrainsDef {
   int count = 0;
   double diameter_m = 0;       // mean diameter if polydisperse
@@ -69,11 +88,13 @@ struct Scene {
   std::map<std::pair<int, int>, ContactCoefficients> contacts;  // ordered (lo, hi) ids
 
   std::optional<ContainerDef> container;
+  std::optional<BladeDef> blade;
   double vibration_frequency_hz = 0;
   double vibration_amplitude_m = 0;
   GrainsDef grains;
   std::vector<ExplicitGrain> explicit_grains;  // from initial_csv or initial_state
   double state_time_s = 0;                     // clock of an initial_state file
+  std::optional<BladeState> state_blade;       // and its blade, if it recorded one
 
   Vec3 gravity_m_s2{0, 0, -9.81};
   double dt_s = 1.35e-5;

@@ -77,8 +77,9 @@ void describe(const Scene& s) {
                   tc_gg / s.dt_s, wall_tc));
 }
 
-void write_output(const std::string& path, const Scene& s, const Engine& e, const std::vector<std::array<double, 5>>& series,
+void write_output(const std::string& path, const Scene& s, const World& w, const std::vector<std::array<double, 5>>& series,
                   double loop_wall_s, std::uint64_t steps_run, double throughput) {
+  const Engine& e = *w.engine;
   const std::string part = path + ".part";
   {
     h5::Handle f = h5::create_file(part);
@@ -86,7 +87,7 @@ void write_output(const std::string& path, const Scene& s, const Engine& e, cons
     h5::write_attribute(f.id(), "engine_version", std::string(VIBRODEM_VERSION));
     h5::write_attribute(f.id(), "scene_file", s.file);
     h5::write_attribute(f.id(), "scene_toml", s.text);
-    write_state(f.id(), e.grains(), e.time_s(), e.step_index());
+    write_state(f.id(), e.grains(), e.time_s(), e.step_index(), w.blade.get());
     h5::Handle run = h5::create_group(f.id(), "run");
     h5::write_attribute(run.id(), "steps", static_cast<std::int64_t>(steps_run));
     h5::write_attribute(run.id(), "dt_s", s.dt_s);
@@ -132,7 +133,7 @@ int cmd_fill(const std::string& scene_path, const std::string& out) {
     h5::write_attribute(f.id(), "creator", std::string("vibrodem fill"));
     h5::write_attribute(f.id(), "engine_version", std::string(VIBRODEM_VERSION));
     h5::write_attribute(f.id(), "scene_toml", s.text);
-    write_state(f.id(), w.engine->grains(), 0.0, 0);
+    write_state(f.id(), w.engine->grains(), 0.0, 0, w.blade.get());
   }
   std::filesystem::rename(part, out);
   say(fmt::format("filled bed written to {} (use it with [grains] initial_state = \"{}\")", out, out));
@@ -182,7 +183,7 @@ int cmd_run(const std::string& scene_path, std::string out, int threads, double 
   const double loop_s = std::chrono::duration<double>(Clock::now() - t0).count();
   const double throughput = n * static_cast<double>(steps) / loop_s;
   stop_if_not_finite(e);
-  write_output(out, s, e, series, loop_s, steps, throughput);
+  write_output(out, s, w, series, loop_s, steps, throughput);
   const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
   const BedSummary b = summarize(e.grains(), s.gravity_m_s2.z, z_c);
   say("summary:");
@@ -190,6 +191,8 @@ int cmd_run(const std::string& scene_path, std::string out, int threads, double 
   say(fmt::format("  throughput: {:.4g} grain-steps/s ({:.0f} steps/s, N = {})", throughput, steps / loop_s, e.grains().size()));
   say(fmt::format("  bed at the end: mean height {:.4g} mm above the apex, kinetic energy per grain {:.3g} J translational, {:.3g} J rotational",
                   b.mean_height_m * 1e3, b.kinetic_translational_j / n, b.kinetic_rotational_j / n));
+  if (w.blade)
+    say(fmt::format("  blade: theta = {:.4g} rad, omega = {:.4g} rad/s", w.blade->theta(), w.blade->omega()));
   say(fmt::format("  neighbour-list builds {}, Morton sorts {}", e.counters().list_builds, e.counters().sorts));
   say(fmt::format("  output: {}", out));
   return 0;

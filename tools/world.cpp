@@ -17,18 +17,29 @@ namespace {
 // explicit grains may touch (a saved bed at rest does) but not overlap by more than this
 // fraction of the smaller radius: anything deeper is an input error, not a contact
 constexpr double kMaxInitialOverlap = 0.01;
+// Against the blade, five times more: grains wedged between its lower edges and the funnel
+// floor carry the bed's sideways push, amplified by the wedge. A poured N = 2600 bed of the
+// paper's scene has them at 1.97e-5 m = 0.99 % of a radius (measured), at the grain-grain
+// limit; 5 % (1e-4 m for 4 mm grains) is a static force of 2.7 N, 40 % of that whole bed's
+// weight, and still twenty times below a grain misplaced into the box (>= 2 mm).
+constexpr double kMaxInitialBladeOverlap = 0.05;
 
 double grain_mass(double diameter_m, double density) { return density * M_PI / 6 * std::pow(diameter_m, 3); }
 
-std::vector<ContactCoefficients> wall_coefficients(const Scene& s) {
+// per grain material: the coefficients against a body made of `body_material`
+std::vector<ContactCoefficients> coefficients_against(const Scene& s, const std::string& body_material) {
   std::vector<ContactCoefficients> out(s.materials.size());
-  if (!s.container) return out;
-  const int cm = s.material_id(s.container->material);
+  const int cm = s.material_id(body_material);
   for (std::size_t m = 0; m < s.materials.size(); ++m) {
     const auto key = std::make_pair(std::min<int>(m, cm), std::max<int>(m, cm));
     if (s.contacts.count(key)) out[m] = s.contacts.at(key);
   }
   return out;
+}
+
+std::vector<ContactCoefficients> wall_coefficients(const Scene& s) {
+  if (!s.container) return std::vector<ContactCoefficients>(s.materials.size());
+  return coefficients_against(s, s.container->material);
 }
 
 CoefficientTable pair_coefficients(const Scene& s) {
@@ -43,6 +54,15 @@ const char* wall_name(std::size_t w) {
 }
 
 }  // namespace
+
+BladeShape blade_shape(const BladeDef& b) {
+  BladeShape shape;
+  shape.length_m = b.length_m;
+  shape.thickness_m = b.thickness_m;
+  shape.height_m = b.height_m;
+  shape.z_bottom_m = b.z_bottom_m;
+  return shape;
+}
 
 std::vector<WallShape> container_walls(const ContainerDef& c) {
   return {CylinderSideWall{c.radius_m}, FunnelFloorWall{c.funnel_depth_m, c.radius_m},
@@ -92,6 +112,19 @@ GrainState explicit_grains(const Scene& s) {
       }
     }
   }
+  if (s.blade) {
+    // the blade does not vibrate: its position is the lab frame's at any clock
+    const BladeShape shape = blade_shape(*s.blade);
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      const BladeContact bc = blade_contact(shape, s.blade->initial_theta_rad, {g.x[i], g.y[i], g.z[i]});
+      if (bc.distance_m < g.radius_m[i] * (1 - kMaxInitialBladeOverlap))
+        throw SceneError(fmt::format("{}: grain {} at ({:.4g}, {:.4g}, {:.4g}) m overlaps the blade: its centre is {:.4g} m from "
+                                     "the blade's surface (radius {:.4g} m, allowed overlap {} of it; negative: inside; the "
+                                     "blade at theta = {} rad)",
+                                     source, i + 1, g.x[i], g.y[i], g.z[i], bc.distance_m, g.radius_m[i],
+                                     kMaxInitialBladeOverlap, s.blade->initial_theta_rad));
+    }
+  }
   return g;
 }
 
@@ -112,6 +145,13 @@ World make_world(const Scene& s, GrainState grains, double t_s, WorldMode mode) 
                                       wall_coefficients(s));
     if (pour) w.walls->set_enabled(kLidWall, false);
     w.engine->add_boundary(w.walls);
+  }
+  if (s.blade) {
+    // in the pour too: the grains fall around the free blade, as in the paper's filling
+    const BladeDef& b = *s.blade;
+    w.blade = std::make_shared<Blade>(blade_shape(b), b.moment_of_inertia_kg_m2, coefficients_against(s, b.material));
+    w.blade->set_state(b.initial_theta_rad, mode == WorldMode::kPour ? 0.0 : b.initial_omega_rad_s);
+    w.engine->add_boundary(w.blade);
   }
   return w;
 }
@@ -135,6 +175,10 @@ World fill(const Scene& s, const ProgressFn& progress) {
         const double r = std::hypot(x, y);
         if (r > c.radius_m - r_max - margin) continue;
         if (z < slope * r + r_max * std::sqrt(1 + slope * slope) + margin) continue;
+        // around the blade: a jittered grain (up to sqrt(3) jitter from its site) stays clear
+        if (s.blade && blade_contact(blade_shape(*s.blade), s.blade->initial_theta_rad, {x, y, z}).distance_m <
+                           r_max + std::sqrt(3.0) * jitter + margin)
+          continue;
         sites.push_back({x, y, z});
       }
     if (layer > 100000) throw SceneError(fmt::format("{}: [container]: no room to pour grains", s.file));
@@ -190,7 +234,10 @@ World fill(const Scene& s, const ProgressFn& progress) {
     settled.vx[i] = settled.vy[i] = settled.vz[i] = 0;
     settled.wx[i] = settled.wy[i] = settled.wz[i] = 0;
   }
-  return make_world(s, std::move(settled), 0.0);
+  World out = make_world(s, std::move(settled), 0.0);
+  // the bed settled around the blade where the pour left it
+  if (out.blade) out.blade->set_state(w.blade->theta(), s.blade->initial_omega_rad_s);
+  return out;
 }
 
 World initial_world(const Scene& s, const ProgressFn& progress) {
@@ -198,7 +245,7 @@ World initial_world(const Scene& s, const ProgressFn& progress) {
   return fill(s, progress);
 }
 
-void write_state(std::int64_t parent, const GrainState& g, double t_s, std::uint64_t step) {
+void write_state(std::int64_t parent, const GrainState& g, double t_s, std::uint64_t step, const Blade* blade) {
   // rows in permanent-id order, so that files compare independently of the Morton order
   const std::size_t n = g.size();
   std::vector<double> pos(3 * n), vel(3 * n), spin(3 * n), radius(n), mass(n);
@@ -223,9 +270,14 @@ void write_state(std::int64_t parent, const GrainState& g, double t_s, std::uint
   h5::write_dataset(grp.id(), "radius_m", radius, n);
   h5::write_dataset(grp.id(), "mass_kg", mass, n);
   h5::write_dataset(grp.id(), "material", material);
+  if (blade) {
+    h5::Handle b = h5::create_group(grp.id(), "blade");
+    h5::write_attribute(b.id(), "theta_rad", blade->theta());
+    h5::write_attribute(b.id(), "omega_rad_s", blade->omega());
+  }
 }
 
-std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s) {
+std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s, std::optional<BladeState>* blade) {
   try {
     h5::Handle file = h5::open_file_read(path);
     if (!h5::exists(file.id(), "state"))
@@ -240,6 +292,13 @@ std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& ti
     const auto mass = h5::read_dataset(grp.id(), "mass_kg", n2, c2);
     const auto material = h5::read_dataset(grp.id(), "material", n2, c2);
     if (cols != 3 || n2 != n) throw SceneError(fmt::format("{}: /state: inconsistent dataset shapes", path));
+    if (blade && h5::exists(grp.id(), "blade")) {
+      h5::Handle b = h5::open_group(grp.id(), "blade");
+      const BladeState st{h5::read_double_attribute(b.id(), "theta_rad"), h5::read_double_attribute(b.id(), "omega_rad_s")};
+      if (!std::isfinite(st.theta_rad) || !std::isfinite(st.omega_rad_s))
+        throw SceneError(fmt::format("{}: /state/blade: non-finite angle or angular velocity", path));
+      *blade = st;
+    }
     std::vector<ExplicitGrain> out(n);
     for (std::size_t i = 0; i < n; ++i) {
       out[i].position = {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]};

@@ -1,11 +1,14 @@
-// From a validated Scene to a running Engine: the container's walls, the grains (poured and
-// settled, or explicit), and the state files that let a filled bed be saved and reused.
+// From a validated Scene to a running Engine: the container's walls, the blade, the grains
+// (poured and settled, or explicit), and the state files that let a filled bed be saved and
+// reused.
 #pragma once
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
+#include "geometry/blade.hpp"
 #include "geometry/walls.hpp"
 #include "kernel/engine.hpp"
 #include "tools/scene.hpp"
@@ -15,14 +18,18 @@ namespace vd {
 struct World {
   std::unique_ptr<Engine> engine;
   std::shared_ptr<Walls> walls;  // null for an open scene
+  std::shared_ptr<Blade> blade;  // null without a [blade]
 };
+
+// the scene's blade shape (lab frame)
+BladeShape blade_shape(const BladeDef& b);
 
 // the container's walls in container frame: side, funnel floor, lid (in this order)
 std::vector<WallShape> container_walls(const ContainerDef& c);
 inline constexpr std::size_t kLidWall = 2;
 
 // grains of the scene's explicit list, checked for overlaps and for lying inside the
-// container; throws SceneError
+// container and outside the blade (at its initial angle); throws SceneError
 GrainState explicit_grains(const Scene& s);
 
 enum class WorldMode { kRun, kPour };
@@ -30,7 +37,9 @@ enum class WorldMode { kRun, kPour };
 World make_world(const Scene& s, GrainState grains, double t_s, WorldMode mode = WorldMode::kRun);
 
 // Pours the scene's grains into the open container (lid off, no vibration) on a jittered
-// lattice, lets them settle, closes the lid: the bed at rest at t = 0. Throws SceneError if
+// lattice, around the blade if there is one (it turns freely as they fall on it, as in the
+// paper), lets them settle, closes the lid: the bed at rest at t = 0, the blade at the
+// angle the pour left it with the scene's initial angular velocity. Throws SceneError if
 // the bed does not settle in [fill] settle_max_s or does not fit below the lid.
 using ProgressFn = std::function<void(const std::string&)>;
 World fill(const Scene& s, const ProgressFn& progress);
@@ -38,8 +47,12 @@ World fill(const Scene& s, const ProgressFn& progress);
 // The scene's starting bed: explicit grains if given, else filled
 World initial_world(const Scene& s, const ProgressFn& progress);
 
-// writes grains and clock to group `where` of an open HDF5 file; and reads them back
-void write_state(std::int64_t h5_parent, const GrainState& g, double t_s, std::uint64_t step);
-std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s);
+// writes grains, clock and, given a blade, its angle and angular velocity (group
+// state/blade) to group `where` of an open HDF5 file; and reads them back (the blade's
+// into *blade when the file has one)
+void write_state(std::int64_t h5_parent, const GrainState& g, double t_s, std::uint64_t step,
+                 const Blade* blade = nullptr);
+std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s,
+                                             std::optional<BladeState>* blade = nullptr);
 
 }  // namespace vd

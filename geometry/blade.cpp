@@ -1,0 +1,160 @@
+#include "geometry/blade.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace vd {
+
+namespace {
+
+// The closest point of the box to p, with the box turned by the angle whose cosine and sine
+// are (c, s): p goes into the box's frame (turned by -theta), is clamped to the half
+// extents, and the result comes back to the lab frame.
+BladeContact closest_point(const BladeShape& b, double c, double s, const Vec3& p) {
+  const double h[3] = {0.5 * b.length_m, 0.5 * b.thickness_m, 0.5 * b.height_m};
+  const double z_centre = b.z_bottom_m + h[2];
+  const double l[3] = {c * p.x + s * p.y, -s * p.x + c * p.y, p.z - z_centre};
+  double q[3], d[3], d2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    q[k] = std::clamp(l[k], -h[k], h[k]);
+    d[k] = l[k] - q[k];
+    d2 += d[k] * d[k];
+  }
+  double distance, n[3];
+  if (d2 > 0) {  // outside: a face, an edge or a corner, whichever the clamp lands on
+    distance = std::sqrt(d2);
+    for (int k = 0; k < 3; ++k) n[k] = d[k] / distance;
+  } else {
+    // The centre is inside the box: a penetration deeper than the grain's radius, which a
+    // time step that resolves the contacts never produces. The nearest face is the least
+    // bad answer: it pushes the grain out by the shortest way, and the force stays finite.
+    int k_min = 0;
+    for (int k = 1; k < 3; ++k)
+      if (h[k] - std::abs(l[k]) < h[k_min] - std::abs(l[k_min])) k_min = k;
+    const double side = l[k_min] >= 0 ? 1.0 : -1.0;
+    distance = -(h[k_min] - std::abs(l[k_min]));
+    n[0] = n[1] = n[2] = 0;
+    n[k_min] = side;
+    q[k_min] = side * h[k_min];
+  }
+  return {distance,
+          {c * n[0] - s * n[1], s * n[0] + c * n[1], n[2]},
+          {c * q[0] - s * q[1], s * q[0] + c * q[1], q[2] + z_centre}};
+}
+
+}  // namespace
+
+double BladeShape::reach_m() const { return 0.5 * std::hypot(length_m, thickness_m); }
+
+BladeContact blade_contact(const BladeShape& shape, double theta_rad, const Vec3& p) {
+  return closest_point(shape, std::cos(theta_rad), std::sin(theta_rad), p);
+}
+
+Blade::Blade(BladeShape shape, double moment_of_inertia_kg_m2, std::vector<ContactCoefficients> coefficients)
+    : shape_(shape), inertia_(moment_of_inertia_kg_m2), coefficients_(std::move(coefficients)) {
+  if (!(inertia_ > 0) || !std::isfinite(inertia_))
+    throw std::invalid_argument("Blade: moment of inertia " + std::to_string(inertia_) + " kg m^2: must be > 0");
+  if (!(shape_.length_m > 0 && shape_.thickness_m > 0 && shape_.height_m > 0))
+    throw std::invalid_argument("Blade: length, thickness and height must be > 0");
+}
+
+void Blade::set_state(double theta_rad, double omega_rad_s) {
+  theta_ = theta_rad;
+  omega_ = omega_rad_s;
+}
+
+void Blade::save_histories(const GrainState&) {
+  saved_.clear();
+  for (const Part& part : parts_)
+    for (const Candidate& c : part.list)
+      if (c.touching) saved_.touch(history_key(c.id), 0) = c.shear;
+}
+
+void Blade::rebuild(const GrainState& g, double, double skin_m, int part, const SlotRanges& owned) {
+  const double reach = shape_.reach_m();
+  const double z0 = shape_.z_bottom_m, z1 = shape_.z_bottom_m + shape_.height_m;
+  std::vector<Candidate>& list = parts_[part].list;
+  list.clear();
+  for (const auto& [i0, i1] : owned)
+    for (std::size_t i = i0; i < i1; ++i) {
+      // distance from the centre to the swept cylinder (zero inside it)
+      const double dr = std::max(std::hypot(g.x[i], g.y[i]) - reach, 0.0);
+      const double dz = std::max({z0 - g.z[i], g.z[i] - z1, 0.0});
+      const double margin = g.radius_m[i] + 0.5 * skin_m;
+      if (dr * dr + dz * dz >= margin * margin) continue;
+      Candidate c{static_cast<std::uint32_t>(i), g.id[i], 0, {0, 0, 0}};
+      if (const Vec3* s = saved_.find(history_key(g.id[i]))) {
+        c.shear = *s;
+        c.touching = 1;
+      }
+      list.push_back(c);
+    }
+}
+
+void Blade::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s, int part) {
+  const double cos_t = std::cos(theta_), sin_t = std::sin(theta_);
+  double torque = 0;
+  std::uint64_t contacts = 0;
+  for (Candidate& c : parts_[part].list) {
+    const std::size_t i = c.slot;
+    const double radius = g.radius_m[i];
+    const BladeContact bc = closest_point(shape_, cos_t, sin_t, {g.x[i], g.y[i], g.z[i]});
+    if (bc.distance_m >= radius) {  // not touching: the history ends
+      c.touching = 0;
+      c.shear = {0, 0, 0};
+      continue;
+    }
+    ++contacts;
+    c.touching = 1;
+    const Vec3& n = bc.normal;
+    const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
+    // the blade's surface at the contact point moves with omega e_z x c
+    const Vec3 v_blade{-omega_ * bc.point.y, omega_ * bc.point.x, 0};
+    ContactLawInput<double> in;
+    in.overlap_m = radius - bc.distance_m;
+    in.r_eff_m = radius;
+    in.m_eff_kg = g.mass_kg[i];
+    in.n = n;
+    in.g = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(w_i, n) - v_blade;
+    const ContactCoefficients& cc = coefficients_[g.material[i]];
+    const auto out = hertz_mindlin(in, c.shear, dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu);
+    const Vec3 t_unit = cross(n, out.tangential);
+    f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
+    f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
+    // the reaction -F acts on the blade at c: torque (c x -F)_z about the axis
+    torque -= bc.point.x * out.force.y - bc.point.y * out.force.x;
+  }
+  parts_[part].torque = torque;
+  parts_[part].contacts = contacts;
+  if (part == 0) last_step_ = static_cast<std::uint64_t>(std::llround(t_s / dt_s));
+}
+
+void Blade::kick_drift(double dt_s) {
+  omega_ += 0.5 * dt_s * torque_ / inertia_;
+  theta_ += dt_s * omega_;
+}
+
+void Blade::finish_step(double half_dt_s) {
+  // partition 0 then 1, whatever thread computed them: the sum is the same for any thread count
+  torque_ = 0;
+  for (const Part& part : parts_) torque_ += part.torque;
+  omega_ += half_dt_s * torque_ / inertia_;
+}
+
+ContactHistory Blade::history() const {
+  ContactHistory out;
+  for (const Part& part : parts_)
+    for (const Candidate& c : part.list)
+      if (c.touching) out.touch(history_key(c.id), last_step_) = c.shear;
+  return out;
+}
+
+std::uint64_t Blade::contacts_last_step() const {
+  std::uint64_t n = 0;
+  for (const Part& part : parts_) n += part.contacts;
+  return n;
+}
+
+}  // namespace vd
