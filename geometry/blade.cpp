@@ -65,6 +65,18 @@ void Blade::set_state(double theta_rad, double omega_rad_s) {
   omega_ = omega_rad_s;
 }
 
+void Blade::save_state(const GrainState&, std::vector<double>& out) const {
+  out.insert(out.end(), {theta_, omega_, torque_});
+  save_history(history(), out);
+}
+
+void Blade::load_state(const GrainState&, const double*& in) {
+  theta_ = *in++;
+  omega_ = *in++;
+  torque_ = *in++;
+  load_history(saved_, in);
+}
+
 void Blade::save_histories(const GrainState&) {
   saved_.clear();
   for (const Part& part : parts_)

@@ -61,6 +61,8 @@ class Blade : public Boundary {
   // kick with the torque at the new angle
   void kick_drift(double dt_s) override;
   void finish_step(double half_dt_s) override;
+  void save_state(const GrainState& grains, std::vector<double>& out) const override;
+  void load_state(const GrainState& grains, const double*& in) override;
 
   const BladeShape& shape() const { return shape_; }
   double theta() const { return theta_; }           // rad, unwrapped: the integral of omega

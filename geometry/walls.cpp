@@ -156,6 +156,25 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
   if (part == 0) last_step_ = static_cast<std::uint64_t>(std::llround(t_s / dt_s));
 }
 
+void Walls::save_state(const GrainState& g, std::vector<double>& out) const {
+  save_history(history(), out);
+  for (std::size_t id = 0; id < g.size(); ++id) {  // the funnel's side memory, by id
+    const std::size_t i = g.slot_of_id[id];
+    out.push_back(2 * i + 1 < radial_.size() ? radial_[2 * i] : 0.0);
+    out.push_back(2 * i + 1 < radial_.size() ? radial_[2 * i + 1] : 0.0);
+  }
+}
+
+void Walls::load_state(const GrainState& g, const double*& in) {
+  load_history(saved_, in);
+  radial_.assign(2 * g.size(), 0.0);
+  for (std::size_t id = 0; id < g.size(); ++id) {
+    const std::size_t i = g.slot_of_id[id];
+    radial_[2 * i] = *in++;
+    radial_[2 * i + 1] = *in++;
+  }
+}
+
 ContactHistory Walls::history() const {
   ContactHistory out;
   for (const Part& part : parts_)

@@ -78,6 +78,8 @@ class Walls : public Boundary {
   void rebuild(const GrainState& grains, double t_s, double skin_m, int part,
                const SlotRanges& owned) override;
   void add_forces(const GrainState& grains, ForceView f, double t_s, double dt_s, int part) override;
+  void save_state(const GrainState& grains, std::vector<double>& out) const override;
+  void load_state(const GrainState& grains, const double*& in) override;
 
   const std::vector<WallShape>& shapes() const { return shapes_; }
   const Vibration& motion() const { return motion_; }

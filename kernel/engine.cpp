@@ -52,6 +52,27 @@ void Engine::split_partitions(std::size_t split) {
 
 void Engine::prepare_rebuild() {
   GrainState& g = grains_;
+  if (!restored_) save_pair_histories();
+  if (!restored_)
+    for (auto& b : boundaries_) b->save_histories(g);
+  restored_ = false;
+  const bool sort = force_sort_ || (settings_.sort_every_builds > 0 && counters_.list_builds % settings_.sort_every_builds == 0);
+  force_sort_ = false;
+  if (sort) {
+    const auto perm = list_.morton_permutation(g, settings_.skin_m);
+    g.permute(perm);
+    split_partitions(list_.left_half());  // the partitions meet where the halves do
+    for (auto& b : boundaries_) b->on_permute(perm);
+    ++counters_.sorts;
+  }
+  list_.bin(g, settings_.skin_m);
+  if (!list_ready_ && counters_.sorts == 0) split_partitions(g.size() / 2);  // never sorted
+  ++counters_.list_builds;
+  list_ready_ = true;
+}
+
+void Engine::save_pair_histories() {
+  GrainState& g = grains_;
   saved_.clear();
   for (const Partition& P : parts_) {
     for (std::size_t a = 0; a < P.rows.slots.size(); ++a) {
@@ -64,18 +85,6 @@ void Engine::prepare_rebuild() {
       }
     }
   }
-  for (auto& b : boundaries_) b->save_histories(g);
-  if (settings_.sort_every_builds > 0 && counters_.list_builds % settings_.sort_every_builds == 0) {
-    const auto perm = list_.morton_permutation(g, settings_.skin_m);
-    g.permute(perm);
-    split_partitions(list_.left_half());  // the partitions meet where the halves do
-    for (auto& b : boundaries_) b->on_permute(perm);
-    ++counters_.sorts;
-  }
-  list_.bin(g, settings_.skin_m);
-  if (!list_ready_ && counters_.sorts == 0) split_partitions(g.size() / 2);  // never sorted
-  ++counters_.list_builds;
-  list_ready_ = true;
 }
 
 void Engine::build_partition(int p, double t_s) {
@@ -288,6 +297,90 @@ void Engine::run(std::uint64_t steps) {
   }
   step_ = step0 + steps;
   counters_.pair_contacts_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
+}
+
+void Engine::rebuild_now() {
+  force_sort_ = true;
+  prepare_rebuild();
+  for (int p = 0; p < kPartitions; ++p) build_partition(p, time_s());
+}
+
+namespace {
+// checkpoint layout: a tag and version, then sections in a fixed order
+constexpr double kCheckpointTag = 7.0440e6;  // "vd" checkpoint, version 1
+void put_key(std::vector<double>& out, PairKey k) {
+  out.push_back(static_cast<double>(k >> 32));
+  out.push_back(static_cast<double>(k & 0xffffffffu));
+}
+PairKey get_key(const double*& in) {
+  const auto hi = static_cast<std::uint64_t>(*in++);
+  return hi << 32 | static_cast<std::uint64_t>(*in++);
+}
+}  // namespace
+
+void save_history(const ContactHistory& h, std::vector<double>& out) {
+  const auto entries = h.entries();
+  out.push_back(static_cast<double>(entries.size()));
+  for (const auto& e : entries) {
+    put_key(out, e.key);
+    out.insert(out.end(), {e.shear.x, e.shear.y, e.shear.z});
+  }
+}
+
+void load_history(ContactHistory& h, const double*& in) {
+  h.clear();
+  const auto n = static_cast<std::size_t>(*in++);
+  for (std::size_t k = 0; k < n; ++k) {
+    const PairKey key = get_key(in);
+    Vec3& s = h.touch(key, 0);
+    s.x = *in++; s.y = *in++; s.z = *in++;
+  }
+}
+
+std::vector<double> Engine::checkpoint() {
+  if (!forces_ready_) compute_forces();
+  rebuild_now();
+  const GrainState& g = grains_;
+  std::vector<double> out{kCheckpointTag, static_cast<double>(g.size()), static_cast<double>(step_),
+                          static_cast<double>(counters_.list_builds), static_cast<double>(counters_.sorts)};
+  for (std::size_t id = 0; id < g.size(); ++id) {
+    const std::size_t i = g.slot_of_id[id];
+    out.insert(out.end(), {g.x[i], g.y[i], g.z[i], g.vx[i], g.vy[i], g.vz[i], g.wx[i], g.wy[i], g.wz[i],
+                           g.fx[i], g.fy[i], g.fz[i], g.tx[i], g.ty[i], g.tz[i]});
+  }
+  save_history(pair_history(), out);
+  for (const auto& b : boundaries_) b->save_state(g, out);
+  return out;
+}
+
+void Engine::restore(const std::vector<double>& state) {
+  GrainState& g = grains_;
+  const double* in = state.data();
+  if (state.size() < 5 || in[0] != kCheckpointTag || in[1] != static_cast<double>(g.size()))
+    throw std::invalid_argument("Engine::restore: not a checkpoint of this engine's " + std::to_string(g.size()) + " grains");
+  step_ = static_cast<std::uint64_t>(in[2]);
+  counters_.list_builds = static_cast<std::uint64_t>(in[3]);
+  counters_.sorts = static_cast<std::uint64_t>(in[4]);
+  in += 5;
+  for (std::size_t id = 0; id < g.size(); ++id) {
+    const std::size_t i = g.slot_of_id[id];
+    for (auto* a : {&g.x, &g.y, &g.z, &g.vx, &g.vy, &g.vz, &g.wx, &g.wy, &g.wz, &g.fx, &g.fy, &g.fz, &g.tx, &g.ty, &g.tz})
+      (*a)[i] = *in++;
+  }
+  load_history(saved_, in);
+  for (auto& b : boundaries_) b->load_state(g, in);
+  if (in != state.data() + state.size())
+    throw std::invalid_argument("Engine::restore: the checkpoint does not match this engine's boundaries");
+  // the forces of the checkpoint are those of its step; the lists are rebuilt, sorted, from
+  // the loaded histories, as rebuild_now() did in the run that wrote it
+  restored_ = true;
+  forces_ready_ = true;
+  list_ready_ = false;
+  const EngineCounters counted = counters_;
+  rebuild_now();
+  // that rebuild is the checkpoint's own, already counted: the sort cadence continues
+  counters_.list_builds = counted.list_builds;
+  counters_.sorts = counted.sorts;
 }
 
 ContactHistory Engine::pair_history() const {

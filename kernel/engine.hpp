@@ -68,6 +68,11 @@ class Boundary {
   // are only evaluated, not integrated).
   virtual void kick_drift(double /*dt_s*/) {}
   virtual void finish_step(double /*half_dt_s*/) {}
+  // Checkpoints: everything the boundary needs to continue exactly (contact histories by
+  // grain id, its own degrees of freedom), as flat doubles. load_state() is called before
+  // a rebuild; the histories it loads replace those save_histories() would have taken.
+  virtual void save_state(const GrainState& grains, std::vector<double>& out) const = 0;
+  virtual void load_state(const GrainState& grains, const double*& in) = 0;
 };
 
 struct EngineSettings {
@@ -100,6 +105,10 @@ struct EngineCounters {
   std::uint64_t grains[kPartitions] = {};
 };
 
+// flat form of a history table, for checkpoints
+void save_history(const ContactHistory& h, std::vector<double>& out);
+void load_history(ContactHistory& h, const double*& in);
+
 class Engine {
  public:
   Engine(GrainState grains, CoefficientTable pair_coefficients, EngineSettings settings);
@@ -124,6 +133,15 @@ class Engine {
   // marked as seen at the current step
   ContactHistory pair_history() const;
 
+  // Exact resume. rebuild_now() re-sorts and rebuilds every list at the current step without
+  // touching forces or histories; checkpoint() calls it, then writes the whole dynamic state
+  // (grains by id with their forces, histories, counters, boundaries). A run restored with
+  // restore() and one that wrote the checkpoint then continue bit for bit alike: both start
+  // from the same sorted rebuild. Call restore() on an engine built for the same scene.
+  void rebuild_now();
+  std::vector<double> checkpoint();
+  void restore(const std::vector<double>& state);
+
  private:
   struct Partition {
     SlotRanges owned;
@@ -138,6 +156,7 @@ class Engine {
   void split_partitions(std::size_t split);
   int owner(std::size_t slot) const { return slot < split_ ? 0 : 1; }
   void prepare_rebuild();                 // serial: save histories, maybe sort, bin
+  void save_pair_histories();
   void build_partition(int p, double t_s);
   void partition_forces(int p, double t_s);
   void kick_drift(int p);
@@ -155,6 +174,8 @@ class Engine {
   std::uint64_t step_ = 0;
   bool forces_ready_ = false;
   bool list_ready_ = false;
+  bool restored_ = false;  // saved_ holds histories loaded by restore(): keep them
+  bool force_sort_ = false;
 };
 
 }  // namespace vd

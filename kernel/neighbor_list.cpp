@@ -85,7 +85,12 @@ std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g,
   }
   std::vector<std::uint32_t> perm(n);
   std::iota(perm.begin(), perm.end(), 0u);
-  std::stable_sort(perm.begin(), perm.end(), [&](auto a, auto b) { return code[a] < code[b]; });
+  // ties within a cell broken by permanent id: the order then depends on the positions
+  // alone, not on the slots before the sort, so a run resumed from a checkpoint (grains in id
+  // order) sorts exactly as the run that wrote it
+  std::sort(perm.begin(), perm.end(), [&](auto a, auto b) {
+    return code[a] != code[b] ? code[a] < code[b] : g.id[a] < g.id[b];
+  });
   left_half_ = left;
   return perm;
 }

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <random>
 
+#include "geometry/blade.hpp"
 #include "geometry/walls.hpp"
 #include "kernel/contact_kernel.hpp"
 #include "tests/scenes_for_tests.hpp"
@@ -153,6 +154,46 @@ std::vector<double> state_by_id(const Engine& e) {
       out.push_back((*a)[i]);
   }
   return out;
+}
+
+// the same bed with the blade turning in it
+Engine vibrated_bed_with_blade(int threads, std::shared_ptr<Blade>* blade_out = nullptr) {
+  Engine e = vibrated_bed(threads, true);
+  BladeShape shape;
+  shape.z_bottom_m = 0.006;
+  auto blade = std::make_shared<Blade>(shape, 3.53e-7, std::vector<ContactCoefficients>{grain_wall()});
+  e.add_boundary(blade);
+  if (blade_out) *blade_out = blade;
+  return e;
+}
+
+// Stopped at T/2 and resumed from the checkpoint, a run ends in the same bits as the run
+// that went on: the checkpoint holds every grain's state and forces, every history by id,
+// the counters and the boundaries' own state, and both runs continue from the same sorted
+// rebuild.
+TEST(Checkpoint, ResumedRunIsBitwiseIdentical) {
+  std::shared_ptr<Blade> blade_a, blade_b;
+  Engine a = vibrated_bed_with_blade(2, &blade_a);
+  a.run(6000);
+  const std::vector<double> state = a.checkpoint();
+  a.run(6000);
+
+  Engine b = vibrated_bed_with_blade(1, &blade_b);  // another engine, another thread count
+  b.restore(state);
+  EXPECT_EQ(b.step_index(), 6000u);
+  b.run(6000);
+  const auto sa = state_by_id(a), sb = state_by_id(b);
+  ASSERT_EQ(sa.size(), sb.size());
+  EXPECT_EQ(std::memcmp(sa.data(), sb.data(), sa.size() * sizeof(double)), 0);
+  EXPECT_EQ(blade_a->theta(), blade_b->theta());
+  EXPECT_EQ(blade_a->omega(), blade_b->omega());
+  EXPECT_NE(blade_a->omega(), 0.0);
+  EXPECT_GT(a.counters().pair_contacts_last_step, 3u);
+  EXPECT_GT(a.counters().list_builds, 100u);  // many rebuilds and sorts after the checkpoint
+  EXPECT_EQ(a.counters().sorts, b.counters().sorts);
+  // a checkpoint of another engine is refused
+  Engine small = two_grains(0.1, kDt, grain_grain());
+  EXPECT_THROW(small.restore(state), std::invalid_argument);
 }
 
 TEST(Threads, OneAndTwoThreadsGiveTheSameBits) {
