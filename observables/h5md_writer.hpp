@@ -1,0 +1,63 @@
+// Output in H5MD 1.1 (https://www.nongnu.org/h5md/h5md.html), written while the run goes.
+//
+// Layout: /h5md (version, author, creator), /parameters (the scene and engine version as
+// attributes), /particles/grains/{position,velocity,spin,...}/{step,time,value} for snapshots
+// at a low cadence, /observables/NAME/{step,time,value} for time series, and /results/... for
+// what is not a time series (msd with its lags, spectra, distributions). Every dataset that
+// grows is chunked and extensible; flush() makes everything appended so far readable, so a
+// killed run leaves a file valid up to its last flush. Units are SI and recorded in a
+// `unit_si` attribute (MDAnalysis rejects a `unit` attribute it does not know, such as "m").
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "kernel/grains.hpp"
+
+namespace vd {
+
+struct H5mdMetadata {
+  std::string author = "vibrodem user";
+  std::string creator = "vibrodem";
+  std::string creator_version;
+  std::string scene_file;
+  std::string scene_toml;
+};
+
+class H5mdWriter {
+ public:
+  // creates (truncates) the file
+  H5mdWriter(const std::string& path, const H5mdMetadata& meta);
+  // reopens a file written by an interrupted run for appending: every time-dependent dataset
+  // is cut back to its samples with step <= resume_step, /results is removed (rewritten at the
+  // end). Throws if the file's scene or engine version differs from meta's.
+  static std::unique_ptr<H5mdWriter> reopen(const std::string& path, const H5mdMetadata& meta,
+                                            std::uint64_t resume_step);
+  ~H5mdWriter();
+  H5mdWriter(const H5mdWriter&) = delete;
+  H5mdWriter& operator=(const H5mdWriter&) = delete;
+
+  // the grains in permanent-id order: position, velocity, spin (and, on the first call, the
+  // constant radius, mass, material); box as the container's bounding box (H5MD needs one)
+  void append_snapshot(std::uint64_t step, double time_s, const GrainState& grains);
+  // one sample of /observables/NAME: `width` doubles (width 1: a scalar series)
+  void append_series(const std::string& name, std::uint64_t step, double time_s,
+                     const double* value, std::size_t width, const std::string& unit_si);
+  // /results/GROUP/NAME, rows x cols (cols 1: 1-D), with a description attribute
+  void write_result(const std::string& group, const std::string& name,
+                    const std::vector<double>& data, std::size_t rows, std::size_t cols,
+                    const std::string& unit_si, const std::string& description);
+  void flush();
+
+ private:
+  struct Impl;
+  explicit H5mdWriter(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// A ParaView-readable XDMF file describing the snapshots of an H5MD file written above.
+void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path);
+
+}  // namespace vd
