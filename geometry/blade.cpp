@@ -65,6 +65,10 @@ void Blade::set_state(double theta_rad, double omega_rad_s) {
   omega_ = omega_rad_s;
 }
 
+void Blade::add_energy(EnergyLedger& ledger) const {
+  for (const Part& part : parts_) ledger.add(part.energy);
+}
+
 void Blade::save_state(const GrainState&, std::vector<double>& out) const {
   out.insert(out.end(), {theta_, omega_, torque_});
   save_history(history(), out);
@@ -107,7 +111,8 @@ void Blade::rebuild(const GrainState& g, double, double skin_m, int part, const 
 
 void Blade::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s, int part) {
   const double cos_t = std::cos(theta_), sin_t = std::sin(theta_);
-  double torque = 0;
+  double torque = 0, work = 0, elastic = 0, deepest = 0;
+  std::uint32_t deepest_slot = 0;
   std::uint64_t contacts = 0;
   for (Candidate& c : parts_[part].list) {
     const std::size_t i = c.slot;
@@ -137,8 +142,17 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
     f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
     // the reaction -F acts on the blade at c: torque (c x -F)_z about the axis
     torque -= bc.point.x * out.force.y - bc.point.y * out.force.x;
+    // grain and blade together: the contact's power on their relative motion (the blade's
+    // kinetic energy is part of the system's)
+    work += dt_s * dot(out.force, in.g);
+    const double xi = in.overlap_m;
+    elastic += std::sqrt(radius * xi) * (0.4 * cc.kn_pa * xi * xi + 0.5 * cc.kt_pa * dot(c.shear, c.shear));
+    if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
   }
   parts_[part].torque = torque;
+  parts_[part].energy.contact_work_j += work;
+  parts_[part].energy.elastic_j = elastic;
+  parts_[part].deepest = {deepest, deepest_slot};
   parts_[part].contacts = contacts;
   if (part == 0) last_step_ = static_cast<std::uint64_t>(std::llround(t_s / dt_s));
 }

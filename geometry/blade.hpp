@@ -63,6 +63,9 @@ class Blade : public Boundary {
   void finish_step(double half_dt_s) override;
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, const double*& in) override;
+  void add_energy(EnergyLedger& ledger) const override;
+  double kinetic_energy_j() const override { return 0.5 * inertia_ * omega_ * omega_; }
+  std::pair<double, std::uint32_t> deepest_overlap(int part) const override { return parts_[part].deepest; }
 
   const BladeShape& shape() const { return shape_; }
   double theta() const { return theta_; }           // rad, unwrapped: the integral of omega
@@ -90,6 +93,8 @@ class Blade : public Boundary {
     std::vector<Candidate> list;
     double torque = 0;  // this partition's reaction on the blade, summed in list order
     std::uint64_t contacts = 0;
+    EnergyLedger energy;
+    std::pair<double, std::uint32_t> deepest{0.0, 0};
   };
 
   BladeShape shape_;

@@ -122,7 +122,10 @@ void Walls::follow_apex_sides(Candidate& c, const Vec3& p) {
 void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s, int part) {
   const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
   std::uint64_t contacts = 0;
-  for (Candidate& c : parts_[part].list) {
+  Part& P = parts_[part];
+  double work = 0, wall_work = 0, elastic = 0, deepest = 0;
+  std::uint32_t deepest_slot = 0;
+  for (Candidate& c : P.list) {
     const std::size_t i = c.slot;
     const double radius = g.radius_m[i];
     const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
@@ -150,9 +153,18 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
       const Vec3 t_unit = cross(n, out.tangential);
       f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
       f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
+      work += dt_s * dot(out.force, in.g);
+      wall_work += dt_s * out.force.z * vz_c;  // the walls move along z only
+      const double xi = in.overlap_m;
+      elastic += std::sqrt(radius * xi) * (0.4 * cc.kn_pa * xi * xi + 0.5 * cc.kt_pa * dot(c.shear[m], c.shear[m]));
+      if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
     }
   }
-  parts_[part].contacts = contacts;
+  P.contacts = contacts;
+  P.energy.contact_work_j += work;
+  P.energy.wall_work_j += wall_work;
+  P.energy.elastic_j = elastic;
+  P.deepest = {deepest, deepest_slot};
   if (part == 0) last_step_ = static_cast<std::uint64_t>(std::llround(t_s / dt_s));
 }
 
@@ -182,6 +194,10 @@ ContactHistory Walls::history() const {
       for (int m = 0; m < 2; ++m)
         if (c.touching[m]) out.touch(key(c.wall, m, c.id), last_step_) = c.shear[m];
   return out;
+}
+
+void Walls::add_energy(EnergyLedger& ledger) const {
+  for (const Part& part : parts_) ledger.add(part.energy);
 }
 
 std::uint64_t Walls::contacts_last_step() const {

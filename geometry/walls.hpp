@@ -80,6 +80,8 @@ class Walls : public Boundary {
   void add_forces(const GrainState& grains, ForceView f, double t_s, double dt_s, int part) override;
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, const double*& in) override;
+  void add_energy(EnergyLedger& ledger) const override;
+  std::pair<double, std::uint32_t> deepest_overlap(int part) const override { return parts_[part].deepest; }
 
   const std::vector<WallShape>& shapes() const { return shapes_; }
   const Vibration& motion() const { return motion_; }
@@ -99,6 +101,8 @@ class Walls : public Boundary {
   struct Part {
     std::vector<Candidate> list;
     std::uint64_t contacts = 0;
+    EnergyLedger energy;
+    std::pair<double, std::uint32_t> deepest{0.0, 0};
   };
   static std::uint64_t key(std::size_t wall, int point, GrainId id) {
     return (static_cast<std::uint64_t>(2 * wall + point) << 32) | id;

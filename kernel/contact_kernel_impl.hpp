@@ -43,6 +43,8 @@ void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double
     const Vec3T<B> u = cross(n, out.tangential);
     Ops::store(out.force.x, &l.fx[q]); Ops::store(out.force.y, &l.fy[q]); Ops::store(out.force.z, &l.fz[q]);
     Ops::store(u.x, &l.ux[q]); Ops::store(u.y, &l.uy[q]); Ops::store(u.z, &l.uz[q]);
+    Ops::store(in.overlap_m, &l.overlap[q]);
+    Ops::store(dot(out.force, in.g), &l.power[q]);
   }
 }
 

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -174,9 +175,21 @@ void Engine::partition_forces(int p, double t_s) {
   if (settings_.simd) contact_forces_simd(g, coefficients_, settings_.dt_s, c, P.shear);
   else contact_forces_scalar(g, coefficients_, settings_.dt_s, c, P.shear);
   P.cross.clear();
+  const double dt = settings_.dt_s;
+  double contact_work = 0, elastic = 0, deepest = 0;
+  std::size_t deepest_q = 0;
   for (std::size_t q = 0; q < c.count; ++q) {
     const auto i = c.i[q], j = c.j[q];
     const double ri = radius[i];
+    {  // energy ledger and stability guard
+      const double rj = radius[j], xi = c.overlap[q], r_eff = ri * rj / (ri + rj);
+      const auto k = c.k[q], mq = c.m[q];
+      const double s2 = sx[k] * sx[k] + sy[k] * sy[k] + sz[k] * sz[k];
+      contact_work += dt * c.power[q];
+      elastic += std::sqrt(r_eff * xi) * (0.4 * coefficients_.kn[mq] * xi * xi + 0.5 * coefficients_.kt[mq] * s2);
+      const double depth = xi / std::min(ri, rj);
+      if (!(depth <= deepest)) { deepest = depth; deepest_q = q; }  // NaN counts as deepest
+    }
     f.fx[i] += c.fx[q]; f.fy[i] += c.fy[q]; f.fz[i] += c.fz[q];
     f.tx[i] -= ri * c.ux[q]; f.ty[i] -= ri * c.uy[q]; f.tz[i] -= ri * c.uz[q];
     if (owner(static_cast<std::size_t>(j)) != p) {  // j belongs to another partition: its share waits
@@ -187,7 +200,25 @@ void Engine::partition_forces(int p, double t_s) {
     f.fx[j] -= c.fx[q]; f.fy[j] -= c.fy[q]; f.fz[j] -= c.fz[q];
     f.tx[j] -= rj * c.ux[q]; f.ty[j] -= rj * c.uy[q]; f.tz[j] -= rj * c.uz[q];
   }
+  P.energy.contact_work_j += contact_work;
+  P.energy.elastic_j = elastic;
+  if (!(deepest <= settings_.max_overlap_fraction) && P.fault.empty()) {
+    const auto i = c.i[deepest_q], j = c.j[deepest_q];
+    P.fault = "grains " + std::to_string(g.id[i] + 1) + " and " + std::to_string(g.id[j] + 1) + " overlap by " +
+              std::to_string(100 * deepest) + " % of a radius";
+  }
   for (auto& b : boundaries_) b->add_forces(g, f, t_s, settings_.dt_s, p);
+}
+
+void Engine::check_overlaps(int p, std::uint64_t step) {
+  Partition& P = parts_[p];
+  for (const auto& b : boundaries_) {
+    const auto [depth, slot] = b->deepest_overlap(p);
+    if (!(depth <= settings_.max_overlap_fraction) && P.fault.empty())
+      P.fault = "grain " + std::to_string(grains_.id[slot] + 1) + " overlaps a wall or the blade by " +
+                std::to_string(100 * depth) + " % of its radius";
+  }
+  if (!P.fault.empty() && P.fault_step == 0) P.fault_step = step;
 }
 
 void Engine::add_shares_and_kick(int p, bool kick) {
@@ -223,7 +254,7 @@ void Engine::add_shares_and_kick(int p, bool kick) {
 
 // The per-grain loops go through __restrict pointers: without them GCC cannot prove that
 // the arrays do not overlap and keeps them scalar (MACHINE.md: 6.3 ns against 1.9 ns).
-void Engine::kick_drift(int p) {
+void Engine::kick_drift(int p, std::uint64_t step) {
   GrainState& g = grains_;
   Partition& P = parts_[p];
   const double dt = settings_.dt_s, half = 0.5 * dt;
@@ -237,8 +268,9 @@ void Engine::kick_drift(int p) {
   const double* __restrict inv_m = g.inv_mass.data();
   const double* __restrict inv_i = g.inv_inertia.data();
   double moved2 = 0;  // displacement is measured from x_built: the current maximum is the one since the build
+  double sum = 0;     // of every position and velocity: not finite as soon as one is not
   for (const auto& [i0, i1] : P.owned) {
-#pragma omp simd reduction(max : moved2)
+#pragma omp simd reduction(max : moved2) reduction(+ : sum)
   for (std::size_t i = i0; i < i1; ++i) {
     vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
     wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
@@ -246,9 +278,17 @@ void Engine::kick_drift(int p) {
     const double dx = x[i] - xb[i], dy = y[i] - yb[i], dz = z[i] - zb[i];
     const double d2 = dx * dx + dy * dy + dz * dz;
     moved2 = moved2 > d2 ? moved2 : d2;
+    sum += x[i] + y[i] + z[i] + vx[i] + vy[i] + vz[i] + wx[i] + wy[i] + wz[i];
   }
   }
   P.max_moved2 = moved2;
+  if (!std::isfinite(sum) && P.fault.empty()) {
+    for (const auto& [i0, i1] : P.owned)
+      for (std::size_t i = i0; i < i1 && P.fault.empty(); ++i)
+        if (!std::isfinite(x[i] + y[i] + z[i] + vx[i] + vy[i] + vz[i] + wx[i] + wy[i] + wz[i]))
+          P.fault = "grain " + std::to_string(g.id[i] + 1) + " has a non-finite position or velocity";
+    P.fault_step = step;
+  }
 }
 
 void Engine::compute_forces() {
@@ -257,11 +297,15 @@ void Engine::compute_forces() {
     prepare_rebuild();
     for (int p = 0; p < kPartitions; ++p) build_partition(p, t);
   }
-  for (int p = 0; p < kPartitions; ++p) partition_forces(p, t);
+  for (int p = 0; p < kPartitions; ++p) {
+    partition_forces(p, t);
+    check_overlaps(p, step_);
+  }
   for (int p = 0; p < kPartitions; ++p) add_shares_and_kick(p, false);
   for (auto& b : boundaries_) b->finish_step(0.0);
   counters_.pair_contacts_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
   forces_ready_ = true;
+  throw_if_faulted();
 }
 
 void Engine::run(std::uint64_t steps) {
@@ -276,7 +320,7 @@ void Engine::run(std::uint64_t steps) {
     const int tid = omp_get_thread_num(), stride = omp_get_num_threads();
     for (std::uint64_t s = 1; s <= steps; ++s) {
       const double t = static_cast<double>(step0 + s) * dt;
-      for (int p = tid; p < kPartitions; p += stride) kick_drift(p);
+      for (int p = tid; p < kPartitions; p += stride) kick_drift(p, step0 + s);
       if (tid == 0)
         for (auto& b : boundaries_) b->kick_drift(dt);
 #pragma omp barrier
@@ -288,8 +332,15 @@ void Engine::run(std::uint64_t steps) {
         prepare_rebuild();
         for (int p = tid; p < kPartitions; p += stride) build_partition(p, t);
       }
-      for (int p = tid; p < kPartitions; p += stride) partition_forces(p, t);
+      for (int p = tid; p < kPartitions; p += stride) {
+        partition_forces(p, t);
+        check_overlaps(p, step0 + s);
+      }
 #pragma omp barrier
+      // every thread sees the same faults after the barrier, and stops at the same step
+      bool fault = false;
+      for (const Partition& P : parts_) fault = fault || !P.fault.empty();
+      if (fault) break;
       for (int p = tid; p < kPartitions; p += stride) add_shares_and_kick(p, true);
       if (tid == 0)
         for (auto& b : boundaries_) b->finish_step(0.5 * dt);
@@ -297,6 +348,35 @@ void Engine::run(std::uint64_t steps) {
   }
   step_ = step0 + steps;
   counters_.pair_contacts_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
+  throw_if_faulted();
+}
+
+void Engine::throw_if_faulted() {
+  for (Partition& P : parts_) {
+    if (P.fault.empty()) continue;
+    step_ = P.fault_step;  // the state is that of the faulty step's force evaluation
+    const std::string what = P.fault + " at step " + std::to_string(P.fault_step) + " (t = " +
+                             std::to_string(time_s()) + " s): the time step is likely too large for the contact "
+                             "stiffness at these speeds, or a grain was launched through a wall";
+    for (Partition& Q : parts_) {
+      Q.fault.clear();
+      Q.fault_step = 0;
+    }
+    throw StabilityError(what);
+  }
+}
+
+EnergyLedger Engine::energy() const {
+  EnergyLedger sum;
+  for (const Partition& P : parts_) sum.add(P.energy);
+  for (const auto& b : boundaries_) b->add_energy(sum);
+  return sum;
+}
+
+double Engine::boundary_kinetic_energy_j() const {
+  double e = 0;
+  for (const auto& b : boundaries_) e += b->kinetic_energy_j();
+  return e;
 }
 
 void Engine::rebuild_now() {

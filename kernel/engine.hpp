@@ -28,6 +28,8 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "kernel/contact_history.hpp"
@@ -43,6 +45,29 @@ inline constexpr int kPartitions = 2;
 // where a partition's forces go: the grains' own force and torque arrays
 struct ForceView {
   double *fx, *fy, *fz, *tx, *ty, *tz;
+};
+
+// Energy bookkeeping of the contacts, kept by each partition and boundary and summed in a
+// fixed order. With g the relative velocity at a contact (the one the law sees), the work of
+// all contact forces on the grains' motion is sum F.g dt plus, at a wall, F.v_wall dt; so
+//   d(KE + PE + blade KE) = contact_work + wall_work                       (exactly, in time)
+//   dissipated = -contact_work - (elastic now - elastic at the start)
+// and what the discrete integration leaves of the first identity is the closure error.
+struct EnergyLedger {
+  double contact_work_j = 0;  // cumulative sum of F . g dt over all contacts
+  double wall_work_j = 0;     // cumulative sum of F . v_wall dt: energy injected by the walls
+  double elastic_j = 0;       // stored now: (2/5) k_n sqrt(R) xi^(5/2) + (1/2) k_t sqrt(R xi) |s|^2
+  void add(const EnergyLedger& o) {
+    contact_work_j += o.contact_work_j;
+    wall_work_j += o.wall_work_j;
+    elastic_j += o.elastic_j;
+  }
+};
+
+// The engine refuses to carry on with a state that cannot be physical: an overlap beyond a
+// fraction of a radius no Hertz contact of this scene reaches, or a non-finite value.
+struct StabilityError : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 // Something outside the grains that pushes on them (walls, the blade). Its candidate lists
@@ -73,6 +98,13 @@ class Boundary {
   // a rebuild; the histories it loads replace those save_histories() would have taken.
   virtual void save_state(const GrainState& grains, std::vector<double>& out) const = 0;
   virtual void load_state(const GrainState& grains, const double*& in) = 0;
+  // the partitions' ledgers, added in partition order (elastic: at the last evaluation)
+  virtual void add_energy(EnergyLedger& ledger) const = 0;
+  // kinetic energy of the boundary's own degrees of freedom
+  virtual double kinetic_energy_j() const { return 0; }
+  // the deepest contact of a partition at the last evaluation, over the grain's radius, and
+  // the grain's slot
+  virtual std::pair<double, std::uint32_t> deepest_overlap(int part) const = 0;
 };
 
 struct EngineSettings {
@@ -83,6 +115,9 @@ struct EngineSettings {
   bool rebuild_every_step = false;  // for tests: the reference against the skin criterion
   int threads = 1;                  // 1 .. kPartitions
   bool simd = true;                 // the xsimd contact kernel; false: the scalar reference
+  // the stability guard: no Hertz contact here comes near a quarter of a radius (a grain
+  // hitting a wall at 1 m/s overlaps it by 5.5 % of its radius, at 6 m/s by 25 %)
+  double max_overlap_fraction = 0.25;
 };
 
 // grain-grain coefficients, per ordered pair of material indices
@@ -132,6 +167,10 @@ class Engine {
   // the touching pairs' shear histories, keyed by id pair and seen from the lower id,
   // marked as seen at the current step
   ContactHistory pair_history() const;
+  // the contact energy ledger of all partitions and boundaries (see EnergyLedger)
+  EnergyLedger energy() const;
+  // kinetic energy of the boundaries' own degrees of freedom (the blade)
+  double boundary_kinetic_energy_j() const;
 
   // Exact resume. rebuild_now() re-sorts and rebuilds every list at the current step without
   // touching forces or histories; checkpoint() calls it, then writes the whole dynamic state
@@ -150,6 +189,10 @@ class Engine {
     std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
     ContactList contacts;
     std::vector<std::uint32_t> cross;  // contacts whose j lies in a later partition
+    EnergyLedger energy;
+    // the guard: what went wrong (empty: nothing) and at which step
+    std::string fault;
+    std::uint64_t fault_step = 0;
     double max_moved2 = 0;  // largest squared displacement since the last build
   };
 
@@ -159,7 +202,9 @@ class Engine {
   void save_pair_histories();
   void build_partition(int p, double t_s);
   void partition_forces(int p, double t_s);
-  void kick_drift(int p);
+  void kick_drift(int p, std::uint64_t step);
+  void check_overlaps(int p, std::uint64_t step);
+  void throw_if_faulted();
   void add_shares_and_kick(int p, bool kick);
 
   GrainState grains_;

@@ -45,12 +45,15 @@ struct Probe {
 
 // one grain of the SPEC.md size and mass at p (lab frame) with velocity v and spin w, and
 // the free blade at theta, omega; no gravity, no walls
-Probe grain_and_blade(Vec3 p, Vec3 v, Vec3 w, double theta, double omega) {
+Probe grain_and_blade(Vec3 p, Vec3 v, Vec3 w, double theta, double omega,
+                      double max_overlap_fraction = EngineSettings{}.max_overlap_fraction) {
   GrainState g;
   g.add(p.x, p.y, p.z, kR, grain_mass(), 0);
   g.vx[0] = v.x; g.vy[0] = v.y; g.vz[0] = v.z;
   g.wx[0] = w.x; g.wy[0] = w.y; g.wz[0] = w.z;
-  Probe probe{Engine(std::move(g), CoefficientTable(1), free_space(kDt)),
+  EngineSettings settings = free_space(kDt);
+  settings.max_overlap_fraction = max_overlap_fraction;
+  Probe probe{Engine(std::move(g), CoefficientTable(1), settings),
               std::make_shared<Blade>(kShape, kInertia, std::vector<ContactCoefficients>{grain_wall()})};
   probe.blade->set_state(theta, omega);
   probe.engine.add_boundary(probe.blade);
@@ -120,11 +123,14 @@ TEST(BladeContact, StaticForceAndTorqueOnFacesEdgesAndCorners) {
 }
 
 // Deep penetration (centre inside the box, which a resolved time step never produces): the
-// nearest face pushes the grain out, by the overlap R + depth, and the force stays finite.
+// engine's stability guard refuses it; with the guard lifted, the nearest face pushes the
+// grain out, by the overlap R + depth, and the force stays finite.
 TEST(BladeContact, CentreInsideTheBoxIsPushedOutThroughTheNearestFace) {
   const double theta = -1.1, depth = 1e-3;  // 1 mm inside the -y face; 5.5 and 7.5 mm from the others
   const Vec3 centre = to_lab(theta, {0.012, -kHy + depth, 0});
-  Probe probe = grain_and_blade(centre, {0, 0, 0}, {0, 0, 0}, theta, 0);
+  Probe guarded = grain_and_blade(centre, {0, 0, 0}, {0, 0, 0}, theta, 0);
+  EXPECT_THROW(guarded.engine.compute_forces(), StabilityError);
+  Probe probe = grain_and_blade(centre, {0, 0, 0}, {0, 0, 0}, theta, 0, 10.0);
   probe.engine.compute_forces();
   const Vec3 want = blade_hertz(kR + depth) * turn(theta, {0, -1, 0});
   expect_vector_near(grain_force(probe.engine), want, kPlacementTol * norm(want), "inside");

@@ -122,16 +122,16 @@ TEST(ContactKernel, SimdMatchesScalarReference) {
 // A vibrated bed in the funnel container: grains fall from a lattice into the floor at
 // Gamma = 39.8 and collide for 20000 steps, across neighbour rebuilds, Morton sorts, wall
 // and pair histories. One and two threads must give the same bits.
-Engine vibrated_bed(int threads, bool simd) {
+Engine vibrated_bed(int threads, bool simd, double z_lowest_m = 0.015, double dt_s = kDt) {
   GrainState g;
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> jitter(-1e-4, 1e-4);
-  for (int k = 0; k < 400; ++k) {
-    const int layer = k / 50, a = k % 50;
-    const double x = -0.0315 + 0.0045 * (a % 10) + jitter(rng), y = -0.009 + 0.0045 * (a / 10) + jitter(rng);
-    g.add(x, y, 0.015 + 0.0045 * layer + jitter(rng), kDiameter / 2, grain_mass(), 0);
+  for (int k = 0; k < 400; ++k) {  // 4 layers of 10 x 10
+    const int layer = k / 100, a = k % 100;
+    const double x = -0.02 + 0.0045 * (a % 10) + jitter(rng), y = -0.02 + 0.0045 * (a / 10) + jitter(rng);
+    g.add(x, y, z_lowest_m + 0.0045 * layer + jitter(rng), kDiameter / 2, grain_mass(), 0);
   }
-  EngineSettings s = free_space(kDt);
+  EngineSettings s = free_space(dt_s);
   s.gravity_m_s2 = {0, 0, -9.81};
   s.threads = threads;
   s.simd = simd;
@@ -157,8 +157,8 @@ std::vector<double> state_by_id(const Engine& e) {
 }
 
 // the same bed with the blade turning in it
-Engine vibrated_bed_with_blade(int threads, std::shared_ptr<Blade>* blade_out = nullptr) {
-  Engine e = vibrated_bed(threads, true);
+Engine vibrated_bed_with_blade(int threads, std::shared_ptr<Blade>* blade_out = nullptr, double dt_s = kDt) {
+  Engine e = vibrated_bed(threads, true, 0.0235, dt_s);  // above the blade's top at 21 mm
   BladeShape shape;
   shape.z_bottom_m = 0.006;
   auto blade = std::make_shared<Blade>(shape, 3.53e-7, std::vector<ContactCoefficients>{grain_wall()});
@@ -214,6 +214,76 @@ TEST(Threads, OneAndTwoThreadsGiveTheSameBits) {
     const Vec3* other = h2.find(entry.key);
     ASSERT_NE(other, nullptr);
     EXPECT_EQ(std::memcmp(&entry.shear, other, sizeof(Vec3)), 0);
+  }
+}
+
+}  // namespace
+}  // namespace vd::testing
+
+namespace vd::testing {
+namespace {
+
+double kinetic_plus_potential(const Engine& e) {
+  const GrainState& g = e.grains();
+  const Vec3 grav = e.settings().gravity_m_s2;
+  double sum = e.boundary_kinetic_energy_j();
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    sum += 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
+    sum += 0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
+    sum -= g.mass_kg[i] * (grav.x * g.x[i] + grav.y * g.y[i] + grav.z * g.z[i]);
+  }
+  return sum;
+}
+
+// The energy budget of the vibrated bed with the blade: the walls inject energy, contacts
+// dissipate it. The identity d(KE + PE) = contact work + wall work holds in continuous time;
+// what the discrete integration leaves of it is the closure error, which must shrink with dt:
+// the contact work is summed as dt F(t_n+1) . g(v^{n+1/2}), the velocities the damping force
+// uses, a first-order quadrature of the work (the wall damping, gamma_n = 3e7, makes it
+// large at these steps: see the printed fractions).
+double closure_fraction(double dt_s, double duration_s) {
+  Engine e = vibrated_bed_with_blade(1, nullptr, dt_s);
+  e.compute_forces();
+  const double e0 = kinetic_plus_potential(e);
+  const EnergyLedger l0 = e.energy();
+  e.run(static_cast<std::uint64_t>(std::llround(duration_s / dt_s)));
+  const EnergyLedger l = e.energy();
+  const double change = kinetic_plus_potential(e) - e0;
+  const double flowed = l.wall_work_j - l0.wall_work_j;
+  const double closure = change - (l.contact_work_j - l0.contact_work_j) - flowed;
+  const double dissipated = -(l.contact_work_j - l0.contact_work_j) - (l.elastic_j - l0.elastic_j);
+  std::printf("dt %.3g s: energy change %.4g J, wall work %.4g J, dissipated %.4g J, closure %.3g J (%.2e of the wall work)\n",
+              dt_s, change, flowed, dissipated, closure, closure / flowed);
+  EXPECT_GT(flowed, 0.0);       // the walls feed the bed
+  EXPECT_GT(dissipated, 0.0);   // the contacts dissipate
+  return std::abs(closure / flowed);
+}
+
+TEST(EnergyBudget, ClosureErrorIsSmallAndShrinksWithTheTimeStep) {
+  // 0.1 s of a lattice collapsing into the vibrated funnel: violent, the hardest case
+  const double coarse = closure_fraction(2 * kDt, 0.1), fine = closure_fraction(kDt / 2, 0.1);
+  EXPECT_LT(fine, coarse / 3);  // first order: a factor 4 between 2 dt and dt / 2
+}
+
+// the stability guard: a grain fired into the floor at 50 m/s with a coarse step overlaps it
+// by more than a quarter of its radius; the run stops at that step and names the grain
+TEST(StabilityGuard, DeepOverlapAndNonFiniteStateStopTheRun) {
+  Engine e = grain_on_plane(50.0, 0.0, 4 * kDt, grain_wall());
+  try {
+    e.run(1000);
+    ADD_FAILURE() << "no error";
+  } catch (const StabilityError& err) {
+    EXPECT_NE(std::string(err.what()).find("grain 1 overlaps a wall"), std::string::npos) << err.what();
+    EXPECT_NE(std::string(err.what()).find("at step"), std::string::npos) << err.what();
+  }
+  EXPECT_LT(e.step_index(), 1000u);
+  Engine f = two_grains(0.1, kDt, grain_grain());
+  f.grains().vx[1] = NAN;
+  try {
+    f.run(10);
+    ADD_FAILURE() << "no error";
+  } catch (const StabilityError& err) {
+    EXPECT_NE(std::string(err.what()).find("grain 2 has a non-finite"), std::string::npos) << err.what();
   }
 }
 
