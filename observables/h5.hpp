@@ -33,16 +33,30 @@ class Handle {
 
 Handle create_file(const std::string& path);  // truncates
 Handle open_file_read(const std::string& path);
+Handle open_file_rw(const std::string& path);
 Handle create_group(hid_t parent, const std::string& name);
 Handle open_group(hid_t parent, const std::string& name);
+// opens the group at a slash-separated path, creating it and any missing intermediates
+Handle require_group(hid_t parent, const std::string& path);
 bool exists(hid_t parent, const std::string& path);
+bool is_group(hid_t parent, const std::string& path);
+// names of a group's direct members, in name order
+std::vector<std::string> members(hid_t group);
+// removes a link (a dataset or a whole group) if it exists
+void remove(hid_t parent, const std::string& path);
 
 void write_attribute(hid_t obj, const std::string& name, const std::string& value);
 void write_attribute(hid_t obj, const std::string& name, double value);
 void write_attribute(hid_t obj, const std::string& name, std::int64_t value);
 void write_attribute(hid_t obj, const std::string& name, const std::vector<std::int32_t>& value);
+// a 1-D array of fixed-length strings (H5MD's box boundary)
+void write_attribute(hid_t obj, const std::string& name, const std::vector<std::string>& value);
+bool has_attribute(hid_t obj, const std::string& name);
 std::string read_string_attribute(hid_t obj, const std::string& name);
+std::vector<std::string> read_string_array_attribute(hid_t obj, const std::string& name);
 double read_double_attribute(hid_t obj, const std::string& name);
+std::int64_t read_int64_attribute(hid_t obj, const std::string& name);
+std::vector<std::int32_t> read_int32_array_attribute(hid_t obj, const std::string& name);
 
 // row-major rows x cols
 void write_dataset(hid_t parent, const std::string& name, const std::vector<double>& data,
@@ -51,5 +65,20 @@ void write_dataset(hid_t parent, const std::string& name, const std::vector<std:
 // reads a whole dataset; rows and cols out
 std::vector<double> read_dataset(hid_t parent, const std::string& name, std::size_t& rows,
                                  std::size_t& cols);
+// reads a whole dataset of any rank, converted to double; its dimensions out
+std::vector<double> read_dataset(hid_t parent, const std::string& name, std::vector<std::size_t>& dims);
+std::vector<std::int64_t> read_int64_dataset(hid_t parent, const std::string& name);
+
+// Extensible datasets: the first dimension grows without limit, the others are `inner`
+// (empty for 1-D); chunks hold `chunk_rows` rows.
+Handle open_dataset(hid_t parent, const std::string& name);
+Handle create_extensible(hid_t parent, const std::string& name, hid_t type,
+                         const std::vector<hsize_t>& inner, hsize_t chunk_rows);
+// the dataset's dimensions
+std::vector<hsize_t> extent(hid_t dataset);
+// appends `rows` rows of the dataset's inner shape from `data` (memory type `mem_type`)
+void append_rows(hid_t dataset, hid_t mem_type, const void* data, std::size_t rows);
+// shrinks (or grows) the first dimension to `rows`
+void set_rows(hid_t dataset, std::size_t rows);
 
 }  // namespace vd::h5

@@ -40,11 +40,14 @@ class H5mdWriter {
   H5mdWriter& operator=(const H5mdWriter&) = delete;
 
   // the grains in permanent-id order: position, velocity, spin (and, on the first call, the
-  // constant radius, mass, material); box as the container's bounding box (H5MD needs one)
+  // constant radius, mass, material); the box (H5MD needs one) is non-periodic, without edges
   void append_snapshot(std::uint64_t step, double time_s, const GrainState& grains);
   // one sample of /observables/NAME: `width` doubles (width 1: a scalar series)
   void append_series(const std::string& name, std::uint64_t step, double time_s,
                      const double* value, std::size_t width, const std::string& unit_si);
+  // names the columns of a series of width > 1 (attribute `columns` of its value dataset);
+  // before or after its first sample
+  void set_series_columns(const std::string& name, const std::vector<std::string>& columns);
   // /results/GROUP/NAME, rows x cols (cols 1: 1-D), with a description attribute
   void write_result(const std::string& group, const std::string& name,
                     const std::vector<double>& data, std::size_t rows, std::size_t cols,

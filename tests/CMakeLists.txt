@@ -17,3 +17,12 @@ target_compile_definitions(test_scene PRIVATE VD_SOURCE_DIR="${PROJECT_SOURCE_DI
 add_dependencies(test_scene vibrodem)
 include(${CMAKE_CURRENT_SOURCE_DIR}/observers.cmake)
 vd_test(test_kernel unit test_kernel.cpp)
+vd_test(test_h5md unit test_h5md.cpp)
+# the H5MD file as Python readers see it (h5py, MDAnalysis), its XDMF companion, tools/plot.py
+add_executable(write_sample_h5md write_sample_h5md.cpp)
+target_link_libraries(write_sample_h5md PRIVATE vd_observables)
+add_test(NAME h5md_python
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_h5md.py
+                 $<TARGET_FILE:write_sample_h5md> ${PROJECT_SOURCE_DIR}/tools/plot.py
+                 ${CMAKE_CURRENT_BINARY_DIR}/h5md_python)
+set_tests_properties(h5md_python PROPERTIES LABELS unit)

@@ -1,0 +1,410 @@
+// H5MD 1.1 output: see h5md_writer.hpp for the layout.
+//
+// Snapshots (low cadence, N x 3 each) are written as they come. Series samples (high
+// cadence: one per output interval for a whole run) are buffered per series and written a
+// chunk at a time, or at flush(): one H5Dset_extent + H5Dwrite per sample would cost more than
+// the observer that produced it. So a file is complete up to its last flush(), as the header
+// promises, and not beyond.
+//
+// What MDAnalysis 2.4's H5MD reader needs, and gets here: it reads the first group under
+// /particles (only `grains` here), requires its box group with attribute dimension == 3
+// (edges are optional: without them the frames have no dimensions), and position/{value,step,
+// time} with value of shape (frames, N, 3); velocity is read too when present, with the same
+// frame count. Every member of /observables is read as /observables/KEY/value[frame] at every
+// frame, so series names must not nest (KEY must be an element with a value dataset) and a
+// series must have at least as many samples as there are snapshots; both hold for the
+// runner's series, which are sampled far more often than the snapshots. A `unit` attribute
+// must be one of the reader's known strings, which "m" is not: units are in `unit_si`, which
+// the reader ignores.
+#include "observables/h5md_writer.hpp"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include "observables/h5.hpp"
+
+namespace vd {
+
+namespace {
+
+constexpr const char* kGrains = "particles/grains";
+// snapshots are few: small chunks for their step and time
+constexpr hsize_t kSnapshotIndexChunk = 64;
+constexpr hsize_t kSeriesChunk = 4096;
+// chunks of a wide series stay near 1 MiB
+constexpr std::size_t kMaxChunkDoubles = 131072;
+
+// one H5MD time-dependent element: NAME/{step,time,value}
+struct Element {
+  h5::Handle step, time, value;
+};
+
+Element create_element(hid_t parent, const std::string& name, const std::vector<hsize_t>& inner,
+                       hsize_t index_chunk, hsize_t value_chunk, const std::string& unit_si) {
+  h5::Handle g = h5::require_group(parent, name);
+  Element e;
+  e.step = h5::create_extensible(g.id(), "step", H5T_NATIVE_INT64, {}, index_chunk);
+  e.time = h5::create_extensible(g.id(), "time", H5T_NATIVE_DOUBLE, {}, index_chunk);
+  h5::write_attribute(e.time.id(), "unit_si", std::string("s"));
+  e.value = h5::create_extensible(g.id(), "value", H5T_NATIVE_DOUBLE, inner, value_chunk);
+  h5::write_attribute(e.value.id(), "unit_si", unit_si);
+  return e;
+}
+
+Element open_element(hid_t parent, const std::string& name) {
+  h5::Handle g = h5::open_group(parent, name);
+  return {h5::open_dataset(g.id(), "step"), h5::open_dataset(g.id(), "time"),
+          h5::open_dataset(g.id(), "value")};
+}
+
+// Cuts every element under `path` (recursively) back to its samples with step <= last.
+void truncate_elements(hid_t file, const std::string& path, std::int64_t last) {
+  if (!h5::is_group(file, path)) return;
+  h5::Handle g = h5::open_group(file, path);
+  if (h5::exists(g.id(), "step") && h5::exists(g.id(), "value") && !h5::is_group(g.id(), "step")) {
+    const std::vector<std::int64_t> steps = h5::read_int64_dataset(g.id(), "step");
+    // steps only grow, but a sample past `last` ends the kept range even if one is not
+    const auto keep = static_cast<std::size_t>(
+        std::find_if(steps.begin(), steps.end(), [&](std::int64_t s) { return s > last; }) -
+        steps.begin());
+    for (const char* member : {"step", "time", "value"}) {
+      if (!h5::exists(g.id(), member)) continue;
+      h5::Handle d = h5::open_dataset(g.id(), member);
+      h5::set_rows(d.id(), keep);
+    }
+    return;
+  }
+  for (const std::string& m : h5::members(g.id())) truncate_elements(file, path + "/" + m, last);
+}
+
+std::string xml_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+struct H5mdWriter::Impl {
+  struct Series {
+    Element e;
+    std::size_t width = 1;
+    std::size_t chunk_rows = kSeriesChunk;
+    std::vector<std::int64_t> steps;
+    std::vector<double> times, values;
+  };
+
+  std::string path;
+  // declared first, closed last
+  h5::Handle file;
+  std::size_t n = 0;  // grains per snapshot; 0 before the first
+  Element position, velocity, spin;
+  std::map<std::string, Series> series;
+  // column names of series not created yet
+  std::map<std::string, std::vector<std::string>> columns;
+  std::vector<double> scratch;
+
+  void write_pending(Series& s) {
+    const std::size_t rows = s.steps.size();
+    if (rows == 0) return;
+    h5::append_rows(s.e.step.id(), H5T_NATIVE_INT64, s.steps.data(), rows);
+    h5::append_rows(s.e.time.id(), H5T_NATIVE_DOUBLE, s.times.data(), rows);
+    h5::append_rows(s.e.value.id(), H5T_NATIVE_DOUBLE, s.values.data(), rows);
+    s.steps.clear();
+    s.times.clear();
+    s.values.clear();
+  }
+
+  void open_snapshots() {
+    const std::string g = kGrains;
+    if (!h5::exists(file.id(), g + "/position/value")) return;
+    position = open_element(file.id(), g + "/position");
+    velocity = open_element(file.id(), g + "/velocity");
+    spin = open_element(file.id(), g + "/spin");
+    const std::vector<hsize_t> dims = h5::extent(position.value.id());
+    if (dims.size() != 3 || dims[2] != 3)
+      throw h5::Error(path + ": " + g + "/position/value is not frames x N x 3");
+    n = dims[1];
+  }
+};
+
+H5mdWriter::H5mdWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+H5mdWriter::H5mdWriter(const std::string& path, const H5mdMetadata& meta)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  impl_->file = h5::create_file(path);
+  const hid_t f = impl_->file.id();
+  {
+    h5::Handle h5md = h5::create_group(f, "h5md");
+    h5::write_attribute(h5md.id(), "version", std::vector<std::int32_t>{1, 1});
+    h5::Handle author = h5::create_group(h5md.id(), "author");
+    h5::write_attribute(author.id(), "name", meta.author);
+    h5::Handle creator = h5::create_group(h5md.id(), "creator");
+    h5::write_attribute(creator.id(), "name", meta.creator);
+    h5::write_attribute(creator.id(), "version", meta.creator_version);
+  }
+  {
+    h5::Handle params = h5::create_group(f, "parameters");
+    h5::write_attribute(params.id(), "scene_file", meta.scene_file);
+    h5::write_attribute(params.id(), "scene_toml", meta.scene_toml);
+    h5::write_attribute(params.id(), "engine_version", meta.creator_version);
+  }
+  {
+    // H5MD requires a box per particles group; the container is not periodic, and for
+    // boundary "none" the edges are optional (MDAnalysis then reports no dimensions)
+    h5::Handle box = h5::require_group(f, std::string(kGrains) + "/box");
+    h5::write_attribute(box.id(), "dimension", std::int64_t{3});
+    h5::write_attribute(box.id(), "boundary", std::vector<std::string>{"none", "none", "none"});
+  }
+}
+
+std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, const H5mdMetadata& meta,
+                                               std::uint64_t resume_step) {
+  auto impl = std::make_unique<Impl>();
+  impl->path = path;
+  impl->file = h5::open_file_rw(path);
+  const hid_t f = impl->file.id();
+  if (!h5::is_group(f, "parameters"))
+    throw std::runtime_error(path + ": cannot resume: no /parameters group (not a vibrodem H5MD file)");
+  {
+    h5::Handle params = h5::open_group(f, "parameters");
+    for (const char* key : {"scene_toml", "engine_version"})
+      if (!h5::has_attribute(params.id(), key))
+        throw std::runtime_error(path + ": cannot resume: /parameters has no attribute " + key);
+    if (h5::read_string_attribute(params.id(), "scene_toml") != meta.scene_toml)
+      throw std::runtime_error(path + ": cannot resume: written for another scene (/parameters scene_toml differs from " +
+                               (meta.scene_file.empty() ? std::string("this run's scene") : meta.scene_file) + ")");
+    const std::string version = h5::read_string_attribute(params.id(), "engine_version");
+    if (version != meta.creator_version)
+      throw std::runtime_error(path + ": cannot resume: written by engine version " + version +
+                               ", this is " + meta.creator_version);
+  }
+  const auto last = static_cast<std::int64_t>(resume_step);
+  truncate_elements(f, "particles", last);
+  truncate_elements(f, "observables", last);
+  h5::remove(f, "results");
+  impl->open_snapshots();
+  return std::unique_ptr<H5mdWriter>(new H5mdWriter(std::move(impl)));
+}
+
+H5mdWriter::~H5mdWriter() {
+  if (!impl_) return;
+  // a destructor cannot report: what is lost here is what flush() would have thrown about
+  try {
+    for (auto& [name, s] : impl_->series) impl_->write_pending(s);
+  } catch (...) {
+  }
+}
+
+void H5mdWriter::append_snapshot(std::uint64_t step, double time_s, const GrainState& grains) {
+  Impl& m = *impl_;
+  const std::size_t n = grains.size();
+  const hid_t f = m.file.id();
+  const std::string g = kGrains;
+  if (n == 0) throw h5::Error(m.path + ": a snapshot needs at least one grain");
+  if (grains.slot_of_id.size() != n)
+    throw h5::Error(m.path + ": snapshot: grain ids are not 0.." + std::to_string(n - 1));
+  if (m.n == 0) {
+    const hsize_t nn = n;
+    m.position = create_element(f, g + "/position", {nn, 3}, kSnapshotIndexChunk, 1, "m");
+    m.velocity = create_element(f, g + "/velocity", {nn, 3}, kSnapshotIndexChunk, 1, "m/s");
+    m.spin = create_element(f, g + "/spin", {nn, 3}, kSnapshotIndexChunk, 1, "rad/s");
+    m.n = n;
+  } else if (m.n != n) {
+    throw h5::Error(m.path + ": snapshot of " + std::to_string(n) + " grains, the file has " +
+                    std::to_string(m.n));
+  }
+  // constant per grain: H5MD time-independent elements, plain datasets
+  if (!h5::exists(f, g + "/radius")) {
+    h5::Handle pg = h5::open_group(f, g);
+    std::vector<double> radius(n), mass(n);
+    std::vector<std::int64_t> material(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t s = grains.slot_of_id[i];
+      radius[i] = grains.radius_m[s];
+      mass[i] = grains.mass_kg[s];
+      material[i] = grains.material[s];
+    }
+    h5::write_dataset(pg.id(), "radius", radius, n);
+    h5::write_dataset(pg.id(), "mass", mass, n);
+    h5::write_dataset(pg.id(), "material", material);
+    h5::write_attribute(h5::open_dataset(pg.id(), "radius").id(), "unit_si", std::string("m"));
+    h5::write_attribute(h5::open_dataset(pg.id(), "mass").id(), "unit_si", std::string("kg"));
+  }
+  const auto step_i = static_cast<std::int64_t>(step);
+  auto write = [&](Element& e, const AlignedVector<double>& a, const AlignedVector<double>& b,
+                   const AlignedVector<double>& c) {
+    m.scratch.resize(3 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t s = grains.slot_of_id[i];
+      m.scratch[3 * i] = a[s];
+      m.scratch[3 * i + 1] = b[s];
+      m.scratch[3 * i + 2] = c[s];
+    }
+    h5::append_rows(e.value.id(), H5T_NATIVE_DOUBLE, m.scratch.data(), 1);
+    h5::append_rows(e.step.id(), H5T_NATIVE_INT64, &step_i, 1);
+    h5::append_rows(e.time.id(), H5T_NATIVE_DOUBLE, &time_s, 1);
+  };
+  write(m.position, grains.x, grains.y, grains.z);
+  write(m.velocity, grains.vx, grains.vy, grains.vz);
+  write(m.spin, grains.wx, grains.wy, grains.wz);
+}
+
+void H5mdWriter::append_series(const std::string& name, std::uint64_t step, double time_s,
+                               const double* value, std::size_t width, const std::string& unit_si) {
+  Impl& m = *impl_;
+  if (width == 0) throw h5::Error(m.path + ": series " + name + " with width 0");
+  auto it = m.series.find(name);
+  if (it == m.series.end()) {
+    Impl::Series s;
+    s.width = width;
+    s.chunk_rows = std::clamp<std::size_t>(kMaxChunkDoubles / width, 1, kSeriesChunk);
+    const std::string path = "observables/" + name;
+    if (h5::exists(m.file.id(), path + "/value")) {
+      // a resumed run continues the series the interrupted one wrote
+      s.e = open_element(m.file.id(), path);
+      const std::vector<hsize_t> dims = h5::extent(s.e.value.id());
+      const std::size_t had = dims.size() == 1 ? 1 : dims[1];
+      if (had != width)
+        throw h5::Error(m.path + ": series " + name + " has width " + std::to_string(had) +
+                        " in the file, " + std::to_string(width) + " appended");
+    } else {
+      std::vector<hsize_t> inner;
+      if (width > 1) inner.push_back(width);
+      s.e = create_element(m.file.id(), path, inner, kSeriesChunk, s.chunk_rows, unit_si);
+      if (auto c = m.columns.find(name); c != m.columns.end()) {
+        if (c->second.size() != width)
+          throw h5::Error(m.path + ": series " + name + ": " + std::to_string(c->second.size()) +
+                          " column names for width " + std::to_string(width));
+        h5::write_attribute(s.e.value.id(), "columns", c->second);
+      }
+    }
+    it = m.series.emplace(name, std::move(s)).first;
+  } else if (it->second.width != width) {
+    throw h5::Error(m.path + ": series " + name + " has width " + std::to_string(it->second.width) +
+                    ", " + std::to_string(width) + " appended");
+  }
+  Impl::Series& s = it->second;
+  s.steps.push_back(static_cast<std::int64_t>(step));
+  s.times.push_back(time_s);
+  s.values.insert(s.values.end(), value, value + width);
+  if (s.steps.size() >= s.chunk_rows) m.write_pending(s);
+}
+
+void H5mdWriter::set_series_columns(const std::string& name, const std::vector<std::string>& columns) {
+  Impl& m = *impl_;
+  auto it = m.series.find(name);
+  if (it == m.series.end()) {
+    m.columns[name] = columns;
+    return;
+  }
+  if (columns.size() != it->second.width)
+    throw h5::Error(m.path + ": series " + name + ": " + std::to_string(columns.size()) +
+                    " column names for width " + std::to_string(it->second.width));
+  const hid_t value = it->second.e.value.id();
+  if (h5::has_attribute(value, "columns")) H5Adelete(value, "columns");
+  h5::write_attribute(value, "columns", columns);
+}
+
+void H5mdWriter::write_result(const std::string& group, const std::string& name,
+                              const std::vector<double>& data, std::size_t rows, std::size_t cols,
+                              const std::string& unit_si, const std::string& description) {
+  Impl& m = *impl_;
+  std::string full = "results/" + group + "/" + name;
+  const std::size_t cut = full.rfind('/');
+  h5::Handle parent = h5::require_group(m.file.id(), full.substr(0, cut));
+  const std::string leaf = full.substr(cut + 1);
+  h5::remove(parent.id(), leaf);
+  h5::write_dataset(parent.id(), leaf, data, rows, cols);
+  h5::Handle d = h5::open_dataset(parent.id(), leaf);
+  h5::write_attribute(d.id(), "unit_si", unit_si);
+  h5::write_attribute(d.id(), "description", description);
+}
+
+void H5mdWriter::flush() {
+  Impl& m = *impl_;
+  for (auto& [name, s] : m.series) m.write_pending(s);
+  if (H5Fflush(m.file.id(), H5F_SCOPE_GLOBAL) < 0) throw h5::Error("HDF5: flushing " + m.path);
+}
+
+void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path) {
+  namespace fs = std::filesystem;
+  h5::Handle file = h5::open_file_read(h5md_path);
+  const std::string g = std::string("/") + kGrains;
+  if (!h5::exists(file.id(), g.substr(1) + "/position/value"))
+    throw h5::Error(h5md_path + ": no snapshots (" + g + "/position/value) to describe");
+  std::vector<std::size_t> tdims;
+  const std::vector<double> times = h5::read_dataset(file.id(), g + "/position/time", tdims);
+  h5::Handle pos = h5::open_dataset(file.id(), g + "/position/value");
+  const std::vector<hsize_t> dims = h5::extent(pos.id());
+  const std::size_t frames = std::min<std::size_t>(dims[0], times.size());
+  const std::size_t n = dims[1];
+  const bool has_velocity = h5::exists(file.id(), g.substr(1) + "/velocity/value") &&
+                            h5::extent(h5::open_dataset(file.id(), g + "/velocity/value").id())[0] >= frames;
+  const bool has_radius = h5::exists(file.id(), g.substr(1) + "/radius");
+
+  // datasets are named relative to the XDMF file, so the pair can be moved together
+  fs::path h5_rel = fs::absolute(h5md_path);
+  const fs::path xdmf_dir = fs::absolute(xdmf_path).parent_path();
+  const fs::path rel = h5_rel.lexically_relative(xdmf_dir);
+  if (!rel.empty()) h5_rel = rel;
+  const std::string h5_name = xml_escape(h5_rel.string());
+  const std::string N = std::to_string(n), S = std::to_string(dims[0]);
+
+  std::ostringstream x;
+  x.precision(17);
+  auto slab = [&](const std::string& dataset, std::size_t k) {
+    x << "        <DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " << N << " 3\" Type=\"HyperSlab\">\n"
+      << "          <DataItem Dimensions=\"3 3\" NumberType=\"UInt\" Format=\"XML\">" << k
+      << " 0 0 1 1 1 1 " << N << " 3</DataItem>\n"
+      << "          <DataItem Dimensions=\"" << S << " " << N << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
+      << h5_name << ":" << g << "/" << dataset << "/value</DataItem>\n"
+      << "        </DataItem>\n";
+  };
+  x << "<?xml version=\"1.0\" ?>\n"
+    << "<Xdmf Version=\"3.0\">\n"
+    << "  <Domain>\n"
+    << "    <Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (std::size_t k = 0; k < frames; ++k) {
+    x << "    <Grid Name=\"snapshot_" << k << "\" GridType=\"Uniform\">\n"
+      << "      <Time Value=\"" << times[k] << "\"/>\n"
+      << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N
+      << "\" NodesPerElement=\"1\"/>\n"
+      << "      <Geometry GeometryType=\"XYZ\">\n";
+    slab("position", k);
+    x << "      </Geometry>\n";
+    if (has_radius)
+      x << "      <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+        << "        <DataItem Dimensions=\"" << N << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
+        << h5_name << ":" << g << "/radius</DataItem>\n"
+        << "      </Attribute>\n";
+    if (has_velocity) {
+      x << "      <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n";
+      slab("velocity", k);
+      x << "      </Attribute>\n";
+    }
+    x << "    </Grid>\n";
+  }
+  x << "    </Grid>\n  </Domain>\n</Xdmf>\n";
+
+  std::ofstream out(xdmf_path);
+  out << x.str();
+  out.close();
+  if (!out) throw h5::Error("writing " + xdmf_path + " failed");
+}
+
+}  // namespace vd
