@@ -12,7 +12,9 @@
 #include <memory>
 #include <random>
 
+#include "geometry/walls.hpp"
 #include "kernel/contact_history.hpp"
+#include "kernel/contact_kernel.hpp"
 #include "kernel/neighbor_list.hpp"
 #include "tools/scene.hpp"
 #include "tools/world.hpp"
@@ -90,6 +92,106 @@ void BM_ContactHistoryStep(benchmark::State& state) {
   state.counters["ns_per_contact"] = benchmark::Counter(static_cast<double>(live.size()) * state.iterations(), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_ContactHistoryStep)->Unit(benchmark::kMicrosecond);
+
+// The contact law alone over the touching pairs of the fluidized N = 2600 bed, repeated to
+// 4096 contacts: scalar reference against xsimd. Per contact: ~150 flops (counted from the
+// law: 3 sqrt, 2 div, ~60 mul, ~70 add/sub/fma), 31 gathered doubles, 3 scattered.
+void BM_ContactKernel(benchmark::State& state) {
+  const bool simd = state.range(0) == 1;
+  World& w = fluidized(2600, 39.8);
+  const GrainState& g = w.engine->grains();
+  // touching pairs of the bed, found by brute force over a cell-free O(N^2) scan
+  ContactList list;
+  std::vector<std::array<std::int64_t, 2>> pairs;
+  for (std::size_t i = 0; i < g.size() && pairs.size() < 4096; ++i)
+    for (std::size_t j = i + 1; j < g.size(); ++j) {
+      const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j], dz = g.z[i] - g.z[j], rs = g.radius_m[i] + g.radius_m[j];
+      if (dx * dx + dy * dy + dz * dz < rs * rs) pairs.push_back({static_cast<std::int64_t>(i), static_cast<std::int64_t>(j)});
+    }
+  const std::size_t n = 4096;
+  list.reserve(n + 8);
+  for (std::size_t q = 0; q < n; ++q) {
+    list.i[q] = pairs[q % pairs.size()][0];
+    list.j[q] = pairs[q % pairs.size()][1];
+    list.k[q] = static_cast<std::int64_t>(q);
+    list.m[q] = 0;
+  }
+  list.count = n;
+  list.pad(simd ? simd_width() : 1);
+  ShearArrays shear;
+  shear.assign(n);
+  CoefficientArrays c;
+  c.materials = 1;
+  c.kn = {153e6}; c.kt = {355e6}; c.gamma_n = {3e4}; c.gamma_t = {1e4}; c.mu = {0.5};
+  for (auto _ : state) {
+    if (simd) contact_forces_simd(g, c, 1.35e-5, list, shear);
+    else contact_forces_scalar(g, c, 1.35e-5, list, shear);
+    benchmark::DoNotOptimize(list.fx.data());
+  }
+  state.counters["ns_per_contact"] = benchmark::Counter(static_cast<double>(n) * state.iterations(), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["GFLOP_per_s"] = benchmark::Counter(150.0 * n * state.iterations() / 1e9, benchmark::Counter::kIsRate);
+  state.SetLabel(simd ? fmt::format("xsimd, {} lanes", simd_width()) : "scalar reference");
+}
+BENCHMARK(BM_ContactKernel)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// the walls of the funnel container against the fluidized bed: candidate lists rebuilt once,
+// then the per-step contact evaluation
+void BM_WallContacts(benchmark::State& state) {
+  World& w = fluidized(2600, 39.8);
+  const GrainState& g = w.engine->grains();
+  Walls walls(w.walls->shapes(), w.walls->motion(), {ContactCoefficients{61.1e6, 132e6, 3e7, 1e5, 0.5}});
+  walls.save_histories(g);
+  const SlotRanges all{{0, g.size()}};
+  walls.rebuild(g, w.engine->time_s(), 0.5e-3, 0, all);
+  GrainState copy = g;
+  const ForceView f{copy.fx.data(), copy.fy.data(), copy.fz.data(), copy.tx.data(), copy.ty.data(), copy.tz.data()};
+  for (auto _ : state) walls.add_forces(copy, f, w.engine->time_s(), 1.35e-5, 0);
+  state.counters["ns_per_grain"] = benchmark::Counter(static_cast<double>(g.size()) * state.iterations(), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["wall_contacts"] = static_cast<double>(walls.contacts_last_step());
+}
+BENCHMARK(BM_WallContacts)->Unit(benchmark::kMicrosecond);
+
+// the neighbour build over bed densities: the same grains in a box of side scaled so that
+// the packing is the given fraction (per mille), N = 300 .. 2600
+void BM_NeighborBuildDensity(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const double phi = state.range(1) / 1000.0;
+  const double side = std::cbrt(n * (M_PI / 6) * std::pow(0.004, 3) / phi);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, side);
+  GrainState g;
+  for (int i = 0; i < n; ++i) g.add(u(rng), u(rng), u(rng), 0.002, 2.7e-4, 0);
+  NeighborList list;
+  for (auto _ : state) list.build(g, 0.5e-3);
+  state.counters["ns_per_grain"] = benchmark::Counter(static_cast<double>(n) * state.iterations(), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["candidates_per_grain"] = static_cast<double>(list.size()) / n;
+}
+BENCHMARK(BM_NeighborBuildDensity)->ArgsProduct({{300, 1300, 2600}, {50, 200, 400}})->Unit(benchmark::kMicrosecond);
+
+// Grains at rest on a cubic lattice, no gravity, no walls: a step is the integrator plus the
+// candidate test alone. Spacing 10 mm: no candidates (the integrator's cost); 4.3 mm: each
+// grain has its 3 half-list lattice neighbours as candidates, none touching.
+void BM_IntegratorAndCandidates(benchmark::State& state) {
+  const double spacing = state.range(0) / 10.0 * 1e-3;
+  const int side = 14;  // 2744 grains
+  GrainState g;
+  for (int a = 0; a < side; ++a)
+    for (int b = 0; b < side; ++b)
+      for (int c = 0; c < side; ++c) g.add(a * spacing, b * spacing, c * spacing, 0.002, 2.7e-4, 0);
+  EngineSettings settings;
+  settings.gravity_m_s2 = {0, 0, 0};
+  settings.threads = static_cast<int>(state.range(1));
+  CoefficientTable table(1);
+  table.set(0, 0, ContactCoefficients{153e6, 355e6, 3e4, 1e4, 0.5});
+  Engine e(std::move(g), table, settings);
+  e.run(1);
+  constexpr int kSteps = 100;
+  for (auto _ : state) e.run(kSteps);
+  const double n = static_cast<double>(e.grains().size());
+  state.counters["ns_per_grain_step"] = benchmark::Counter(n * kSteps * state.iterations(), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["candidates_per_grain"] = static_cast<double>(e.counters().candidates[0] + e.counters().candidates[1]) / n;
+}
+BENCHMARK(BM_IntegratorAndCandidates)->ArgsProduct({{100, 43}, {1, 2}})->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 }  // namespace
 }  // namespace vd
