@@ -26,3 +26,7 @@ add_test(NAME h5md_python
                  $<TARGET_FILE:write_sample_h5md> ${PROJECT_SOURCE_DIR}/tools/plot.py
                  ${CMAKE_CURRENT_BINARY_DIR}/h5md_python)
 set_tests_properties(h5md_python PROPERTIES LABELS unit)
+vd_test(test_runner unit test_runner.cpp)
+target_link_libraries(test_runner PRIVATE vd_tools)
+target_compile_definitions(test_runner PRIVATE VD_RUNNER="$<TARGET_FILE:vibrodem>")
+add_dependencies(test_runner vibrodem)

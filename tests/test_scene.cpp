@@ -368,5 +368,53 @@ TEST_F(SceneFiles, FilledBedAroundTheBladeIsSavedAndReused) {
   EXPECT_EQ(w2.blade->omega(), 2.0);
 }
 
+// [observers] and [checkpoint]: defaults, and every class of bad input
+TEST_F(SceneFiles, ObserverAndCheckpointInputIsChecked) {
+  {
+    const Scene s = load_scene(write("scene.toml", kBase));
+    EXPECT_EQ(s.observers.sample_every_steps, 100u);  // dt_sample = 1.35e-3 s
+    EXPECT_EQ(s.observers.snapshot_every_s, 10.0);
+    EXPECT_EQ(s.observers.heterogeneity_grains, 100);
+    EXPECT_EQ(s.observers.crystal_cutoff_diameters, 1.4);
+    EXPECT_TRUE(s.observers.msd && s.observers.spectra && s.observers.bed && s.observers.crystal);
+    EXPECT_FALSE(s.observers.probe || s.observers.covariance);  // no blade
+    EXPECT_EQ(s.checkpoint.every_s, 60.0);
+    EXPECT_EQ(s.checkpoint.file, "");
+  }
+  const auto obs = [&](const std::string& lines) { return variant("[time]", "[observers]\n" + lines + "\n\n[time]"); };
+  const auto ckpt = [&](const std::string& lines) { return variant("[time]", "[checkpoint]\n" + lines + "\n\n[time]"); };
+  {
+    const Scene s = load_scene(obs("sample_every_steps = 10\nrun = [\"msd\", \"bed\"]\nheterogeneity_grains = 5"));
+    EXPECT_EQ(s.observers.sample_every_steps, 10u);
+    EXPECT_TRUE(s.observers.msd && s.observers.bed);
+    EXPECT_FALSE(s.observers.angles || s.observers.spectra || s.observers.displacements || s.observers.crystal);
+    EXPECT_EQ(s.observers.heterogeneity_grains, 5);
+    const Scene c = load_scene(ckpt("every_s = 5.0\nfile = \"run.ckpt\""));
+    EXPECT_EQ(c.checkpoint.every_s, 5.0);
+    EXPECT_EQ(c.checkpoint.file, "run.ckpt");
+  }
+  // unknown keys, wrong types
+  expect_error(obs("sample_every = 5"), {"scene.toml: [observers] sample_every", "unknown key", "sample_every_steps"});
+  expect_error(ckpt("every = 5"), {"[checkpoint] every", "unknown key", "every_s"});
+  expect_error(obs("sample_every_steps = 1.5"), {"[observers] sample_every_steps", "must be an integer"});
+  expect_error(obs("snapshot_every_s = \"often\""), {"[observers] snapshot_every_s", "must be a number"});
+  expect_error(obs("run = \"msd\""), {"[observers] run", "must be an array"});
+  expect_error(obs("run = [1]"), {"[observers] run", "array of group names", "angles, probe, msd"});
+  expect_error(ckpt("file = 3"), {"[checkpoint] file", "must be a string"});
+  // out of range
+  expect_error(obs("series_every_samples = 0"), {"[observers] series_every_samples = 0: must be in [1, 1000000000]"});
+  expect_error(obs("sample_every_steps = 0"), {"[observers] sample_every_steps = 0: must be in [1, 1000000000]"});
+  expect_error(obs("snapshot_every_s = -1.0"), {"[observers] snapshot_every_s = -1: must be in [0, 1000000000]"});
+  expect_error(obs("heterogeneity_grains = -1"), {"[observers] heterogeneity_grains = -1", "[0, 1000000]"});
+  expect_error(obs("crystal_cutoff_diameters = 0.9"), {"[observers] crystal_cutoff_diameters = 0.9: must be in (1, 3]"});
+  expect_error(ckpt("every_s = -5.0"), {"[checkpoint] every_s = -5: must be in [0, 1000000000]"});
+  expect_error(ckpt("file = \"\""), {"[checkpoint] file", "must not be empty"});
+  // groups
+  expect_error(obs("run = [\"msd\", \"spektra\"]"), {"[observers] run", "unknown group \"spektra\"", "spectra"});
+  expect_error(obs("run = [\"msd\", \"msd\"]"), {"[observers] run", "\"msd\" is listed twice"});
+  expect_error(obs("run = [\"probe\"]"), {"[observers] run", "\"probe\" needs the probe", "[blade]"});
+  expect_error(obs("run = [\"covariance\"]"), {"\"covariance\" needs the probe"});
+}
+
 }  // namespace
 }  // namespace vd

@@ -467,6 +467,46 @@ Scene load_scene(const std::string& path) {
     s.status_every_s = r.number("status_every_s", s.status_every_s, kPositive);
     r.finish();
   }
+  {
+    ObserversDef& o = s.observers;
+    o.sample_every_steps = static_cast<std::uint64_t>(std::max<long long>(1, std::llround(1.35e-3 / s.dt_s)));
+    if (const auto* t = top.table("observers")) {
+      TableReader r(f, "[observers]", *t);
+      o.sample_every_steps = static_cast<std::uint64_t>(
+          r.integer("sample_every_steps", static_cast<std::int64_t>(o.sample_every_steps), Range{1, 1e9}));
+      o.series_every_samples = static_cast<std::uint64_t>(
+          r.integer("series_every_samples", static_cast<std::int64_t>(o.series_every_samples), Range{1, 1e9}));
+      o.snapshot_every_s = r.number("snapshot_every_s", o.snapshot_every_s, Range{0, 1e9});  // 0: none
+      if (const auto* run = r.array("run")) {
+        const std::vector<std::string> known = {"angles", "probe", "msd", "spectra", "covariance", "displacements", "bed", "crystal"};
+        bool* flag[] = {&o.angles, &o.probe, &o.msd, &o.spectra, &o.covariance, &o.displacements, &o.bed, &o.crystal};
+        for (bool* b : flag) *b = false;
+        for (const auto& e : *run) {
+          if (!e.is_string()) r.fail("run", fmt::format("must be an array of group names ({})", fmt::join(known, ", ")));
+          const std::string name = e.value<std::string>().value();
+          const auto it = std::find(known.begin(), known.end(), name);
+          if (it == known.end()) r.fail("run", fmt::format("unknown group \"{}\" (allowed: {})", name, fmt::join(known, ", ")));
+          bool& b = *flag[it - known.begin()];
+          if (b) r.fail("run", fmt::format("group \"{}\" is listed twice", name));
+          b = true;
+          if ((name == "probe" || name == "covariance") && !s.blade)
+            r.fail("run", fmt::format("group \"{}\" needs the probe: add a [blade] or drop it", name));
+        }
+      }
+      o.heterogeneity_grains = static_cast<int>(r.integer("heterogeneity_grains", o.heterogeneity_grains, Range{0, 1e6}));
+      o.crystal_cutoff_diameters = r.number("crystal_cutoff_diameters", o.crystal_cutoff_diameters, Range{1, 3, true, false});
+      r.finish();
+    }
+    // the groups that need a probe apply only with one
+    if (!s.blade) o.probe = o.covariance = false;
+  }
+  if (const auto* t = top.table("checkpoint")) {
+    TableReader r(f, "[checkpoint]", *t);
+    s.checkpoint.every_s = r.number("every_s", s.checkpoint.every_s, Range{0, 1e9});  // 0: only on a signal
+    s.checkpoint.file = r.string("file", "");
+    if (r.has("file") && s.checkpoint.file.empty()) r.fail("file", "must not be empty (omit it for OUTPUT.h5.checkpoint)");
+    r.finish();
+  }
   top.finish();
   return s;
 }

@@ -64,6 +64,25 @@ struct GrainsDef {
   std::string initial_state;   // an HDF5 file written by `vibrodem fill` or `vibrodem run`
 };
 
+// [observers]: what the run measures while it goes (observables/observer_set.hpp)
+struct ObserversDef {
+  std::uint64_t sample_every_steps = 0;  // resolved by load_scene: default dt_sample = 1.35e-3 s
+  std::uint64_t series_every_samples = 1; // time series written every k-th sample
+  double snapshot_every_s = 10.0;        // grain snapshots (and the crystalline fraction)
+  // groups: angles, probe, msd, spectra, covariance, displacements, bed, crystal; by default
+  // all that apply (probe and covariance need a [blade])
+  bool angles = true, probe = true, msd = true, spectra = true, covariance = true, displacements = true,
+       bed = true, crystal = true;
+  int heterogeneity_grains = 100;
+  double crystal_cutoff_diameters = 1.4;
+};
+
+// [checkpoint]: exact-resume files written while the run goes
+struct CheckpointDef {
+  double every_s = 60.0;  // of simulated time
+  std::string file;       // empty: the output's name + ".checkpoint"
+};
+
 struct FillDef {
   double settle_max_s = 1.5;           // give up (with an error) after this long
   double settle_ke_per_grain_j = 1e-7; // settled below this mean kinetic energy
@@ -103,6 +122,8 @@ struct Scene {
   int sort_every_builds = 20;
   double status_every_s = 5.0;   // wall-clock seconds between progress lines
   FillDef fill;
+  ObserversDef observers;
+  CheckpointDef checkpoint;
 
   int material_id(const std::string& n) const;
   const ContactCoefficients& contact(int a, int b) const;

@@ -1,0 +1,328 @@
+#include "observables/observer_set.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include "observables/angles.hpp"
+#include "observables/bed_summary.hpp"
+#include "observables/covariance.hpp"
+#include "observables/displacement_histogram.hpp"
+#include "observables/multi_tau.hpp"
+#include "observables/slow_component.hpp"
+#include "observables/spectrum.hpp"
+
+namespace vd {
+
+namespace {
+// marks the start of a saved set, so that a state from something else is refused
+constexpr double kStateTag = 0x0B5E7;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
+
+std::uint64_t ObserverConfig::expected_samples() const {
+  const auto steps = static_cast<std::uint64_t>(std::llround(duration_s / dt_s));
+  return steps / sample_every_steps + 1;
+}
+
+struct ObserverSet::Parts {
+  std::optional<GrainAngles> angles;
+  std::optional<SlowComponent> slow_c, slow_probe;
+  std::optional<MultiTauMsd> msd_probe, msd_theta_c, msd_theta_s, msd_theta_i, msd_het;
+  std::optional<Covariance> cov;
+  std::optional<RunningVariance> omega_var;
+  std::optional<Spectrum> spec_c, spec_s;
+  std::optional<DisplacementHistogram> disp_c, disp_i;
+  std::vector<std::uint64_t> lags;  // the displacement lags that fit in the run
+};
+
+const char* ObserverSet::packing_fraction_definition() {
+  return "phi = (sum of the grains' volumes 4/3 pi R_i^3) / V(h), h = 2 x the mean height of the grain "
+         "centres above the funnel's apex (container frame), V(h) = the container's volume below h: "
+         "pi R^2 h^3 / (3 D^2) for h <= D (funnel depth D), pi R^2 (h - 2 D / 3) above, h capped at the "
+         "container's height";
+}
+
+ObserverSet::ObserverSet(const ObserverConfig& config, const GrainState& first)
+    : cfg_(config), p_(std::make_unique<Parts>()) {
+  const ObserverGroups& g = cfg_.groups;
+  const double dt = cfg_.sample_interval_s();
+  const std::uint64_t n_samples = cfg_.expected_samples();
+  const int n = static_cast<int>(first.size());
+  const bool probe = cfg_.has_probe;
+  if (g.angles || g.msd || g.spectra || g.covariance || g.displacements) p_->angles.emplace();
+  if (g.angles || g.msd || g.spectra) p_->slow_c.emplace(dt, cfg_.omega_c_tau_s);
+  if (g.probe && probe) p_->slow_probe.emplace(dt, cfg_.probe_tau_s);
+  if (g.msd) {
+    MultiTauConfig m;
+    m.max_lag_samples = std::max<std::uint64_t>(n_samples, 2);
+    m.sample_interval_s = dt;
+    if (probe) p_->msd_probe.emplace(m);
+    p_->msd_theta_c.emplace(m);
+    p_->msd_theta_s.emplace(m);
+    m.channels = std::max(n, 1);
+    p_->msd_theta_i.emplace(m);
+    pick_heterogeneity(first);
+    if (!picked_.empty()) {
+      m.channels = static_cast<int>(picked_.size());
+      m.per_channel = true;
+      p_->msd_het.emplace(m);
+    }
+  }
+  if (g.covariance && probe) {
+    p_->cov.emplace();
+    p_->omega_var.emplace();
+  }
+  if (g.spectra) {
+    p_->spec_c.emplace(Spectrum::log_spaced(dt, cfg_.duration_s, cfg_.spectrum_frequencies));
+    p_->spec_s.emplace(dt, p_->spec_c->frequencies_hz());
+  }
+  if (g.displacements) {
+    for (std::uint64_t lag : cfg_.displacement_lags_samples)
+      if (lag >= 1 && lag < n_samples) p_->lags.push_back(lag);
+    if (!p_->lags.empty()) {
+      DisplacementHistogramConfig d;
+      d.lags_samples = p_->lags;
+      p_->disp_c.emplace(d);
+      d.channels = std::max(n, 1);
+      p_->disp_i.emplace(d);
+    }
+  }
+}
+
+ObserverSet::~ObserverSet() = default;
+
+void ObserverSet::pick_heterogeneity(const GrainState& g) {
+  const std::size_t n = g.size();
+  const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(std::max(cfg_.heterogeneity_grains, 0)), n);
+  picked_.clear();
+  if (k == 0) return;
+  // the bed's volume: below the highest grain centre, above the funnel floor, inside the side
+  // wall; without a container, the grains' bounding box
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double p[3] = {g.x[i], g.y[i], g.z[i]};
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+  }
+  std::mt19937_64 rng(cfg_.seed * 0x9E3779B97F4A7C15ull + 0x68657465ull);  // "hete"
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<char> taken(n, 0);
+  const double radius = cfg_.container_radius_m, depth = cfg_.funnel_depth_m;
+  while (picked_.size() < k) {
+    double p[3];
+    if (radius > 0) {
+      const double r = radius * std::sqrt(u(rng)), phi = 2 * M_PI * u(rng), z = hi[2] * u(rng);
+      if (z < depth * r / radius) continue;  // below the funnel floor
+      p[0] = r * std::cos(phi), p[1] = r * std::sin(phi), p[2] = z;
+    } else {
+      for (int a = 0; a < 3; ++a) p[a] = lo[a] + (hi[a] - lo[a]) * u(rng);
+    }
+    std::size_t best = n;
+    double best_d2 = INFINITY;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (taken[i]) continue;
+      const double dx = g.x[i] - p[0], dy = g.y[i] - p[1], dz = g.z[i] - p[2];
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      if (d2 < best_d2) best_d2 = d2, best = i;
+    }
+    taken[best] = 1;
+    picked_.push_back(g.id[best]);
+  }
+}
+
+double ObserverSet::packing_fraction(const GrainState& g, double mean_height_m) const {
+  const double r_c = cfg_.container_radius_m, d = cfg_.funnel_depth_m;
+  const double h = std::min(2 * mean_height_m, cfg_.container_height_m);
+  if (!(h > 0)) return 0;
+  const double v = (h <= d) ? M_PI * r_c * r_c * h * h * h / (3 * d * d) : M_PI * r_c * r_c * (h - 2 * d / 3);
+  double grains = 0;
+  for (std::size_t i = 0; i < g.size(); ++i) grains += 4.0 / 3.0 * M_PI * std::pow(g.radius_m[i], 3);
+  return grains / v;
+}
+
+void ObserverSet::sample(const GrainState& grains, std::uint64_t step, double t_s, double z_offset_m,
+                         const std::optional<ProbeReading>& probe, const SeriesSink& sink) {
+  Parts& p = *p_;
+  const bool write = samples_ % std::max<std::uint64_t>(cfg_.series_every_samples, 1) == 0;
+  const auto out = [&](const std::string& name, std::uint64_t st, double t, const double* v, std::size_t w,
+                       const std::string& unit) {
+    if (write) sink(name, st, t, v, w, unit);
+  };
+  const ObserverGroups& g = cfg_.groups;
+  if (p.angles) {
+    p.angles->sample(grains, t_s);
+    const double omega_c = p.angles->omega_c(), theta_c = p.angles->theta_c();
+    const std::vector<double>& theta_i = p.angles->theta_by_id();
+    if (g.angles) {
+      out("omega_c", step, t_s, &omega_c, 1, "rad s-1");
+      out("theta_c", step, t_s, &theta_c, 1, "rad");
+    }
+    if (p.slow_c) {
+      const auto s = p.slow_c->add(omega_c);
+      if (g.angles) {  // NaN until the first window is full: the same steps as omega_c
+        out("omega_s", step, t_s, s ? &s->omega_s : &kNaN, 1, "rad s-1");
+        out("theta_s", step, t_s, s ? &s->theta_s : &kNaN, 1, "rad");
+      }
+      if (s && p.msd_theta_s) p.msd_theta_s->add(s->theta_s);
+      if (s && p.spec_s) p.spec_s->add(s->omega_s);
+    }
+    if (p.msd_theta_c) p.msd_theta_c->add(theta_c);
+    if (p.msd_theta_i) p.msd_theta_i->add(theta_i.data());
+    if (p.msd_het) {
+      scratch_.resize(picked_.size());
+      for (std::size_t c = 0; c < picked_.size(); ++c) scratch_[c] = theta_i[picked_[c]];
+      p.msd_het->add(scratch_.data());
+    }
+    if (p.spec_c) p.spec_c->add(omega_c);
+    if (p.disp_c) p.disp_c->add(theta_c);
+    if (p.disp_i) p.disp_i->add(theta_i.data());
+    if (p.cov && probe) p.cov->add(theta_c, probe->theta_rad);
+  }
+  if (probe) {
+    if (g.probe) {
+      out("probe_omega", step, t_s, &probe->omega_rad_s, 1, "rad s-1");
+      out("probe_theta", step, t_s, &probe->theta_rad, 1, "rad");
+    }
+    if (p.slow_probe) {
+      const auto s = p.slow_probe->add(probe->omega_rad_s);
+      out("probe_omega_s", step, t_s, s ? &s->omega_s : &kNaN, 1, "rad s-1");
+    }
+    if (p.msd_probe) p.msd_probe->add(probe->theta_rad);
+    if (p.omega_var) p.omega_var->add(probe->omega_rad_s);
+  }
+  if (g.bed) {
+    const BedSummary b = summarize(grains, cfg_.gravity_z_m_s2, z_offset_m);
+    const double n = static_cast<double>(std::max<std::size_t>(grains.size(), 1));
+    const double ke[2] = {b.kinetic_translational_j / n, b.kinetic_rotational_j / n};
+    out("kinetic_energy", step, t_s, ke, 2, "J");
+    out("mean_height", step, t_s, &b.mean_height_m, 1, "m");
+    if (cfg_.container_radius_m > 0) {
+      const double phi = packing_fraction(grains, b.mean_height_m);
+      out("packing_fraction", step, t_s, &phi, 1, "1");
+    }
+  }
+  ++samples_;
+}
+
+void ObserverSet::snapshot(const GrainState& grains, std::uint64_t step, double t_s, const SeriesSink& out) {
+  if (!cfg_.groups.crystal) return;
+  const double f = crystal_order(grains, cfg_.crystal).crystalline_fraction;
+  out("crystalline_fraction", step, t_s, &f, 1, "1");
+}
+
+std::vector<ResultDataset> ObserverSet::results() const {
+  const Parts& p = *p_;
+  std::vector<ResultDataset> r;
+  const auto add = [&](std::string group, std::string name, std::vector<double> data, std::size_t cols,
+                       std::string unit, std::string what) {
+    if (data.empty()) return;
+    const std::size_t rows = data.size() / cols;
+    r.push_back({std::move(group), std::move(name), std::move(data), rows, cols, std::move(unit), std::move(what)});
+  };
+  const auto msd = [&](const std::optional<MultiTauMsd>& m, const std::string& name, const std::string& what) {
+    if (!m) return;
+    const MsdResult res = m->result();
+    const std::string group = "msd/" + name;
+    add(group, "lag_s", res.lag_s, 1, "s", "lag T of " + what);
+    add(group, "msd", res.msd, 1, "rad2", "<(x(t+T) - x(t))^2> of " + what + " (multiple-tau, Ramirez et al. 2010)");
+    add(group, "pairs", res.pairs, 1, "1", "pairs averaged at each lag");
+    if (m->config().per_channel)
+      add(group, "msd_per_grain", res.msd_per_channel, static_cast<std::size_t>(m->config().channels), "rad2",
+          "msd of each grain (columns: grain_id's order), rows: lags");
+  };
+  msd(p.msd_probe, "theta", "the probe's angle theta");
+  msd(p.msd_theta_c, "theta_c", "Theta_c");
+  msd(p.msd_theta_s, "theta_s", "Theta_s (the slow component, tau = omega_c_tau_s)");
+  msd(p.msd_theta_i, "theta_i", "the grains' theta_i, averaged over grains");
+  if (p.msd_het) {
+    msd(p.msd_het, "heterogeneity", "theta_i of grains picked uniformly in space");
+    std::vector<double> ids(picked_.begin(), picked_.end());
+    add("msd/heterogeneity", "grain_id", ids, 1, "1",
+        "permanent ids (rows of /state/id) of the grains, nearest each to one of points drawn uniformly in the bed's "
+        "volume from the scene's seed");
+  }
+  const auto spectrum = [&](const std::optional<Spectrum>& s, const std::string& name, const std::string& what) {
+    if (!s || s->samples() == 0) return;
+    add("spectrum/" + name, "frequency_hz", s->frequencies_hz(), 1, "Hz", "frequencies f, log-spaced");
+    add("spectrum/" + name, "power", s->power(), 1, "rad2 s-1",
+        "S(f) = |integral " + what + " e^{i 2 pi f t} dt|^2 / (2 pi t_TOT)");
+  };
+  spectrum(p.spec_c, "omega_c", "Omega_c");
+  spectrum(p.spec_s, "omega_s", "Omega_s");
+  const auto displacements = [&](const std::optional<DisplacementHistogram>& h, const std::string& name) {
+    if (!h) return;
+    for (std::size_t l = 0; l < h->lags(); ++l) {
+      const DisplacementDistribution d = h->result(l);
+      if (d.count < 2 || !(d.std > 0)) continue;
+      const std::string group = "displacements/" + name + "_lag" + std::to_string(p.lags[l]);
+      add(group, "u", d.u, 1, "1", "bin centre of (x(t+T) - x(t) - mean) / std");
+      add(group, "density", d.density, 1, "1", "probability density of u");
+      add(group, "moments", {d.lag_samples, d.lag_samples * cfg_.sample_interval_s(), d.count, d.mean, d.std, d.skewness, d.kurtosis},
+          1, "", "lag_samples, lag_s, count, mean (rad), std (rad), skewness, kurtosis (3: Gaussian)");
+    }
+  };
+  displacements(p.disp_c, "theta_c");
+  displacements(p.disp_i, "theta_i");
+  if (p.cov) {
+    add("covariance", "C_thetac_theta", {p.cov->coefficient()}, 1, "1",
+        "C(Theta_c, theta) = 1 - <(x' - y')^2> / (<x'^2> + <y'^2>), x' = x - <x>, over the whole run");
+    add("covariance", "omega_variance", {p.omega_var->variance()}, 1, "rad2 s-2", "<omega^2> - <omega>^2 of the probe");
+    add("covariance", "omega_mean", {p.omega_var->mean()}, 1, "rad s-1", "<omega> of the probe");
+  }
+  if (cfg_.groups.bed && cfg_.container_radius_m > 0)
+    add("definitions", "packing_fraction", {2.0}, 1, "1", packing_fraction_definition());
+  if (p.slow_c || p.slow_probe)
+    add("definitions", "slow_components", {p.slow_c ? p.slow_c->tau_s() : 0.0, p.slow_probe ? p.slow_probe->tau_s() : 0.0}, 1, "s",
+        "tau of Omega_s and of the probe's omega_s; the series omega_s, theta_s and probe_omega_s at time t hold the "
+        "window [t - tau, t] (SPEC's Omega_s(t - tau), Theta_s(t - tau)), NaN for t < tau");
+  return r;
+}
+
+void ObserverSet::save(std::vector<double>& out) const {
+  const Parts& p = *p_;
+  out.push_back(kStateTag);
+  out.push_back(static_cast<double>(samples_));
+  out.push_back(static_cast<double>(picked_.size()));
+  for (std::uint32_t id : picked_) out.push_back(id);
+  if (p.angles) p.angles->save(out);
+  for (const auto* s : {&p.slow_c, &p.slow_probe})
+    if (*s) (*s)->save(out);
+  for (const auto* m : {&p.msd_probe, &p.msd_theta_c, &p.msd_theta_s, &p.msd_theta_i, &p.msd_het})
+    if (*m) (*m)->save(out);
+  if (p.cov) p.cov->save(out), p.omega_var->save(out);
+  for (const auto* s : {&p.spec_c, &p.spec_s})
+    if (*s) (*s)->save(out);
+  for (const auto* h : {&p.disp_c, &p.disp_i})
+    if (*h) (*h)->save(out);
+  out.push_back(kStateTag);
+}
+
+void ObserverSet::load(const std::vector<double>& in) {
+  Parts& p = *p_;
+  const auto fail = [](const std::string& what) {
+    throw std::runtime_error("observers: the saved state does not fit this scene's observers (" + what + ")");
+  };
+  if (in.size() < 4 || in[0] != kStateTag) fail("no observer state");
+  const double* c = in.data() + 1;
+  samples_ = static_cast<std::uint64_t>(*c++);
+  const auto k = static_cast<std::size_t>(*c++);
+  if (k != picked_.size()) fail("heterogeneity grains");
+  if (static_cast<std::size_t>(in.size()) < 3 + k) fail("truncated");
+  for (std::size_t i = 0; i < k; ++i) picked_[i] = static_cast<std::uint32_t>(*c++);
+  if (p.angles) p.angles->load(c);
+  for (auto* s : {&p.slow_c, &p.slow_probe})
+    if (*s) (*s)->load(c);
+  for (auto* m : {&p.msd_probe, &p.msd_theta_c, &p.msd_theta_s, &p.msd_theta_i, &p.msd_het})
+    if (*m) (*m)->load(c);
+  if (p.cov) p.cov->load(c), p.omega_var->load(c);
+  for (auto* s : {&p.spec_c, &p.spec_s})
+    if (*s) (*s)->load(c);
+  for (auto* h : {&p.disp_c, &p.disp_i})
+    if (*h) (*h)->load(c);
+  if (c != in.data() + in.size() - 1 || *c != kStateTag) fail("size");
+}
+
+}  // namespace vd

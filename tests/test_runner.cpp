@@ -1,0 +1,314 @@
+// The runner as the paper's instrument: a run stopped at a scheduled checkpoint and resumed
+// ends bit for bit where the uninterrupted run does, observers and output included; the
+// observers' memory does not grow with the run; SIGINT stops the binary cleanly with a
+// checkpoint it can resume from.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <random>
+#include <thread>
+
+#include "observables/h5.hpp"
+#include "observables/observer_set.hpp"
+#include "tools/runner.hpp"
+#include "tools/scene.hpp"
+
+namespace vd {
+namespace {
+
+namespace fs = std::filesystem;
+
+// 200 grains in a 40 mm container with the blade, vibrated hard enough to move the probe
+const std::string kScene = R"(
+[scene]
+name = "runner"
+seed = 5
+
+[container]
+radius_m = 0.02
+height_m = 0.04
+funnel_depth_m = 0.005
+material = "plexiglas"
+
+[vibration]
+frequency_hz = 200.0
+gamma = 30.0
+
+[blade]
+z_bottom_m = 0.006
+
+[grains]
+count = 200
+diameter_m = 0.004
+density_kg_m3 = 8057.2
+material = "steel"
+
+[materials.steel]
+youngs_modulus_pa = 210e6
+poisson_ratio = 0.293
+
+[materials.plexiglas]
+youngs_modulus_pa = 33e6
+poisson_ratio = 0.370
+
+[[contact]]
+between = ["steel", "steel"]
+kn_pa = 153e6
+kt_pa = 355e6
+gamma_n_per_s_m = 3e4
+gamma_t_per_s_m = 1e4
+mu = 0.5
+
+[[contact]]
+between = ["steel", "plexiglas"]
+kn_pa = 61.1e6
+kt_pa = 132e6
+gamma_n_per_s_m = 3e7
+gamma_t_per_s_m = 1e5
+mu = 0.5
+
+[time]
+dt_s = 1.35e-5
+duration_s = 0.4
+
+[observers]
+snapshot_every_s = 0.1
+)";
+
+class Runner : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("vd_runner_" + std::to_string(::getpid()) + "_" +
+                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string write(const std::string& name, const std::string& text) {
+    std::ofstream(path(name)) << text;
+    return path(name);
+  }
+  fs::path dir_;
+};
+
+// every dataset under `group`, by path, as doubles
+void collect(hid_t parent, const std::string& group, std::map<std::string, std::vector<double>>& out) {
+  h5::Handle g = h5::open_group(parent, group);
+  for (const std::string& m : h5::members(g.id())) {
+    const std::string p = group + "/" + m;
+    if (h5::is_group(parent, p)) {
+      collect(parent, p, out);
+    } else {
+      std::vector<std::size_t> dims;
+      out[p] = h5::read_dataset(parent, p, dims);
+    }
+  }
+}
+
+std::map<std::string, std::vector<double>> datasets(const std::string& file) {
+  h5::Handle f = h5::open_file_read(file);
+  std::map<std::string, std::vector<double>> out;
+  for (const char* g : {"results", "state", "observables", "particles"}) collect(f.id(), g, out);
+  return out;
+}
+
+bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+
+TEST_F(Runner, ResumedAtAScheduledCheckpointIsBitwiseTheUninterruptedRun) {
+  // longer than the slow component's window (1.35 s), so that every observer has output
+  std::string text = kScene + "\n[checkpoint]\nevery_s = 0.8\n";
+  text.replace(text.find("duration_s = 0.4"), 16, "duration_s = 1.6");
+  const Scene s = load_scene(write("scene.toml", text));
+  const std::uint64_t half = 59300;  // 0.8 s in whole samples of 100 steps
+  RunOptions full;
+  full.out = path("full.h5");
+  full.handle_signals = false;
+  ASSERT_EQ(run_scene(s, full, nullptr), 0);
+  EXPECT_FALSE(fs::exists(full.out + ".checkpoint"));  // a complete run leaves none
+
+  RunOptions part = full;
+  part.out = path("part.h5");
+  part.stop_after_steps = half;
+  ASSERT_EQ(run_scene(s, part, nullptr), kExitInterrupted);
+  ASSERT_TRUE(fs::exists(part.out + ".checkpoint"));
+  {
+    h5::Handle c = h5::open_file_read(part.out + ".checkpoint");
+    std::size_t rows = 0, cols = 0;
+    EXPECT_EQ(h5::read_dataset(c.id(), "runner", rows, cols)[0], static_cast<double>(half));
+  }
+  part.stop_after_steps = 0;
+  part.resume = true;
+  ASSERT_EQ(run_scene(s, part, nullptr), 0);
+  EXPECT_FALSE(fs::exists(part.out + ".checkpoint"));
+
+  const auto a = datasets(full.out), b = datasets(part.out);
+  ASSERT_GT(a.size(), 20u);
+  for (const char* must : {"results/msd/theta_c/msd", "results/msd/theta/msd", "results/msd/heterogeneity/msd_per_grain",
+                           "results/spectrum/omega_s/power", "results/covariance/C_thetac_theta",
+                           "results/displacements/theta_i_lag10/density", "state/position_m", "observables/omega_s/value",
+                           "observables/crystalline_fraction/value"})
+    EXPECT_TRUE(a.count(must)) << must;
+  for (const auto& [name, values] : a) {
+    ASSERT_TRUE(b.count(name)) << name;
+    EXPECT_TRUE(bitwise_equal(values, b.at(name))) << name << ": " << values.size() << " vs " << b.at(name).size() << " values";
+  }
+  EXPECT_EQ(a.size(), b.size());
+}
+
+TEST_F(Runner, ResumeRefusesAnotherScene) {
+  const std::string scene = write("scene.toml", kScene);
+  RunOptions o;
+  o.out = path("out.h5");
+  o.handle_signals = false;
+  o.stop_after_steps = 100;
+  ASSERT_EQ(run_scene(load_scene(scene), o, nullptr), kExitInterrupted);
+  std::string other = kScene;
+  other.replace(other.find("gamma = 30.0"), 12, "gamma = 20.0");
+  o.resume = true;
+  o.stop_after_steps = 0;
+  try {
+    run_scene(load_scene(write("other.toml", other)), o, nullptr);
+    ADD_FAILURE() << "resumed another scene";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("out.h5.checkpoint: cannot resume"), std::string::npos) << m;
+    EXPECT_NE(m.find("another scene"), std::string::npos) << m;
+    EXPECT_NE(m.find("gamma = 30.0"), std::string::npos) << m;
+  }
+}
+
+// a bed of grains on a slowly turning, jittered ring: something for every observer
+GrainState ring(int n) {
+  GrainState g;
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * M_PI * i / n;
+    g.add(0.015 * std::cos(a), 0.015 * std::sin(a), 0.002 + 0.004 * (i % 5), 0.002, 2.7e-4, 0);
+  }
+  return g;
+}
+
+void move(GrainState& g, std::mt19937_64& rng, double t) {
+  std::normal_distribution<double> d(0.0, 1e-4);
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const double c = std::cos(1e-3), s = std::sin(1e-3);
+    const double x = g.x[i], y = g.y[i];
+    g.x[i] = c * x - s * y + d(rng);
+    g.y[i] = s * x + c * y + d(rng);
+    g.vx[i] = -g.y[i] + d(rng);
+    g.vy[i] = g.x[i] + d(rng);
+    g.vz[i] = std::sin(t + i);
+  }
+}
+
+TEST_F(Runner, ObserverMemoryDoesNotGrowWithTheRun) {
+  ObserverConfig c;
+  c.has_probe = true;
+  c.sample_every_steps = 100;
+  c.duration_s = 1e4;  // the production scale of lags and frequencies
+  c.container_radius_m = 0.02;
+  c.container_height_m = 0.04;
+  c.funnel_depth_m = 0.005;
+  const auto state_size = [&](int samples) {
+    GrainState g = ring(200);
+    ObserverSet set(c, g);
+    std::mt19937_64 rng(7);
+    const SeriesSink none = [](const std::string&, std::uint64_t, double, const double*, std::size_t, const std::string&) {};
+    for (int k = 0; k < samples; ++k) {
+      move(g, rng, k * c.sample_interval_s());
+      set.sample(g, static_cast<std::uint64_t>(k) * 100, k * c.sample_interval_s(), 0.0,
+                 ProbeReading{1e-3 * k, std::sin(1e-2 * k)}, none);
+    }
+    EXPECT_EQ(set.samples(), static_cast<std::uint64_t>(samples));
+    std::vector<double> state;
+    set.save(state);
+    // and the state reloads into a fresh set
+    ObserverSet again(c, ring(200));
+    again.load(state);
+    std::vector<double> state2;
+    again.save(state2);
+    EXPECT_TRUE(bitwise_equal(state, state2));
+    return state.size();
+  };
+  // past every displacement histogram's pilot (1000 displacements at lags up to 1000)
+  const std::size_t l = state_size(2500), l10 = state_size(25000);
+  EXPECT_EQ(l, l10);
+  std::printf("observer state: %zu doubles (%.1f MB) for N = 200 after 2500 and 25000 samples\n", l, l * 8e-6);
+}
+
+// the binary, interrupted by SIGINT mid-run, exits 130 with a checkpoint and a readable
+// output, and --resume completes the run
+TEST_F(Runner, SigintWritesACheckpointAndResumeCompletes) {
+  std::string text = kScene;
+  text.replace(text.find("duration_s = 0.4"), 16, "duration_s = 6.0");
+  const std::string scene = write("scene.toml", text);
+  const std::string out = path("run.h5"), log = path("run.log"), log2 = path("resume.log");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    execl(VD_RUNNER, VD_RUNNER, "run", scene.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // wait for the time loop to start, then ~1 s more
+  const auto started = std::chrono::steady_clock::now();
+  for (;;) {
+    std::ifstream in(log);
+    const std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (t.find("run: ") != std::string::npos) break;
+    ASSERT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(30)) << t;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  kill(pid, SIGINT);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  std::ifstream in(log);
+  const std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_TRUE(WIFEXITED(status)) << t;
+  EXPECT_EQ(WEXITSTATUS(status), 130) << t;
+  EXPECT_NE(t.find("interrupted at t = "), std::string::npos) << t;
+  EXPECT_NE(t.find("--resume"), std::string::npos) << t;
+  ASSERT_TRUE(fs::exists(out + ".checkpoint")) << t;
+  EXPECT_FALSE(fs::exists(out + ".checkpoint.part"));
+  double stopped_at = 0;
+  {
+    h5::Handle f = h5::open_file_read(out);
+    std::size_t rows = 0, cols = 0;
+    const auto time = h5::read_dataset(f.id(), "observables/omega_c/time", rows, cols);
+    ASSERT_GT(rows, 10u);
+    stopped_at = time.back();
+    EXPECT_GT(stopped_at, 0.0);
+    EXPECT_LT(stopped_at, 6.0);
+    EXPECT_FALSE(h5::exists(f.id(), "results"));
+  }
+  const int rc = std::system((std::string(VD_RUNNER) + " run " + scene + " --out " + out + " --resume > " + log2 + " 2>&1").c_str());
+  std::ifstream in2(log2);
+  const std::string t2((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
+  ASSERT_EQ(WEXITSTATUS(rc), 0) << t2;
+  EXPECT_NE(t2.find("resumed from"), std::string::npos) << t2;
+  EXPECT_FALSE(fs::exists(out + ".checkpoint"));
+  h5::Handle f = h5::open_file_read(out);
+  std::size_t rows = 0, cols = 0;
+  const auto time = h5::read_dataset(f.id(), "observables/omega_c/time", rows, cols);
+  EXPECT_EQ(rows, 4445u);  // every 100 steps of 444444, from step 0
+  for (std::size_t i = 1; i < rows; ++i) ASSERT_GT(time[i], time[i - 1]) << i;  // no gap, no repeat
+  h5::Handle st = h5::open_group(f.id(), "state");
+  EXPECT_NEAR(h5::read_double_attribute(st.id(), "time_s"), 6.0, 1.35e-5);
+  EXPECT_TRUE(h5::exists(f.id(), "results/msd/theta_c/msd"));
+}
+
+}  // namespace
+}  // namespace vd

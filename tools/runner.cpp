@@ -1,0 +1,380 @@
+#include "tools/runner.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+
+#include "observables/bed_summary.hpp"
+#include "observables/h5.hpp"
+#include "observables/h5md_writer.hpp"
+#include "vibrodem_version.hpp"
+
+namespace vd {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kFlushEveryWallS = 30.0;
+
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_stop_signal(int signo) { g_signal = signo; }
+
+// installs the SIGINT / SIGTERM handlers for the loop's lifetime, restores the old ones after
+class StopSignals {
+ public:
+  explicit StopSignals(bool install) : installed_(install) {
+    g_signal = 0;
+    if (!installed_) return;
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopSignals() {
+    if (!installed_) return;
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  bool installed_;
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+std::string human_seconds(double s) {
+  if (!std::isfinite(s)) return "?";
+  if (s < 120) return fmt::format("{:.0f} s", s);
+  if (s < 7200) return fmt::format("{:.1f} min", s / 60);
+  return fmt::format("{:.2f} h", s / 3600);
+}
+
+// a diverged run stops here, naming the first grain whose state is not finite
+void stop_if_not_finite(const Engine& e) {
+  const GrainState& g = e.grains();
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const double sum = g.x[i] + g.y[i] + g.z[i] + g.vx[i] + g.vy[i] + g.vz[i] + g.wx[i] + g.wy[i] + g.wz[i];
+    if (!std::isfinite(sum))
+      throw std::runtime_error(fmt::format("run: grain {} has a non-finite state at step {} (t = {:.6g} s): the run "
+                                           "diverged, most likely a time step too large for the contact stiffness",
+                                           g.id[i] + 1, e.step_index(), e.time_s()));
+  }
+}
+
+// the runner's own counters, in run steps (0 .. steps), saved with every checkpoint
+struct Counters {
+  std::uint64_t done = 0;            // steps of the run completed
+  std::uint64_t next_sample = 0, next_snapshot = 0, next_checkpoint = 0;
+  double wall_s = 0;                 // time-loop wall seconds of all sessions before this one
+  std::uint64_t sessions = 0;        // sessions before this one
+  std::vector<double> flat() const {
+    return {static_cast<double>(done), static_cast<double>(next_sample), static_cast<double>(next_snapshot),
+            static_cast<double>(next_checkpoint), wall_s, static_cast<double>(sessions)};
+  }
+  static Counters from(const std::vector<double>& v) {
+    if (v.size() != 6) throw std::runtime_error("checkpoint: the runner's counters have the wrong size");
+    const auto u = [&](int i) { return static_cast<std::uint64_t>(v[i]); };
+    return {u(0), u(1), u(2), u(3), v[4], u(5)};
+  }
+};
+
+struct Checkpoint {
+  std::string scene_file, scene_toml, engine_version;
+  double duration_s = 0;
+  std::uint64_t sample_every_steps = 0;
+  std::vector<double> engine, observers;
+  Counters counters;
+};
+
+void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint& c) {
+  const std::string part = path + ".part";
+  {
+    h5::Handle f = h5::create_file(part);
+    h5::write_attribute(f.id(), "creator", std::string("vibrodem checkpoint"));
+    h5::write_attribute(f.id(), "engine_version", std::string(VIBRODEM_VERSION));
+    h5::write_attribute(f.id(), "scene_file", s.file);
+    h5::write_attribute(f.id(), "scene_toml", s.text);
+    h5::write_attribute(f.id(), "duration_s", c.duration_s);
+    h5::write_attribute(f.id(), "sample_every_steps", static_cast<std::int64_t>(c.sample_every_steps));
+    h5::write_dataset(f.id(), "engine", c.engine, c.engine.size());
+    h5::write_dataset(f.id(), "observers", c.observers, c.observers.size());
+    const auto counters = c.counters.flat();
+    h5::write_dataset(f.id(), "runner", counters, counters.size());
+  }
+  std::filesystem::rename(part, path);  // atomic: a checkpoint that exists is whole
+}
+
+// the first line where two texts differ, for the error message
+std::string first_difference(const std::string& a, const std::string& b) {
+  std::istringstream sa(a), sb(b);
+  std::string la, lb;
+  for (int line = 1;; ++line) {
+    const bool ea = !std::getline(sa, la), eb = !std::getline(sb, lb);
+    if (ea && eb) return "the texts differ in line endings";
+    if (ea || eb || la != lb)
+      return fmt::format("first difference at line {}: checkpoint has '{}', the scene has '{}'", line,
+                         ea ? "<end>" : la, eb ? "<end>" : lb);
+  }
+}
+
+Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
+  if (!std::filesystem::exists(path))
+    throw std::runtime_error(fmt::format("{}: cannot resume: no such checkpoint (an interrupted run of {} writes it; "
+                                         "give the same --out as that run)", path, s.file));
+  Checkpoint c;
+  try {
+    h5::Handle f = h5::open_file_read(path);
+    for (const char* key : {"engine_version", "scene_toml", "scene_file", "duration_s", "sample_every_steps"})
+      if (!h5::has_attribute(f.id(), key))
+        throw std::runtime_error(fmt::format("{}: cannot resume: not a vibrodem checkpoint (no attribute {})", path, key));
+    c.engine_version = h5::read_string_attribute(f.id(), "engine_version");
+    c.scene_toml = h5::read_string_attribute(f.id(), "scene_toml");
+    c.scene_file = h5::read_string_attribute(f.id(), "scene_file");
+    if (c.engine_version != VIBRODEM_VERSION)
+      throw std::runtime_error(fmt::format("{}: cannot resume: written by engine version {}, this is {}", path,
+                                           c.engine_version, VIBRODEM_VERSION));
+    if (c.scene_toml != s.text)
+      throw std::runtime_error(fmt::format("{}: cannot resume {}: the checkpoint was written for another scene ({}): {}",
+                                           path, s.file, c.scene_file, first_difference(c.scene_toml, s.text)));
+    c.duration_s = h5::read_double_attribute(f.id(), "duration_s");
+    c.sample_every_steps = static_cast<std::uint64_t>(h5::read_int64_attribute(f.id(), "sample_every_steps"));
+    std::size_t rows = 0, cols = 0;
+    c.engine = h5::read_dataset(f.id(), "engine", rows, cols);
+    c.observers = h5::read_dataset(f.id(), "observers", rows, cols);
+    c.counters = Counters::from(h5::read_dataset(f.id(), "runner", rows, cols));
+  } catch (const h5::Error& e) {
+    throw std::runtime_error(fmt::format("{}: cannot read the checkpoint: {}", path, e.what()));
+  }
+  return c;
+}
+
+// /state (the final state, usable as initial_state), /run (throughput) and the root
+// attributes of the pre-H5MD output, added to the closed H5MD file
+void write_final(const std::string& path, const Scene& s, const World& w, std::uint64_t steps, double loop_wall_s,
+                 std::uint64_t sessions, const ObserverConfig& oc) {
+  const Engine& e = *w.engine;
+  h5::Handle f = h5::open_file_rw(path);
+  for (const auto& [key, value] : {std::pair<const char*, std::string>{"creator", "vibrodem"},
+                                   {"engine_version", VIBRODEM_VERSION}, {"scene_file", s.file}, {"scene_toml", s.text}})
+    if (!h5::has_attribute(f.id(), key)) h5::write_attribute(f.id(), key, value);
+  h5::remove(f.id(), "state");
+  h5::remove(f.id(), "run");
+  write_state(f.id(), e.grains(), e.time_s(), e.step_index(), w.blade.get());
+  h5::Handle run = h5::create_group(f.id(), "run");
+  const double n = static_cast<double>(e.grains().size());
+  h5::write_attribute(run.id(), "steps", static_cast<std::int64_t>(steps));
+  h5::write_attribute(run.id(), "dt_s", s.dt_s);
+  h5::write_attribute(run.id(), "loop_wall_s", loop_wall_s);
+  h5::write_attribute(run.id(), "grain_steps_per_s", n * static_cast<double>(steps) / loop_wall_s);
+  h5::write_attribute(run.id(), "neighbor_list_builds", static_cast<std::int64_t>(e.counters().list_builds));
+  h5::write_attribute(run.id(), "sessions", static_cast<std::int64_t>(sessions));
+  h5::write_attribute(run.id(), "sample_every_steps", static_cast<std::int64_t>(oc.sample_every_steps));
+  h5::write_attribute(run.id(), "packing_fraction_definition", std::string(ObserverSet::packing_fraction_definition()));
+}
+
+}  // namespace
+
+ObserverConfig observer_config(const Scene& s) {
+  ObserverConfig c;
+  const ObserversDef& o = s.observers;
+  c.groups = {o.angles, o.probe, o.msd, o.spectra, o.covariance, o.displacements, o.bed, o.crystal};
+  c.has_probe = s.blade.has_value();
+  c.sample_every_steps = o.sample_every_steps;
+  c.series_every_samples = o.series_every_samples;
+  c.dt_s = s.dt_s;
+  c.duration_s = s.duration_s;
+  c.seed = s.seed;
+  c.heterogeneity_grains = o.heterogeneity_grains;
+  c.crystal.cutoff = o.crystal_cutoff_diameters;
+  c.gravity_z_m_s2 = s.gravity_m_s2.z;
+  if (s.container) {
+    c.container_radius_m = s.container->radius_m;
+    c.container_height_m = s.container->height_m;
+    c.funnel_depth_m = s.container->funnel_depth_m;
+  }
+  return c;
+}
+
+std::string output_path(const Scene& s, const RunOptions& o) {
+  return o.out.empty() ? std::filesystem::path(s.file).stem().string() + ".h5" : o.out;
+}
+
+std::string checkpoint_path(const Scene& s, const std::string& out) {
+  return s.checkpoint.file.empty() ? out + ".checkpoint" : s.checkpoint.file;
+}
+
+int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
+  const auto say = [&](const std::string& line) { if (say_fn) say_fn(line); };
+  const StopSignals signals(o.handle_signals);
+  const std::string out = output_path(s, o);
+  const std::string ckpt = checkpoint_path(s, out);
+  Checkpoint resumed;
+  if (o.resume) {
+    resumed = read_checkpoint(ckpt, s);
+    if (o.duration_s > 0 && o.duration_s != resumed.duration_s)
+      throw std::runtime_error(fmt::format("{}: cannot resume with --duration-s {}: the run was started for {} s", ckpt,
+                                           o.duration_s, resumed.duration_s));
+    s.duration_s = resumed.duration_s;
+    if (resumed.sample_every_steps != s.observers.sample_every_steps)
+      throw std::runtime_error(fmt::format("{}: cannot resume: sampled every {} steps, the scene says {}", ckpt,
+                                           resumed.sample_every_steps, s.observers.sample_every_steps));
+  } else if (o.duration_s > 0) {
+    s.duration_s = o.duration_s;
+  }
+
+  World w = initial_world(s, say);  // for a resume, only the shape: restore() replaces the state
+  Engine& e = *w.engine;
+  e.set_threads(o.threads);
+  const std::uint64_t steps = s.steps();
+  const std::uint64_t se = s.observers.sample_every_steps;
+  const double dt_sample = s.dt_s * static_cast<double>(se);
+  const auto every = [&](double seconds) -> std::uint64_t {
+    return seconds > 0 ? static_cast<std::uint64_t>(std::max<long long>(1, std::llround(seconds / dt_sample))) * se : 0;
+  };
+  const std::uint64_t snapshot_every = every(s.observers.snapshot_every_s);
+  const std::uint64_t checkpoint_every = every(s.checkpoint.every_s);
+  const ObserverConfig oc = observer_config(s);
+  ObserverSet observers(oc, e.grains());
+
+  H5mdMetadata meta;
+  meta.creator_version = VIBRODEM_VERSION;
+  meta.scene_file = s.file;
+  meta.scene_toml = s.text;
+  std::unique_ptr<H5mdWriter> writer;
+  const SeriesSink series = [&](const std::string& name, std::uint64_t step, double t, const double* v, std::size_t width,
+                                const std::string& unit) { writer->append_series(name, step, t, v, width, unit); };
+  const auto sample = [&] {
+    stop_if_not_finite(e);
+    const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
+    std::optional<ProbeReading> probe;
+    if (w.blade) probe = ProbeReading{w.blade->theta(), w.blade->omega()};
+    observers.sample(e.grains(), e.step_index(), e.time_s(), z_c, probe, series);
+  };
+  const auto snapshot = [&] {
+    writer->append_snapshot(e.step_index(), e.time_s(), e.grains());
+    observers.snapshot(e.grains(), e.step_index(), e.time_s(), series);
+  };
+
+  Counters c;
+  const auto name_columns = [&] {
+    if (oc.groups.bed) writer->set_series_columns("kinetic_energy", {"translational_per_grain", "rotational_per_grain"});
+  };
+  if (o.resume) {
+    e.restore(resumed.engine);
+    observers.load(resumed.observers);
+    c = resumed.counters;
+    writer = H5mdWriter::reopen(out, meta, e.step_index());
+    name_columns();
+    say(fmt::format("resumed from {} at t = {:.6g} s (step {} of {})", ckpt, e.time_s(), c.done, steps));
+  } else {
+    writer = std::make_unique<H5mdWriter>(out, meta);
+    name_columns();
+    sample();
+    c.next_sample = se;
+    if (snapshot_every) snapshot();
+    c.next_snapshot = snapshot_every;
+    c.next_checkpoint = checkpoint_every;
+  }
+  const auto checkpoint = [&] {
+    Checkpoint k;
+    k.duration_s = s.duration_s;
+    k.sample_every_steps = se;
+    k.engine = e.checkpoint();
+    observers.save(k.observers);
+    k.counters = c;
+    k.counters.sessions = c.sessions + 1;  // sessions before the one that resumes it
+    write_checkpoint(ckpt, s, k);
+    writer->flush();
+  };
+
+  say(fmt::format("run: {} steps of {:.4g} s on {} thread{}, sampled every {} steps ({:.4g} s), snapshots every {} steps, "
+                  "checkpoints every {} steps to {}", steps, s.dt_s, o.threads, o.threads > 1 ? "s" : "", se, dt_sample,
+                  snapshot_every, checkpoint_every, ckpt));
+  const double n = static_cast<double>(e.grains().size());
+  const std::uint64_t first = c.done;
+  const auto t0 = Clock::now();
+  auto last_status = t0, last_flush = t0;
+  int stop_code = 0;
+  // the engine runs in chunks between samples: one OpenMP region per chunk, not per step
+  while (c.done < steps) {
+    const std::uint64_t target = std::min(c.next_sample, steps);
+    e.run(target - c.done);
+    c.done = target;
+    bool checkpointed = false;
+    if (c.done == c.next_sample) {
+      sample();
+      c.next_sample += se;
+      if (snapshot_every && c.done == c.next_snapshot) {
+        snapshot();
+        c.next_snapshot += snapshot_every;
+      }
+      if (checkpoint_every && c.done == c.next_checkpoint) {
+        c.next_checkpoint += checkpoint_every;
+        if (c.done < steps) {
+          c.wall_s = resumed.counters.wall_s + std::chrono::duration<double>(Clock::now() - t0).count();
+          checkpoint();
+          checkpointed = true;
+          last_flush = Clock::now();
+        }
+      }
+    }
+    const auto now = Clock::now();
+    if (std::chrono::duration<double>(now - last_status).count() >= s.status_every_s || c.done == steps) {
+      last_status = now;
+      const double wall = std::chrono::duration<double>(now - t0).count();
+      const double rate = n * static_cast<double>(c.done - first) / wall;
+      say(fmt::format("  t = {:.4f} s ({:.1f} %) | wall {} | ETA {} | {:.3g} grain-steps/s | contacts: {} grain-grain, {} wall",
+                      e.time_s(), 100.0 * c.done / steps, human_seconds(wall), human_seconds((steps - c.done) * n / rate), rate,
+                      e.counters().pair_contacts_last_step, w.walls ? w.walls->contacts_last_step() : 0));
+    }
+    if (std::chrono::duration<double>(now - last_flush).count() >= kFlushEveryWallS) {
+      writer->flush();
+      last_flush = now;
+    }
+    const int signo = g_signal;
+    if ((signo != 0 || (o.stop_after_steps && c.done >= o.stop_after_steps)) && c.done < steps) {
+      if (!checkpointed) {
+        c.wall_s = resumed.counters.wall_s + std::chrono::duration<double>(Clock::now() - t0).count();
+        checkpoint();
+      }
+      stop_code = signo == SIGTERM ? kExitTerminated : kExitInterrupted;
+      say(fmt::format("{} at t = {:.6g} s (step {} of {}): checkpoint {}, output {} (complete up to here)",
+                      signo == SIGTERM ? "terminated" : "interrupted", e.time_s(), c.done, steps, ckpt, out));
+      say(fmt::format("resume with: vibrodem run {} --resume{}", s.file, o.out.empty() ? "" : " --out " + o.out));
+      return stop_code;
+    }
+  }
+  const double session_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double loop_s = resumed.counters.wall_s + session_s;
+  for (const ResultDataset& r : observers.results())
+    writer->write_result(r.group, r.name, r.data, r.rows, r.cols, r.unit_si, r.description);
+  writer->flush();
+  writer.reset();
+  write_final(out, s, w, steps, loop_s, c.sessions + 1, oc);
+  std::filesystem::remove(ckpt);  // the run is complete: nothing to resume
+
+  const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
+  const BedSummary b = summarize(e.grains(), s.gravity_m_s2.z, z_c);
+  const double session_steps = static_cast<double>(steps - first);
+  say("summary:");
+  say(fmt::format("  simulated {:.4g} s in {} steps, wall {:.2f} s{}", s.duration_s, steps, loop_s,
+                  c.sessions ? fmt::format(" over {} sessions", c.sessions + 1) : ""));
+  say(fmt::format("  throughput: {:.4g} grain-steps/s ({:.0f} steps/s, N = {})", n * session_steps / session_s,
+                  session_steps / session_s, e.grains().size()));
+  say(fmt::format("  bed at the end: mean height {:.4g} mm above the apex, kinetic energy per grain {:.3g} J translational, {:.3g} J rotational",
+                  b.mean_height_m * 1e3, b.kinetic_translational_j / n, b.kinetic_rotational_j / n));
+  if (w.blade) say(fmt::format("  blade: theta = {:.4g} rad, omega = {:.4g} rad/s", w.blade->theta(), w.blade->omega()));
+  say(fmt::format("  neighbour-list builds {}, Morton sorts {}", e.counters().list_builds, e.counters().sorts));
+  say(fmt::format("  observers: {} samples; output: {}", observers.samples(), out));
+  return 0;
+}
+
+}  // namespace vd

@@ -1,0 +1,53 @@
+// The time loop of `vibrodem run`: the engine in chunks between samples, the observers, the
+// H5MD output, checkpoints and their exact resume, and a clean stop on SIGINT / SIGTERM.
+// A function of its own, so that tests can run, stop and resume it in-process.
+//
+// Cadences, all in steps of the run and all multiples of sample_every_steps, so that every
+// event falls on a chunk boundary: samples ([observers] sample_every_steps), snapshots
+// ([observers] snapshot_every_s, rounded to whole samples), checkpoints ([checkpoint] every_s,
+// likewise). At a step k the order is: sample, snapshot, checkpoint, stop.
+//
+// A checkpoint is an HDF5 file (written as FILE.part, then renamed: a checkpoint that exists
+// is whole) holding the scene text, the engine version, Engine::checkpoint(), the observers'
+// state and the runner's counters. Resuming from a scheduled checkpoint reproduces the
+// uninterrupted run bit for bit; one written on a signal, at an unscheduled step, continues
+// exactly from there, but Engine::checkpoint() re-sorts the grains, so that run then differs
+// from an uninterrupted one in the last bits.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "observables/observer_set.hpp"
+#include "tools/scene.hpp"
+#include "tools/world.hpp"
+
+namespace vd {
+
+struct RunOptions {
+  std::string out;            // output file; empty: the scene's stem + ".h5" in the current directory
+  int threads = 1;
+  double duration_s = 0;      // > 0: overrides [time] duration_s
+  bool resume = false;        // continue from the checkpoint
+  // tests: stop as on SIGINT at the first chunk boundary at or after this many steps of the run
+  std::uint64_t stop_after_steps = 0;
+  bool handle_signals = true; // install the SIGINT / SIGTERM handlers for the loop
+};
+
+inline constexpr int kExitInterrupted = 130;  // SIGINT, as a shell reports it
+inline constexpr int kExitTerminated = 143;   // SIGTERM
+
+// the scene's [observers] as the observer set's config
+ObserverConfig observer_config(const Scene& s);
+
+// the output and checkpoint file names the options and scene imply
+std::string output_path(const Scene& s, const RunOptions& o);
+std::string checkpoint_path(const Scene& s, const std::string& out);
+
+// Runs (or resumes) the scene. Returns 0 when the run is complete, kExitInterrupted or
+// kExitTerminated when it stopped on a signal (or on stop_after_steps) after writing a
+// checkpoint. Throws SceneError for bad input and std::runtime_error for a checkpoint that
+// does not belong to this scene or engine version.
+int run_scene(Scene s, const RunOptions& o, const ProgressFn& say);
+
+}  // namespace vd
