@@ -9,6 +9,9 @@
 // the last flush), checkpoints on schedule and on SIGINT / SIGTERM (exit 130 / 143), and
 // continues from the checkpoint with --resume; `fill` writes FILE.h5.part and renames it.
 #include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <thread>
 #include <fmt/format.h>
 
 #include <cmath>
@@ -111,7 +114,9 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "fill (or load) the scene's bed and run it; writes FILE.h5");
   run->add_option("scene", scene, "scene file (TOML)")->required()->check(CLI::ExistingFile);
   run->add_option("--out", ro.out, "output file (default: SCENE's name with .h5, in the current directory)");
-  run->add_option("--threads", ro.threads, "threads for the time loop (results are identical for 1 and 2)")->check(CLI::Range(1, vd::kPartitions));
+  // both cores by default: the results do not depend on the thread count
+  ro.threads = static_cast<int>(std::clamp<unsigned>(std::thread::hardware_concurrency(), 1, vd::kPartitions));
+  run->add_option("--threads", ro.threads, "threads for the time loop (default: the cores, up to 2; results are identical for 1 and 2)")->check(CLI::Range(1, vd::kPartitions));
   run->add_option("--duration-s", ro.duration_s, "simulated time in s, overriding [time] duration_s")->check(CLI::PositiveNumber);
   run->add_flag("--resume", ro.resume, "continue an interrupted run from its checkpoint ([checkpoint] file, default OUT.checkpoint)");
 
