@@ -310,5 +310,24 @@ TEST_F(Runner, SigintWritesACheckpointAndResumeCompletes) {
   EXPECT_TRUE(h5::exists(f.id(), "results/msd/theta_c/msd"));
 }
 
+// the stability guard through the runner: one grain fired at the funnel floor at 30 m/s
+// sinks into it by most of its radius (Hertz: 85 % at that speed); the run stops with
+// status 3, names the grain and keeps the faulty state beside the checkpoint
+TEST_F(Runner, UnstableRunStopsWithTheGrainAndTheStep) {
+  std::string text = kScene;
+  text.replace(text.find("count = 200"), std::string("count = 200").size(), "initial_csv = \"fast.csv\"");
+  text.replace(text.find("[blade]\nz_bottom_m = 0.006\n"), std::string("[blade]\nz_bottom_m = 0.006\n").size(), "");
+  write("fast.csv", "x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s\n0.01,0,0.02,0,0,-30\n");
+  const std::string scene = write("fast.toml", text);
+  const std::string out = (dir_ / "fast.h5").string(), log = (dir_ / "fast.log").string();
+  const int rc = std::system((std::string(VD_RUNNER) + " run " + scene + " --out " + out + " > " + log + " 2>&1").c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 3);
+  std::ifstream in(log);
+  const std::string said((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(said.find("grain 1 overlaps a wall"), std::string::npos) << said;
+  EXPECT_NE(said.find("at step"), std::string::npos) << said;
+  EXPECT_TRUE(fs::exists(out + ".checkpoint.unstable")) << said;
+}
+
 }  // namespace
 }  // namespace vd

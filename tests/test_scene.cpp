@@ -143,6 +143,7 @@ TEST_F(SceneFiles, OutOfRangeValuesAreRejectedWithTheRange) {
   expect_error(variant("mu = 0.5", "mu = -0.5"), {"[[contact]] #1 mu", ">= 0"});
   expect_error(variant("count = 60", "count = 0"), {"[grains] count = 0", "[1, 10000000]"});
   expect_error(variant("duration_s = 0.01", "duration_s = 1e-6"), {"[time] duration_s", "at least one step"});
+  expect_error(variant("dt_s = 1.35e-5", "dt_s = 1e-4"), {"[time] dt_s = 0.0001", "Rayleigh time 6.771e-05 s"});
   expect_error(variant("funnel_depth_m = 0.005", "funnel_depth_m = 0.05"), {"[container] funnel_depth_m", "[0, 0.04)"});
 }
 

@@ -57,17 +57,6 @@ std::string human_seconds(double s) {
   return fmt::format("{:.2f} h", s / 3600);
 }
 
-// a diverged run stops here, naming the first grain whose state is not finite
-void stop_if_not_finite(const Engine& e) {
-  const GrainState& g = e.grains();
-  for (std::size_t i = 0; i < g.size(); ++i) {
-    const double sum = g.x[i] + g.y[i] + g.z[i] + g.vx[i] + g.vy[i] + g.vz[i] + g.wx[i] + g.wy[i] + g.wz[i];
-    if (!std::isfinite(sum))
-      throw std::runtime_error(fmt::format("run: grain {} has a non-finite state at step {} (t = {:.6g} s): the run "
-                                           "diverged, most likely a time step too large for the contact stiffness",
-                                           g.id[i] + 1, e.step_index(), e.time_s()));
-  }
-}
 
 // the runner's own counters, in run steps (0 .. steps), saved with every checkpoint
 struct Counters {
@@ -252,7 +241,6 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   const SeriesSink series = [&](const std::string& name, std::uint64_t step, double t, const double* v, std::size_t width,
                                 const std::string& unit) { writer->append_series(name, step, t, v, width, unit); };
   const auto sample = [&] {
-    stop_if_not_finite(e);
     const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
     std::optional<ProbeReading> probe;
     if (w.blade) probe = ProbeReading{w.blade->theta(), w.blade->omega()};
@@ -306,7 +294,22 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   // the engine runs in chunks between samples: one OpenMP region per chunk, not per step
   while (c.done < steps) {
     const std::uint64_t target = std::min(c.next_sample, steps);
-    e.run(target - c.done);
+    try {
+      e.run(target - c.done);
+    } catch (const StabilityError& err) {
+      // keep the faulty state for a post-mortem (positions, forces, histories), then stop
+      const std::string post_mortem = ckpt + ".unstable";
+      Checkpoint k;
+      k.duration_s = s.duration_s;
+      k.sample_every_steps = se;
+      k.engine = e.checkpoint();
+      observers.save(k.observers);
+      k.counters = c;
+      write_checkpoint(post_mortem, s, k);
+      writer->flush();
+      say(fmt::format("error: {}; the state is in {} (not resumable as it is: lower dt_s)", err.what(), post_mortem));
+      return 3;
+    }
     c.done = target;
     bool checkpointed = false;
     if (c.done == c.next_sample) {

@@ -448,6 +448,12 @@ Scene load_scene(const std::string& path) {
     s.duration_s = r.number("duration_s", std::nullopt, Range{0, 1e6, true, false});
     r.finish();
     if (s.duration_s < s.dt_s) r.fail("duration_s", fmt::format("must be at least one step (dt_s = {})", s.dt_s));
+    // the stability limit of explicit DEM: a step must resolve the surface waves that carry
+    // a contact's force across a grain (Rayleigh time; the paper takes 0.2 t_R)
+    const int gm = s.material_id(s.grains.material);
+    const double t_r = rayleigh_time_s(s.materials[gm], s.grains.diameter_m / 2, s.grains.density_kg_m3);
+    if (s.dt_s > t_r)
+      r.fail("dt_s", fmt::format("must be <= the grains' Rayleigh time {:.4g} s (the paper uses 0.2 t_R = {:.4g} s)", t_r, 0.2 * t_r));
   }
 
   if (const auto* t = top.table("neighbor")) {

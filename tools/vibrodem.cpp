@@ -69,6 +69,13 @@ void describe(const Scene& s) {
   }
   say(fmt::format("  Hertz contact duration at {:.3g} m/s: grain-grain {:.3g} s ({:.1f} steps){}", v_typ, tc_gg,
                   tc_gg / s.dt_s, wall_tc));
+  // the stability warnings: accepted, but outside the practice the errors were measured in
+  if (s.dt_s > 0.3 * t_r)
+    say(fmt::format("  warning: dt = {:.2f} t_Rayleigh, above the 0.2-0.3 t_R of DEM practice: see bench/results/speed_error_*", s.dt_s / t_r));
+  const double fast = 3 * v_typ, tc_fast = tc_gg * std::pow(v_typ / fast, 0.2);  // t_c ~ v^(-1/5)
+  if (tc_fast / s.dt_s < 10)
+    say(fmt::format("  warning: a grain-grain impact at {:.2g} m/s lasts {:.1f} steps, fewer than 10: restitution errors "
+                    "grow as (dt / t_c)^2", fast, tc_fast / s.dt_s));
 }
 
 int cmd_check(const std::string& scene_path) {
