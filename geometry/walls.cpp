@@ -78,7 +78,10 @@ void Walls::on_permute(const std::vector<std::uint32_t>& perm) {
 void Walls::rebuild(const GrainState& g, double t_s, double skin_m, int part,
                     const SlotRanges& owned) {
   const double z_c = motion_.offset_z(t_s);
+  // a grain moves at most half the skin before the next rebuild; the walls move along z by
+  // at most 2 A, which changes the distance to the funnel and the lid but not to the side
   const double margin = 0.5 * skin_m + 2 * std::abs(motion_.amplitude_m);
+  const double side_margin = 0.5 * skin_m;
   std::vector<Candidate>& list = parts_[part].list;
   list.clear();
   for (const auto& [i0, i1] : owned)
@@ -90,7 +93,8 @@ void Walls::rebuild(const GrainState& g, double t_s, double skin_m, int part,
       const int k = wall_contacts(shapes_[w], p, sc);
       double nearest = sc[0].distance_m;
       for (int m = 1; m < k; ++m) nearest = std::min(nearest, sc[m].distance_m);
-      if (nearest >= g.radius_m[i] + margin) continue;
+      const bool slides_along = std::holds_alternative<CylinderSideWall>(shapes_[w]);
+      if (nearest >= g.radius_m[i] + (slides_along ? side_margin : margin)) continue;
       Candidate c{static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(w), g.id[i], {0, 0}, {{0, 0, 0}, {0, 0, 0}}};
       for (int m = 0; m < 2; ++m) {
         if (const Vec3* s = saved_.find(key(w, m, g.id[i]))) {
@@ -107,10 +111,18 @@ void Walls::rebuild(const GrainState& g, double t_s, double skin_m, int part,
 // direction u, which flips when its centre crosses the axis. Their histories belong to the
 // physical sides of the ring, so when u turns by more than a right angle between two steps
 // (a crossing; a grain circling the axis turns u smoothly) the two histories swap.
-void Walls::follow_apex_sides(Candidate& c, const Vec3& p) {
-  const double r = std::sqrt(p.x * p.x + p.y * p.y);
-  const double ux = r > 0 ? p.x / r : 1.0, uy = r > 0 ? p.y / r : 0.0;
+void Walls::follow_apex_sides(Candidate& c, const Vec3& p, double slope) {
   double* prev = &radial_[2 * c.slot];
+  // the far point exists only within r < s z (funnel_contacts): elsewhere there is nothing
+  // to swap, and the memory is cleared so that a grain entering the zone is not compared
+  // with a direction from long ago
+  const double r2 = p.x * p.x + p.y * p.y;
+  if (!(r2 < slope * slope * p.z * p.z)) {
+    prev[0] = prev[1] = 0;
+    return;
+  }
+  const double r = std::sqrt(r2);
+  const double ux = r > 0 ? p.x / r : 1.0, uy = r > 0 ? p.y / r : 0.0;
   if (ux * prev[0] + uy * prev[1] < 0) {
     std::swap(c.shear[0], c.shear[1]);
     std::swap(c.touching[0], c.touching[1]);
@@ -129,7 +141,8 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
     const std::size_t i = c.slot;
     const double radius = g.radius_m[i];
     const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
-    if (std::holds_alternative<FunnelFloorWall>(shapes_[c.wall])) follow_apex_sides(c, p);
+    if (const auto* funnel = std::get_if<FunnelFloorWall>(&shapes_[c.wall]))
+      follow_apex_sides(c, p, funnel->depth_m / funnel->radius_m);
     SurfaceContact sc[2];
     const int k = wall_contacts(shapes_[c.wall], p, sc);
     for (int m = 0; m < 2; ++m) {

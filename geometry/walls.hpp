@@ -107,7 +107,7 @@ class Walls : public Boundary {
   static std::uint64_t key(std::size_t wall, int point, GrainId id) {
     return (static_cast<std::uint64_t>(2 * wall + point) << 32) | id;
   }
-  void follow_apex_sides(Candidate& c, const Vec3& p);
+  void follow_apex_sides(Candidate& c, const Vec3& p, double slope);
 
   std::vector<WallShape> shapes_;
   std::vector<bool> enabled_;
