@@ -35,15 +35,27 @@ Handle::~Handle() {
   if (id_ >= 0) close_(id_);
 }
 
+namespace {
+// A small chunk cache per dataset: the output appends to ~30 extensible datasets in full
+// chunks, so HDF5's default 1 MiB cache each only grows the run's memory with its length.
+Handle file_access() {
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "file access list");
+  H5Pset_cache(fapl.id(), 0, 521, 64 * 1024, 0.75);
+  return fapl;
+}
+}  // namespace
+
 Handle create_file(const std::string& path) {
-  return Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,
+  const Handle fapl = file_access();
+  return Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id()), H5Fclose,
                 "creating file " + path);
 }
 Handle open_file_read(const std::string& path) {
   return Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, "opening " + path);
 }
 Handle open_file_rw(const std::string& path) {
-  return Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), H5Fclose, "opening " + path + " read-write");
+  const Handle fapl = file_access();
+  return Handle(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.id()), H5Fclose, "opening " + path + " read-write");
 }
 Handle create_group(hid_t parent, const std::string& name) {
   return Handle(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
