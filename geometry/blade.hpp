@@ -64,6 +64,9 @@ class Blade : public Boundary {
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, const double*& in) override;
   void add_energy(EnergyLedger& ledger) const override;
+  void clear_work() override {
+    for (auto& part : parts_) part.energy.contact_work_j = part.energy.wall_work_j = 0;
+  }
   double kinetic_energy_j() const override { return 0.5 * inertia_ * omega_ * omega_; }
   std::pair<double, std::uint32_t> deepest_overlap(int part) const override { return parts_[part].deepest; }
 

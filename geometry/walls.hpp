@@ -81,6 +81,9 @@ class Walls : public Boundary {
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, const double*& in) override;
   void add_energy(EnergyLedger& ledger) const override;
+  void clear_work() override {
+    for (auto& part : parts_) part.energy.contact_work_j = part.energy.wall_work_j = 0;
+  }
   std::pair<double, std::uint32_t> deepest_overlap(int part) const override { return parts_[part].deepest; }
 
   const std::vector<WallShape>& shapes() const { return shapes_; }

@@ -367,7 +367,7 @@ void Engine::throw_if_faulted() {
 }
 
 EnergyLedger Engine::energy() const {
-  EnergyLedger sum;
+  EnergyLedger sum = work_before_;
   for (const Partition& P : parts_) sum.add(P.energy);
   for (const auto& b : boundaries_) b->add_energy(sum);
   return sum;
@@ -430,6 +430,14 @@ std::vector<double> Engine::checkpoint() {
   }
   save_history(pair_history(), out);
   for (const auto& b : boundaries_) b->save_state(g, out);
+  // the cumulative work restarts from one sum in this run and in the one that resumes it,
+  // so that both add the same numbers in the same order from here on
+  const EnergyLedger total = energy();
+  work_before_.contact_work_j = total.contact_work_j;
+  work_before_.wall_work_j = total.wall_work_j;
+  for (Partition& P : parts_) P.energy.contact_work_j = P.energy.wall_work_j = 0;
+  for (auto& b : boundaries_) b->clear_work();
+  out.insert(out.end(), {work_before_.contact_work_j, work_before_.wall_work_j});
   return out;
 }
 
@@ -449,6 +457,10 @@ void Engine::restore(const std::vector<double>& state) {
   }
   load_history(saved_, in);
   for (auto& b : boundaries_) b->load_state(g, in);
+  work_before_.contact_work_j = *in++;
+  work_before_.wall_work_j = *in++;
+  for (Partition& P : parts_) P.energy.contact_work_j = P.energy.wall_work_j = 0;
+  for (auto& b : boundaries_) b->clear_work();
   if (in != state.data() + state.size())
     throw std::invalid_argument("Engine::restore: the checkpoint does not match this engine's boundaries");
   // the forces of the checkpoint are those of its step; the lists are rebuilt, sorted, from

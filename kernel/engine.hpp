@@ -100,6 +100,8 @@ class Boundary {
   virtual void load_state(const GrainState& grains, const double*& in) = 0;
   // the partitions' ledgers, added in partition order (elastic: at the last evaluation)
   virtual void add_energy(EnergyLedger& ledger) const = 0;
+  // zero the cumulative work of the ledgers (the engine keeps their sum, see checkpoint())
+  virtual void clear_work() = 0;
   // kinetic energy of the boundary's own degrees of freedom
   virtual double kinetic_energy_j() const { return 0; }
   // the deepest contact of a partition at the last evaluation, over the grain's radius, and
@@ -214,6 +216,7 @@ class Engine {
   NeighborList list_;
   Partition parts_[kPartitions];
   ContactHistory saved_;  // shears in transit across a rebuild
+  EnergyLedger work_before_;  // cumulative work folded in at the last checkpoint
   EngineCounters counters_;
   std::size_t split_ = 0;  // first slot of partition 1
   std::uint64_t step_ = 0;

@@ -245,6 +245,18 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     std::optional<ProbeReading> probe;
     if (w.blade) probe = ProbeReading{w.blade->theta(), w.blade->omega()};
     observers.sample(e.grains(), e.step_index(), e.time_s(), z_c, probe, series);
+    if (oc.groups.bed) {  // the energy budget, see EnergyLedger: everything cumulative from t = 0
+      const GrainState& g = e.grains();
+      double kinetic = e.boundary_kinetic_energy_j(), potential = 0;
+      for (std::size_t i = 0; i < g.size(); ++i) {
+        kinetic += 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]) +
+                   0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
+        potential -= g.mass_kg[i] * (s.gravity_m_s2.x * g.x[i] + s.gravity_m_s2.y * g.y[i] + s.gravity_m_s2.z * g.z[i]);
+      }
+      const EnergyLedger l = e.energy();
+      const double budget[5] = {l.wall_work_j, l.contact_work_j, l.elastic_j, kinetic, potential};
+      writer->append_series("energy_budget", e.step_index(), e.time_s(), budget, 5, "J");
+    }
   };
   const auto snapshot = [&] {
     writer->append_snapshot(e.step_index(), e.time_s(), e.grains());
@@ -253,7 +265,12 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
 
   Counters c;
   const auto name_columns = [&] {
-    if (oc.groups.bed) writer->set_series_columns("kinetic_energy", {"translational_per_grain", "rotational_per_grain"});
+    if (oc.groups.bed) {
+      writer->set_series_columns("kinetic_energy", {"translational_per_grain", "rotational_per_grain"});
+      // dissipated = -contact_work - (elastic - elastic(0)); closure = d(kinetic + potential)
+      // - contact_work - wall_work (README: the energy budget)
+      writer->set_series_columns("energy_budget", {"wall_work", "contact_work", "elastic", "kinetic", "potential"});
+    }
   };
   if (o.resume) {
     e.restore(resumed.engine);
