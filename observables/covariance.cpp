@@ -1,5 +1,7 @@
 #include "observables/covariance.hpp"
 
+#include "observables/flat_state.hpp"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -7,17 +9,11 @@
 namespace vd {
 namespace {
 
+using flat::next;
+using flat::next_count;
+
 constexpr double kTagVariance = 0x564152;    // "VAR"
 constexpr double kTagCovariance = 0x434f56;  // "COV"
-
-double next(const double*& in) { return *in++; }
-
-std::uint64_t next_count(const double*& in, const char* who) {
-  const double v = next(in);
-  if (!(v >= 0 && v < 9007199254740992.0 && v == std::floor(v)))
-    throw std::invalid_argument(std::string(who) + "::load: corrupt count in saved state");
-  return static_cast<std::uint64_t>(v);
-}
 
 }  // namespace
 

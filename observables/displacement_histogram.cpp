@@ -1,5 +1,7 @@
 #include "observables/displacement_histogram.hpp"
 
+#include "observables/flat_state.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -8,16 +10,10 @@
 namespace vd {
 namespace {
 
+using flat::next;
+using flat::next_count;
+
 constexpr double kTag = 0x444953;  // "DIS"
-
-double next(const double*& in) { return *in++; }
-
-std::uint64_t next_count(const double*& in) {
-  const double v = next(in);
-  if (!(v >= 0 && v < 9007199254740992.0 && v == std::floor(v)))
-    throw std::invalid_argument("DisplacementHistogram::load: corrupt count in saved state");
-  return static_cast<std::uint64_t>(v);
-}
 
 void check(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("DisplacementHistogram: " + what);
@@ -189,8 +185,8 @@ void DisplacementHistogram::load(const double*& in) {
               "this object's configuration");
   for (const auto& l : lag_)
     check(next(in) == static_cast<double>(l.t), "load: saved lags differ from this object's");
-  n_ = next_count(in);
-  non_finite_ = next_count(in);
+  n_ = next_count(in, "DisplacementHistogram");
+  non_finite_ = next_count(in, "DisplacementHistogram");
   for (auto& x : ring_) x = next(in);
   for (auto& l : lag_) {
     l.n = next(in);
@@ -206,7 +202,7 @@ void DisplacementHistogram::load(const double*& in) {
       for (auto& x : l.counts) x = next(in);
       l.pilot.clear();
     } else {
-      l.pilot.resize(next_count(in));
+      l.pilot.resize(next_count(in, "DisplacementHistogram"));
       for (auto& x : l.pilot) x = next(in);
       l.counts.clear();
     }

@@ -1,5 +1,7 @@
 #include "observables/multi_tau.hpp"
 
+#include "observables/flat_state.hpp"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -7,26 +9,13 @@
 namespace vd {
 namespace {
 
+using flat::add_compensated;
+using flat::next;
+using flat::next_count;
+
 constexpr double kTag = 0x4d5444;  // "MTD": catches a load() from another class's state
 constexpr int kMaxLevels = 62;
 
-// Neumaier's compensated sum: the error stays O(eps |sum|) over the 1e8 terms of a run
-// instead of growing with their number.
-inline void add_compensated(double& sum, double& comp, double x) {
-  const double t = sum + x;
-  comp += std::fabs(sum) >= std::fabs(x) ? (sum - t) + x : (x - t) + sum;
-  sum = t;
-}
-
-double next(const double*& in) { return *in++; }
-
-// integers go through doubles exactly below 2^53
-std::uint64_t next_count(const double*& in) {
-  const double v = next(in);
-  if (!(v >= 0 && v < 9007199254740992.0 && v == std::floor(v)))
-    throw std::invalid_argument("MultiTauMsd::load: corrupt count in saved state");
-  return static_cast<std::uint64_t>(v);
-}
 
 void check(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("MultiTauMsd: " + what);
@@ -186,12 +175,12 @@ void MultiTauMsd::load(const double*& in) {
             std::to_string(p) + ", " + std::to_string(m) + ", " + std::to_string(L) + ", " +
             std::to_string(ko != 1) + ") differ from this object's configuration");
   for (auto& x : ring_) x = next(in);
-  for (auto& n : count_) n = next_count(in);
+  for (auto& n : count_) n = next_count(in, "MultiTauMsd");
   for (auto& x : acc_) x = next(in);
-  for (auto& n : n_acc_) n = static_cast<std::uint32_t>(next_count(in));
+  for (auto& n : n_acc_) n = static_cast<std::uint32_t>(next_count(in, "MultiTauMsd"));
   for (auto& x : sum_) x = next(in);
   for (auto& x : comp_) x = next(in);
-  for (auto& n : pairs_) n = next_count(in);
+  for (auto& n : pairs_) n = next_count(in, "MultiTauMsd");
 }
 
 }  // namespace vd

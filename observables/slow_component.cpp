@@ -1,5 +1,7 @@
 #include "observables/slow_component.hpp"
 
+#include "observables/flat_state.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -8,15 +10,10 @@
 namespace vd {
 namespace {
 
+using flat::add_compensated;
+using flat::next;
+
 constexpr double kTag = 0x534c57;  // "SLW"
-
-inline void add_compensated(double& sum, double& comp, double x) {
-  const double t = sum + x;
-  comp += std::fabs(sum) >= std::fabs(x) ? (sum - t) + x : (x - t) + sum;
-  sum = t;
-}
-
-double next(const double*& in) { return *in++; }
 
 }  // namespace
 

@@ -1,5 +1,7 @@
 #include "observables/spectrum.hpp"
 
+#include "observables/flat_state.hpp"
+
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -8,13 +10,10 @@
 namespace vd {
 namespace {
 
-constexpr double kTag = 0x535043;  // "SPC"
+using flat::add_compensated;
+using flat::next;
 
-inline void add_compensated(double& sum, double& comp, double x) {
-  const double t = sum + x;
-  comp += std::fabs(sum) >= std::fabs(x) ? (sum - t) + x : (x - t) + sum;
-  sum = t;
-}
+constexpr double kTag = 0x535043;  // "SPC"
 
 // n a mod 1 in [-1/2, 1/2), to ~eps: hi + lo = n a exactly (fma), hi - floor(hi) is exact.
 double phase_turns(std::uint64_t n, double a) {
@@ -25,8 +24,6 @@ double phase_turns(std::uint64_t n, double a) {
   t -= std::floor(t + 0.5);
   return t;
 }
-
-double next(const double*& in) { return *in++; }
 
 }  // namespace
 
