@@ -53,7 +53,7 @@ void Engine::split_partitions(std::size_t split) {
 
 void Engine::prepare_rebuild() {
   GrainState& g = grains_;
-  if (!restored_) save_pair_histories();
+  if (!restored_) collect_pair_histories(saved_, 0);
   if (!restored_)
     for (auto& b : boundaries_) b->save_histories(g);
   restored_ = false;
@@ -72,17 +72,18 @@ void Engine::prepare_rebuild() {
   list_ready_ = true;
 }
 
-void Engine::save_pair_histories() {
-  GrainState& g = grains_;
-  saved_.clear();
+// the touching pairs' histories into `out`, keyed by id pair, as seen from the lower id
+void Engine::collect_pair_histories(ContactHistory& out, std::uint64_t step) const {
+  const GrainState& g = grains_;
+  out.clear();
   for (const Partition& P : parts_) {
     for (std::size_t a = 0; a < P.rows.slots.size(); ++a) {
       const std::size_t i = P.rows.slots[a];
       for (std::uint32_t k = P.rows.first[a]; k < P.rows.first[a + 1]; ++k) {
         if (!P.touching[k]) continue;
         const std::uint32_t j = P.rows.j[k];
-        const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;  // stored as seen from the lower id
-        saved_.touch(pair_key(g.id[i], g.id[j]), 0) = sign * Vec3{P.shear.x[k], P.shear.y[k], P.shear.z[k]};
+        const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
+        out.touch(pair_key(g.id[i], g.id[j]), step) = sign * Vec3{P.shear.x[k], P.shear.y[k], P.shear.z[k]};
       }
     }
   }
@@ -476,19 +477,8 @@ void Engine::restore(const std::vector<double>& state) {
 }
 
 ContactHistory Engine::pair_history() const {
-  const GrainState& g = grains_;
   ContactHistory out;
-  for (const Partition& P : parts_) {
-    for (std::size_t a = 0; a < P.rows.slots.size(); ++a) {
-      const std::size_t i = P.rows.slots[a];
-      for (std::uint32_t k = P.rows.first[a]; k < P.rows.first[a + 1]; ++k) {
-        if (!P.touching[k]) continue;
-        const std::uint32_t j = P.rows.j[k];
-        const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
-        out.touch(pair_key(g.id[i], g.id[j]), step_) = sign * Vec3{P.shear.x[k], P.shear.y[k], P.shear.z[k]};
-      }
-    }
-  }
+  collect_pair_histories(out, step_);
   return out;
 }
 

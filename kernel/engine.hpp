@@ -201,7 +201,7 @@ class Engine {
   void split_partitions(std::size_t split);
   int owner(std::size_t slot) const { return slot < split_ ? 0 : 1; }
   void prepare_rebuild();                 // serial: save histories, maybe sort, bin
-  void save_pair_histories();
+  void collect_pair_histories(ContactHistory& out, std::uint64_t step) const;
   void build_partition(int p, double t_s);
   void partition_forces(int p, double t_s);
   void kick_drift(int p, std::uint64_t step);

@@ -12,15 +12,10 @@
 
 #include "observables/crystal_order.hpp"
 
+#include "tests/observer_test_util.hpp"
+
 namespace vd {
 namespace {
-
-// for RecordProperty: errors near 1e-15 need an exponent
-std::string sci(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3e", v);
-  return b;
-}
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kD = 0.004;  // grain diameter, m

@@ -15,15 +15,10 @@
 
 #include "observables/multi_tau.hpp"
 
+#include "tests/observer_test_util.hpp"
+
 namespace vd {
 namespace {
-
-// for RecordProperty: errors near 1e-15 need an exponent
-std::string sci(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3e", v);
-  return b;
-}
 
 std::vector<double> random_walk(std::size_t n, unsigned seed, double drift = 0.0) {
   std::mt19937_64 rng(seed);

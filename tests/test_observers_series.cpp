@@ -13,15 +13,10 @@
 #include "observables/slow_component.hpp"
 #include "observables/spectrum.hpp"
 
+#include "tests/observer_test_util.hpp"
+
 namespace vd {
 namespace {
-
-// for RecordProperty: errors near 1e-15 need an exponent
-std::string sci(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3e", v);
-  return b;
-}
 
 constexpr double kPi = std::numbers::pi;
 

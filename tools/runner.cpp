@@ -288,7 +288,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     c.next_snapshot = snapshot_every;
     c.next_checkpoint = checkpoint_every;
   }
-  const auto checkpoint = [&] {
+  const auto checkpoint = [&](const std::string& path) {
     Checkpoint k;
     k.duration_s = s.duration_s;
     k.sample_every_steps = se;
@@ -296,7 +296,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     observers.save(k.observers);
     k.counters = c;
     k.counters.sessions = c.sessions + 1;  // sessions before the one that resumes it
-    write_checkpoint(ckpt, s, k);
+    write_checkpoint(path, s, k);
     writer->flush();
   };
 
@@ -316,14 +316,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     } catch (const StabilityError& err) {
       // keep the faulty state for a post-mortem (positions, forces, histories), then stop
       const std::string post_mortem = ckpt + ".unstable";
-      Checkpoint k;
-      k.duration_s = s.duration_s;
-      k.sample_every_steps = se;
-      k.engine = e.checkpoint();
-      observers.save(k.observers);
-      k.counters = c;
-      write_checkpoint(post_mortem, s, k);
-      writer->flush();
+      checkpoint(post_mortem);
       say(fmt::format("error: {}; the state is in {} (not resumable as it is: lower dt_s)", err.what(), post_mortem));
       return 3;
     }
@@ -340,7 +333,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
         c.next_checkpoint += checkpoint_every;
         if (c.done < steps) {
           c.wall_s = resumed.counters.wall_s + std::chrono::duration<double>(Clock::now() - t0).count();
-          checkpoint();
+          checkpoint(ckpt);
           checkpointed = true;
           last_flush = Clock::now();
         }
@@ -363,7 +356,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     if ((signo != 0 || (o.stop_after_steps && c.done >= o.stop_after_steps)) && c.done < steps) {
       if (!checkpointed) {
         c.wall_s = resumed.counters.wall_s + std::chrono::duration<double>(Clock::now() - t0).count();
-        checkpoint();
+        checkpoint(ckpt);
       }
       stop_code = signo == SIGTERM ? kExitTerminated : kExitInterrupted;
       say(fmt::format("{} at t = {:.6g} s (step {} of {}): checkpoint {}, output {} (complete up to here)",
