@@ -12,7 +12,7 @@ rows = list(csv.DictReader(open(sys.argv[1])))
 speed = [float(r["sim_s_per_hour"]) for r in rows]
 labels = [f'{float(r["dt_factor"]):g} dt' for r in rows]
 measures = [("pair_e_err_01", "|1-e error| grain-grain 0.1 m/s"), ("wall_e_err_01", "|1-e error| grain-wall 0.1 m/s"),
-            ("pair_tc_err_01", "|contact time error| grain-grain"), ("closure", "energy closure / wall work"),
+            ("pair_tc_err_01", "|contact time error| grain-grain"), ("dissipation_drift", "|dissipation rate drift| vs dt/4"),
             ("ke_drift", "|KE drift| vs dt/4"), ("height_drift", "|mean height drift| vs dt/4")]
 fig, axes = plt.subplots(2, 3, figsize=(12, 7))
 for ax, (key, title) in zip(axes.flat, measures):

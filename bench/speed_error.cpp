@@ -2,8 +2,9 @@
 // throughput of the engine next to
 //   (a) the two-body errors against the converged integration of the same law: grain-grain
 //       restitution at 0.1 and 0.5 m/s, grain-wall restitution at 0.1 m/s, contact time;
-//   (b) the energy-budget closure of the vibrated bed: |d(KE + PE) - contact work - wall
-//       work| over the wall work (see EnergyLedger);
+//   (b) the energy budget of the vibrated bed: its closure |d(KE + PE) - contact work - wall
+//       work| over the wall work (see EnergyLedger), and the drift of the dissipation rate
+//       against the dt/4 reference;
 //   (c) the drift of the bed's time-averaged observables (kinetic energy per grain, mean
 //       height, packing fraction) against a dt/4 reference run from the same state, with
 //       the reference's own statistical error (batch means) to read them against.
@@ -88,7 +89,7 @@ double packing_fraction(const GrainState& g, const ContainerDef& c, double mean_
 }
 
 struct BedRun {
-  double throughput, closure, ke, height, phi;
+  double throughput, closure, dissipation_w, ke, height, phi;
   double ke_err, height_err, phi_err;  // standard errors of the means (batch means)
 };
 
@@ -127,6 +128,7 @@ BedRun run_bed(const Scene& s, const GrainState& start, double t0_s, double dt, 
   r.throughput = static_cast<double>(e.grains().size()) * steps / wall_s;
   const double flowed = l.wall_work_j - l0.wall_work_j;
   r.closure = std::abs(kinetic_plus_potential(e) - e0 - (l.contact_work_j - l0.contact_work_j) - flowed) / flowed;
+  r.dissipation_w = (-(l.contact_work_j - l0.contact_work_j) - (l.elastic_j - l0.elastic_j)) / average_s;
   const auto mean_and_error = [&](const std::vector<double>& sums, double& mean, double& err) {
     std::vector<double> m(kBatches);
     mean = 0;
@@ -167,24 +169,25 @@ int main(int argc, char** argv) {
   const BedRun ref = run_bed(s, start, t0, base / 4, average_s, threads);
   std::printf("# speed against error, %s, N = %zu, Gamma = %.3g, %d threads, averages over %.3g s (reference dt/4 = %.4g s)\n",
               s.name.c_str(), start.size(), s.gamma(), threads, average_s, base / 4);
-  std::printf("# reference: KE/grain %.5g +- %.2g J, mean height %.5g +- %.2g mm, packing %.5g +- %.2g\n", ref.ke, ref.ke_err,
-              ref.height * 1e3, ref.height_err * 1e3, ref.phi, ref.phi_err);
-  std::printf("| dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s | gg 0.5 m/s | gw 0.1 m/s | t_c error gg | energy closure | KE drift | height drift | packing drift |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("# reference: KE/grain %.5g +- %.2g J, mean height %.5g +- %.2g mm, packing %.5g +- %.2g, dissipation %.4g W\n",
+              ref.ke, ref.ke_err, ref.height * 1e3, ref.height_err * 1e3, ref.phi, ref.phi_err, ref.dissipation_w);
+  std::printf("| dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s | gg 0.5 m/s | gw 0.1 m/s | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::ofstream csv(csv_path);
-  csv << "dt_factor,dt_s,grain_steps_per_s,sim_s_per_hour,pair_e_err_01,pair_e_err_05,wall_e_err_01,pair_tc_err_01,closure,ke_drift,height_drift,phi_drift,ke_sem,height_sem,phi_sem\n";
+  csv << "dt_factor,dt_s,grain_steps_per_s,sim_s_per_hour,pair_e_err_01,pair_e_err_05,wall_e_err_01,pair_tc_err_01,closure,dissipation_drift,ke_drift,height_drift,phi_drift,ke_sem,height_sem,phi_sem\n";
   for (double f : {0.5, 1.0, 2.0, 3.0}) {
     const double dt = base * f;
     const TwoBody tb = two_body_errors(dt);
     const BedRun r = run_bed(s, start, t0, dt, average_s, threads);
     const double sim_per_hour = r.throughput * dt / start.size() * 3600;
     const double dke = r.ke / ref.ke - 1, dh = r.height / ref.height - 1, dphi = r.phi / ref.phi - 1;
-    std::printf("| %.1f | %.3g | %.0f | %+.2e | %+.2e | %+.2e | %+.2e | %.2e | %+.2e (+-%.1e) | %+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", f,
+    const double ddiss = r.dissipation_w / ref.dissipation_w - 1;
+    std::printf("| %.1f | %.3g | %.0f | %+.2e | %+.2e | %+.2e | %+.2e | %.2e | %+.2e | %+.2e (+-%.1e) | %+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", f,
                 r.throughput, sim_per_hour, -tb.pair_e_err_01, -tb.pair_e_err_05, -tb.wall_e_err_01, tb.pair_tc_err_01,
-                r.closure, dke, r.ke_err / ref.ke, dh, r.height_err / ref.height, dphi, r.phi_err / ref.phi);
+                r.closure, ddiss, dke, r.ke_err / ref.ke, dh, r.height_err / ref.height, dphi, r.phi_err / ref.phi);
     std::fflush(stdout);
-    csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", f, dt, r.throughput, sim_per_hour, tb.pair_e_err_01,
-                       tb.pair_e_err_05, tb.wall_e_err_01, tb.pair_tc_err_01, r.closure, dke, dh, dphi, r.ke_err / ref.ke,
+    csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", f, dt, r.throughput, sim_per_hour, tb.pair_e_err_01,
+                       tb.pair_e_err_05, tb.wall_e_err_01, tb.pair_tc_err_01, r.closure, ddiss, dke, dh, dphi, r.ke_err / ref.ke,
                        r.height_err / ref.height, r.phi_err / ref.phi);
   }
   std::printf("(1-e error: the error of 1 - e, i.e. e_ref - e; drifts relative to the dt/4 reference, with the reference's\n"

@@ -65,6 +65,19 @@ void Blade::set_state(double theta_rad, double omega_rad_s) {
   omega_ = omega_rad_s;
 }
 
+void Blade::account_previous(const GrainState& g, double, double dt_s, int part) {
+  double work = 0;
+  for (const Candidate& c : parts_[part].list) {
+    if (!c.touching) continue;
+    const std::size_t i = c.slot;
+    const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
+    const Vec3 v_blade{-omega_ * c.point.y, omega_ * c.point.x, 0};  // omega at the half step
+    const Vec3 gv = Vec3{g.vx[i], g.vy[i], g.vz[i]} - g.radius_m[i] * cross(w_i, c.normal) - v_blade;
+    work += 0.5 * dt_s * dot(c.force, gv);
+  }
+  parts_[part].energy.contact_work_j += work;
+}
+
 void Blade::add_energy(EnergyLedger& ledger) const {
   for (const Part& part : parts_) ledger.add(part.energy);
 }
@@ -123,6 +136,8 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
       c.shear = {0, 0, 0};
       continue;
     }
+    c.normal = bc.normal;
+    c.point = bc.point;
     ++contacts;
     c.touching = 1;
     const Vec3& n = bc.normal;
@@ -144,7 +159,8 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
     torque -= bc.point.x * out.force.y - bc.point.y * out.force.x;
     // grain and blade together: the contact's power on their relative motion (the blade's
     // kinetic energy is part of the system's)
-    work += dt_s * dot(out.force, in.g);
+    work += 0.5 * dt_s * dot(out.force, in.g);  // this end's half (EnergyLedger)
+    c.force = out.force;
     const double xi = in.overlap_m;
     elastic += std::sqrt(radius * xi) * (0.4 * cc.kn_pa * xi * xi + 0.5 * cc.kt_pa * dot(c.shear, c.shear));
     if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }

@@ -133,6 +133,7 @@ void Walls::follow_apex_sides(Candidate& c, const Vec3& p, double slope) {
 
 void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s, int part) {
   const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
+  const double vz_mid = motion_.velocity_z(t_s - 0.5 * dt_s);
   std::uint64_t contacts = 0;
   Part& P = parts_[part];
   double work = 0, wall_work = 0, elastic = 0, deepest = 0;
@@ -149,6 +150,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
       if (m >= k || sc[m].distance_m >= radius) {  // not touching: the history ends
         c.touching[m] = 0;
         c.shear[m] = {0, 0, 0};
+        c.force[m] = {0, 0, 0};
         continue;
       }
       ++contacts;
@@ -166,8 +168,12 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
       const Vec3 t_unit = cross(n, out.tangential);
       f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
       f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
-      work += dt_s * dot(out.force, in.g);
-      wall_work += dt_s * out.force.z * vz_c;  // the walls move along z only
+      c.force[m] = out.force;
+      c.normal[m] = n;
+      // this end's half of the budget (EnergyLedger), the wall's velocity at mid-step
+      const Vec3 v_point = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(w_i, n);
+      work += 0.5 * dt_s * (dot(out.force, v_point) - out.force.z * vz_mid);
+      wall_work += 0.5 * dt_s * out.force.z * vz_mid;  // the walls move along z only
       const double xi = in.overlap_m;
       elastic += std::sqrt(radius * xi) * (0.4 * cc.kn_pa * xi * xi + 0.5 * cc.kt_pa * dot(c.shear[m], c.shear[m]));
       if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
@@ -207,6 +213,24 @@ ContactHistory Walls::history() const {
       for (int m = 0; m < 2; ++m)
         if (c.touching[m]) out.touch(key(c.wall, m, c.id), last_step_) = c.shear[m];
   return out;
+}
+
+void Walls::account_previous(const GrainState& g, double t_mid_s, double dt_s, int part) {
+  const double vz_mid = motion_.velocity_z(t_mid_s);
+  Part& P = parts_[part];
+  double work = 0, wall_work = 0;
+  for (const Candidate& c : P.list) {
+    const std::size_t i = c.slot;
+    const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
+    for (int m = 0; m < 2; ++m) {
+      if (!c.touching[m]) continue;
+      const Vec3 v_point = Vec3{g.vx[i], g.vy[i], g.vz[i]} - g.radius_m[i] * cross(w_i, c.normal[m]);
+      work += 0.5 * dt_s * (dot(c.force[m], v_point) - c.force[m].z * vz_mid);
+      wall_work += 0.5 * dt_s * c.force[m].z * vz_mid;
+    }
+  }
+  P.energy.contact_work_j += work;
+  P.energy.wall_work_j += wall_work;
 }
 
 void Walls::add_energy(EnergyLedger& ledger) const {

@@ -81,6 +81,7 @@ class Walls : public Boundary {
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, const double*& in) override;
   void add_energy(EnergyLedger& ledger) const override;
+  void account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) override;
   void clear_work() override {
     for (auto& part : parts_) part.energy.contact_work_j = part.energy.wall_work_j = 0;
   }
@@ -100,6 +101,7 @@ class Walls : public Boundary {
     GrainId id;
     std::uint8_t touching[2];
     Vec3 shear[2];  // near and far point of the funnel's apex ring; [0] for the other walls
+    Vec3 force[2]{}, normal[2]{};  // of the last evaluation, for the energy budget
   };
   struct Part {
     std::vector<Candidate> list;

@@ -36,9 +36,9 @@ struct ContactList {
   // inputs: slots i < j, candidate index k, coefficient index m; padded to the SIMD width
   AlignedVector<std::int64_t> i, j, k, m;
   // outputs per contact: force on i, and n x F_t (torque on grain g is -R_g n x F_t); the
-  // overlap (m); and the power F . g (W) of the contact force on the relative motion at the
-  // contact, which is minus the rate of elastic storage plus dissipation (energy budget)
-  AlignedVector<double> fx, fy, fz, ux, uy, uz, overlap, power;
+  // overlap (m); the power F . g (W) of the contact force on the relative motion at the
+  // contact (energy budget); and the unit normal n, which the next step's budget needs
+  AlignedVector<double> fx, fy, fz, ux, uy, uz, overlap, power, nx, ny, nz;
   std::size_t count = 0;
 
   // room for n contacts, written by index, then count set

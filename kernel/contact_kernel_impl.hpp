@@ -45,6 +45,7 @@ void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double
     Ops::store(u.x, &l.ux[q]); Ops::store(u.y, &l.uy[q]); Ops::store(u.z, &l.uz[q]);
     Ops::store(in.overlap_m, &l.overlap[q]);
     Ops::store(dot(out.force, in.g), &l.power[q]);
+    Ops::store(n.x, &l.nx[q]); Ops::store(n.y, &l.ny[q]); Ops::store(n.z, &l.nz[q]);
   }
 }
 

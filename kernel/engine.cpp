@@ -186,7 +186,7 @@ void Engine::partition_forces(int p, double t_s) {
       const double rj = radius[j], xi = c.overlap[q], r_eff = ri * rj / (ri + rj);
       const auto k = c.k[q], mq = c.m[q];
       const double s2 = sx[k] * sx[k] + sy[k] * sy[k] + sz[k] * sz[k];
-      contact_work += dt * c.power[q];
+      contact_work += 0.5 * dt * c.power[q];  // this end's half, see EnergyLedger
       elastic += std::sqrt(r_eff * xi) * (0.4 * coefficients_.kn[mq] * xi * xi + 0.5 * coefficients_.kt[mq] * s2);
       const double depth = xi / std::min(ri, rj);
       if (!(depth <= deepest)) { deepest = depth; deepest_q = q; }  // NaN counts as deepest
@@ -209,6 +209,25 @@ void Engine::partition_forces(int p, double t_s) {
               std::to_string(100 * deepest) + " % of a radius";
   }
   for (auto& b : boundaries_) b->add_forces(g, f, t_s, settings_.dt_s, p);
+}
+
+// the other half of the last step's contact forces in the budget: against the half-step
+// velocities, at their own normals (EnergyLedger); before any rebuild re-sorts the slots
+void Engine::account_previous(int p, double t_mid_s) {
+  const GrainState& g = grains_;
+  Partition& P = parts_[p];
+  const ContactList& c = P.contacts;
+  double work = 0;
+  for (std::size_t q = 0; q < c.count; ++q) {
+    const auto i = c.i[q], j = c.j[q];
+    const Vec3 n{c.nx[q], c.ny[q], c.nz[q]};
+    const Vec3 w_sum{g.radius_m[i] * g.wx[i] + g.radius_m[j] * g.wx[j], g.radius_m[i] * g.wy[i] + g.radius_m[j] * g.wy[j],
+                     g.radius_m[i] * g.wz[i] + g.radius_m[j] * g.wz[j]};
+    const Vec3 gv = Vec3{g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.vz[i] - g.vz[j]} - cross(w_sum, n);
+    work += c.fx[q] * gv.x + c.fy[q] * gv.y + c.fz[q] * gv.z;
+  }
+  P.energy.contact_work_j += 0.5 * settings_.dt_s * work;
+  for (auto& b : boundaries_) b->account_previous(g, t_mid_s, settings_.dt_s, p);
 }
 
 void Engine::check_overlaps(int p, std::uint64_t step) {
@@ -325,10 +344,12 @@ void Engine::run(std::uint64_t steps) {
       if (tid == 0)
         for (auto& b : boundaries_) b->kick_drift(dt);
 #pragma omp barrier
+      for (int p = tid; p < kPartitions; p += stride) account_previous(p, t - 0.5 * dt);
       // every thread reaches the same decision from the partitions' displacements
       bool rebuild = settings_.rebuild_every_step;
       for (const Partition& P : parts_) rebuild = rebuild || P.max_moved2 > limit2;
       if (rebuild) {
+#pragma omp barrier
 #pragma omp single
         prepare_rebuild();
         for (int p = tid; p < kPartitions; p += stride) build_partition(p, t);
@@ -381,6 +402,7 @@ double Engine::boundary_kinetic_energy_j() const {
 }
 
 void Engine::rebuild_now() {
+  for (Partition& P : parts_) P.contacts.count = 0;  // see EnergyLedger: the checkpoint's half-term
   force_sort_ = true;
   prepare_rebuild();
   for (int p = 0; p < kPartitions; ++p) build_partition(p, time_s());

@@ -48,11 +48,18 @@ struct ForceView {
 };
 
 // Energy bookkeeping of the contacts, kept by each partition and boundary and summed in a
-// fixed order. With g the relative velocity at a contact (the one the law sees), the work of
-// all contact forces on the grains' motion is sum F.g dt plus, at a wall, F.v_wall dt; so
-//   d(KE + PE + blade KE) = contact_work + wall_work                       (exactly, in time)
-//   dissipated = -contact_work - (elastic now - elastic at the start)
-// and what the discrete integration leaves of the first identity is the closure error.
+// fixed order. With g the relative velocity at a contact, the work of all contact forces on
+// the grains' motion is the integral of F.g plus, at a wall, of F.v_wall; so
+//   d(KE + PE + blade KE) = contact_work + wall_work
+//   dissipated = -contact_work - (elastic now - elastic at the start).
+// The integrals are summed as velocity Verlet moves the grains: over a step, the mean of the
+// forces at both ends against the half-step velocities, dt (F_n + F_n+1) / 2 . g(v_n+1/2),
+// at the normals of each end (the torques' arms). Velocity Verlet's kinetic energy changes
+// by exactly that plus a boundary term (dt^2/8m)(F_end^2 - F_start^2), and gravity's work is
+// exactly minus the potential's change, so the budget closes to that boundary term and
+// round-off: what the integration gets wrong shows in the dissipation, not in the closure.
+// (At a checkpoint the half-step term of the forces before it is dropped, in the run that
+// writes it and in the one that resumes it alike.)
 struct EnergyLedger {
   double contact_work_j = 0;  // cumulative sum of F . g dt over all contacts
   double wall_work_j = 0;     // cumulative sum of F . v_wall dt: energy injected by the walls
@@ -102,6 +109,9 @@ class Boundary {
   virtual void add_energy(EnergyLedger& ledger) const = 0;
   // zero the cumulative work of the ledgers (the engine keeps their sum, see checkpoint())
   virtual void clear_work() = 0;
+  // the budget's half of the last forces against the half-step velocities (EnergyLedger),
+  // before the lists are rebuilt; t_mid_s is the half-step time
+  virtual void account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) = 0;
   // kinetic energy of the boundary's own degrees of freedom
   virtual double kinetic_energy_j() const { return 0; }
   // the deepest contact of a partition at the last evaluation, over the grain's radius, and
@@ -206,6 +216,7 @@ class Engine {
   void partition_forces(int p, double t_s);
   void kick_drift(int p, std::uint64_t step);
   void check_overlaps(int p, std::uint64_t step);
+  void account_previous(int p, double t_mid_s);
   void throw_if_faulted();
   void add_shares_and_kick(int p, bool kick);
 

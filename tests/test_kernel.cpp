@@ -236,11 +236,10 @@ double kinetic_plus_potential(const Engine& e) {
 }
 
 // The energy budget of the vibrated bed with the blade: the walls inject energy, contacts
-// dissipate it. The identity d(KE + PE) = contact work + wall work holds in continuous time;
-// what the discrete integration leaves of it is the closure error, which must shrink with dt:
-// the contact work is summed as dt F(t_n+1) . g(v^{n+1/2}), the velocities the damping force
-// uses, a first-order quadrature of the work (the wall damping, gamma_n = 3e7, makes it
-// large at these steps: see the printed fractions).
+// dissipate it. d(KE + PE) = contact work + wall work; summed as velocity Verlet moves the
+// grains (EnergyLedger), the identity holds up to the boundary term (dt^2/8m)(F_end^2 -
+// F_start^2), second order in dt, and round-off: the closure must be tiny and shrink as dt^2,
+// while the dissipation it yields converges.
 double closure_fraction(double dt_s, double duration_s) {
   Engine e = vibrated_bed_with_blade(1, nullptr, dt_s);
   e.compute_forces();
@@ -260,9 +259,12 @@ double closure_fraction(double dt_s, double duration_s) {
 }
 
 TEST(EnergyBudget, ClosureErrorIsSmallAndShrinksWithTheTimeStep) {
-  // 0.1 s of a lattice collapsing into the vibrated funnel: violent, the hardest case
+  // 0.1 s of a lattice collapsing into the vibrated funnel: violent, the hardest case.
+  // The boundary term: a grain in a 1 N collision at the end carries (dt^2/8m) F^2 ~ 1e-7 J
+  // at 2 dt against 1.6e-2 J of wall work, so 1e-3 of it bounds a few such grains
   const double coarse = closure_fraction(2 * kDt, 0.1), fine = closure_fraction(kDt / 2, 0.1);
-  EXPECT_LT(fine, coarse / 3);  // first order: a factor 4 between 2 dt and dt / 2
+  EXPECT_LT(coarse, 1e-3);
+  EXPECT_LT(fine, coarse / 8);  // second order: a factor 16 between 2 dt and dt / 2
 }
 
 // the stability guard: a grain fired into the floor at 50 m/s with a coarse step overlaps it

@@ -259,7 +259,8 @@ TEST_F(Runner, SigintWritesACheckpointAndResumeCompletes) {
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(fd, 1);
     dup2(fd, 2);
-    execl(VD_RUNNER, VD_RUNNER, "run", scene.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
+    // one thread: two would wait on each other at every barrier if the machine is busy
+    execl(VD_RUNNER, VD_RUNNER, "run", scene.c_str(), "--out", out.c_str(), "--threads", "1", static_cast<char*>(nullptr));
     _exit(127);
   }
   // wait for the time loop to start, then ~1 s more
@@ -294,7 +295,7 @@ TEST_F(Runner, SigintWritesACheckpointAndResumeCompletes) {
     EXPECT_LT(stopped_at, 6.0);
     EXPECT_FALSE(h5::exists(f.id(), "results"));
   }
-  const int rc = std::system((std::string(VD_RUNNER) + " run " + scene + " --out " + out + " --resume > " + log2 + " 2>&1").c_str());
+  const int rc = std::system((std::string(VD_RUNNER) + " run " + scene + " --out " + out + " --resume --threads 1 > " + log2 + " 2>&1").c_str());
   std::ifstream in2(log2);
   const std::string t2((std::istreambuf_iterator<char>(in2)), std::istreambuf_iterator<char>());
   ASSERT_EQ(WEXITSTATUS(rc), 0) << t2;
