@@ -16,6 +16,7 @@
 #include "tests/scenes_for_tests.hpp"
 #include "tools/scene.hpp"
 #include "tools/world.hpp"
+#include "tests/scene_text.hpp"
 
 namespace vd::testing {
 namespace {
@@ -263,30 +264,7 @@ material = "steel"
 [blade]
 z_bottom_m = 0.006
 
-[materials.steel]
-youngs_modulus_pa = 210e6
-poisson_ratio = 0.293
-
-[materials.plexiglas]
-youngs_modulus_pa = 33e6
-poisson_ratio = 0.370
-
-[[contact]]
-between = ["steel", "steel"]
-kn_pa = 153e6
-kt_pa = 355e6
-gamma_n_per_s_m = 3e4
-gamma_t_per_s_m = 1e4
-mu = 0.5
-
-[[contact]]
-between = ["steel", "plexiglas"]
-kn_pa = 61.1e6
-kt_pa = 132e6
-gamma_n_per_s_m = 3e7
-gamma_t_per_s_m = 1e5
-mu = 0.5
-
+)" + testing::kSteelInPlexiglas + R"(
 [time]
 dt_s = 1.35e-5
 duration_s = 0.05
