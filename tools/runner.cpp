@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <thread>
 #include <cmath>
 #include <csignal>
 #include <filesystem>
@@ -221,7 +222,8 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
 
   World w = initial_world(s, say);  // for a resume, only the shape: restore() replaces the state
   Engine& e = *w.engine;
-  e.set_threads(o.threads);
+  const int max_threads = std::clamp<int>(static_cast<int>(std::thread::hardware_concurrency()), 1, kPartitions);
+  e.set_threads(o.threads > 0 ? o.threads : max_threads);
   const std::uint64_t steps = s.steps();
   const std::uint64_t se = s.observers.sample_every_steps;
   const double dt_sample = s.dt_s * static_cast<double>(se);
@@ -301,7 +303,8 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   };
 
   say(fmt::format("run: {} steps of {:.4g} s on {} thread{}, sampled every {} steps ({:.4g} s), snapshots every {} steps, "
-                  "checkpoints every {} steps to {}", steps, s.dt_s, o.threads, o.threads > 1 ? "s" : "", se, dt_sample,
+                  "checkpoints every {} steps to {}", steps, s.dt_s, o.threads > 0 ? fmt::format("{}", o.threads) : "1 or 2 (auto)",
+                  o.threads == 1 ? "" : "s", se, dt_sample,
                   snapshot_every, checkpoint_every, ckpt));
   const double n = static_cast<double>(e.grains().size());
   const std::uint64_t first = c.done;
@@ -309,8 +312,24 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   auto last_status = t0, last_flush = t0;
   int stop_code = 0;
   // the engine runs in chunks between samples: one OpenMP region per chunk, not per step
+  // --threads 0: results are identical for 1 and 2 threads, so the loop may switch at any
+  // chunk; it times both every 64 chunks and keeps the faster. On a busy machine two threads
+  // can be 100x slower than one: every barrier waits for a thread the OS has descheduled.
+  double seconds_per_step[3] = {0, 0, 0};
+  std::uint64_t chunk_index = 0;
   while (c.done < steps) {
     const std::uint64_t target = std::min(c.next_sample, steps);
+    int probing = 0;
+    if (o.threads == 0 && max_threads > 1) {
+      const std::uint64_t phase = chunk_index++ % 64;
+      if (phase < 2) {
+        probing = phase == 0 ? 1 : 2;
+        e.set_threads(probing);
+      } else if (phase == 2) {
+        e.set_threads(seconds_per_step[1] < seconds_per_step[2] ? 1 : 2);
+      }
+    }
+    const auto chunk_start = Clock::now();
     try {
       e.run(target - c.done);
     } catch (const StabilityError& err) {
@@ -320,6 +339,9 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
       say(fmt::format("error: {}; the state is in {} (not resumable as it is: lower dt_s)", err.what(), post_mortem));
       return 3;
     }
+    if (probing)
+      seconds_per_step[probing] = std::chrono::duration<double>(Clock::now() - chunk_start).count() /
+                                  static_cast<double>(std::max<std::uint64_t>(1, target - c.done));
     c.done = target;
     bool checkpointed = false;
     if (c.done == c.next_sample) {

@@ -26,7 +26,7 @@ namespace vd {
 
 struct RunOptions {
   std::string out;            // output file; empty: the scene's stem + ".h5" in the current directory
-  int threads = 1;
+  int threads = 1;  // 0: choose between 1 and 2 as the run goes (see run_scene)
   double duration_s = 0;      // > 0: overrides [time] duration_s
   bool resume = false;        // continue from the checkpoint
   // tests: stop as on SIGINT at the first chunk boundary at or after this many steps of the run

@@ -1,6 +1,6 @@
 // vibrodem: the command-line runner.
 //
-//   vibrodem run SCENE.toml [--out FILE.h5] [--threads K] [--duration-s T] [--resume]
+//   vibrodem run SCENE.toml [--out FILE.h5] [--threads 0|1|2] [--duration-s T] [--resume]
 //   vibrodem fill SCENE.toml --out FILLED.h5
 //   vibrodem check SCENE.toml
 //
@@ -121,9 +121,9 @@ int main(int argc, char** argv) {
   auto* run = app.add_subcommand("run", "fill (or load) the scene's bed and run it; writes FILE.h5");
   run->add_option("scene", scene, "scene file (TOML)")->required()->check(CLI::ExistingFile);
   run->add_option("--out", ro.out, "output file (default: SCENE's name with .h5, in the current directory)");
-  // both cores by default: the results do not depend on the thread count
-  ro.threads = static_cast<int>(std::clamp<unsigned>(std::thread::hardware_concurrency(), 1, vd::kPartitions));
-  run->add_option("--threads", ro.threads, "threads for the time loop (default: the cores, up to 2; results are identical for 1 and 2)")->check(CLI::Range(1, vd::kPartitions));
+  // by default the loop picks 1 or 2 threads as it goes: the results do not depend on it
+  ro.threads = 0;
+  run->add_option("--threads", ro.threads, "threads for the time loop: 1, 2, or 0 to pick the faster as the run goes (default; results are identical for 1 and 2)")->check(CLI::Range(0, vd::kPartitions));
   run->add_option("--duration-s", ro.duration_s, "simulated time in s, overriding [time] duration_s")->check(CLI::PositiveNumber);
   run->add_flag("--resume", ro.resume, "continue an interrupted run from its checkpoint ([checkpoint] file, default OUT.checkpoint)");
 
