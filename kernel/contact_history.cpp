@@ -58,29 +58,6 @@ bool ContactHistory::erase(PairKey key) {
   return true;
 }
 
-void ContactHistory::swap_entries(PairKey a, PairKey b) {
-  const std::size_t mask = slots_.size() - 1;
-  const auto locate = [&](PairKey key) -> Entry* {
-    for (std::size_t i = home(key);; i = (i + 1) & mask) {
-      if (slots_[i].key == key) return &slots_[i];
-      if (slots_[i].key == kEmpty) return nullptr;
-    }
-  };
-  Entry* ea = locate(a);
-  Entry* eb = locate(b);
-  if (ea && eb) {
-    std::swap(ea->shear, eb->shear);
-    std::swap(ea->last_step, eb->last_step);
-    return;
-  }
-  if (!ea && !eb) return;
-  // one present: move it to the other key
-  const Entry moved = ea ? *ea : *eb;
-  erase(moved.key);
-  Vec3& s = touch(ea ? b : a, moved.last_step);
-  s = moved.shear;
-}
-
 void ContactHistory::sweep(std::uint64_t step) {
   // collect first: erasing shifts entries, which would disturb a scan in progress
   dead_.clear();

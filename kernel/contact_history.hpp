@@ -6,11 +6,12 @@
 // badly under identity hashing. Deletion shifts entries back instead of leaving tombstones,
 // so a long run does not fill the table with dead slots.
 //
-// Each entry carries the step at which its contact was last seen. A contact is continuous
-// only if it was seen at the previous step: touch() restarts the shear of a pair that
-// separated and touched again (LAMMPS: history is born at first overlap and dies at
-// separation), so the stale entries of separated pairs change no force and sweep() can
-// collect them at leisure instead of scanning the table every step.
+// Between rebuilds the engine keeps the shears in arrays aligned with its neighbour rows;
+// this table carries the touching pairs' shears across each rebuild and Morton sort, and holds
+// them in checkpoints and snapshots. Each entry carries the step at which its contact was
+// last seen; a contact is continuous only if it was seen at the previous step: touch()
+// restarts the shear of a pair that separated and touched again (LAMMPS: history is born at
+// first overlap and dies at separation), and sweep() drops what was not seen at a step.
 #pragma once
 
 #include <cstdint>
@@ -44,12 +45,8 @@ class ContactHistory {
   Vec3& touch(PairKey key, std::uint64_t step);
   const Vec3* find(PairKey key) const;
   bool erase(PairKey key);
-  // exchanges the histories (shear and last step seen) of two keys, either may be absent
-  void swap_entries(PairKey a, PairKey b);
   // drops every entry not touched at `step`
   void sweep(std::uint64_t step);
-  // the cadence at which owners call sweep(): entries live at most this many steps too long
-  static constexpr std::uint64_t kSweepEvery = 64;
   void clear();
 
   std::size_t size() const { return size_; }

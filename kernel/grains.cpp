@@ -30,10 +30,4 @@ void GrainState::permute(const std::vector<std::uint32_t>& perm) {
   for (std::size_t s = 0; s < size(); ++s) slot_of_id[id[s]] = static_cast<std::uint32_t>(s);
 }
 
-void GrainState::zero_forces() {
-  std::fill(fx.begin(), fx.end(), 0.0); std::fill(fy.begin(), fy.end(), 0.0);
-  std::fill(fz.begin(), fz.end(), 0.0); std::fill(tx.begin(), tx.end(), 0.0);
-  std::fill(ty.begin(), ty.end(), 0.0); std::fill(tz.begin(), tz.end(), 0.0);
-}
-
 }  // namespace vd

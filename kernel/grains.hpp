@@ -45,7 +45,6 @@ struct GrainState {
   // new slot s holds the grain that was at slot perm[s]
   void permute(const std::vector<std::uint32_t>& perm);
 
-  void zero_forces();
 };
 
 }  // namespace vd

@@ -35,8 +35,7 @@ double hertz_energy(double kn, double r_eff, double xi) {
   return 0.4 * kn * std::sqrt(r_eff) * xi * xi * std::sqrt(xi);
 }
 
-// The contacts seen at `step`. Tables keep the entries of separated pairs until their next
-// sweep (every ContactHistory::kSweepEvery steps); a contact is live only if touched now.
+// The contacts seen at `step`: a snapshot marks its touching pairs with the current step.
 bool is_live(const ContactHistory& h, PairKey key, std::uint64_t step) {
   for (const auto& entry : h.entries())
     if (entry.key == key) return entry.last_step == step;

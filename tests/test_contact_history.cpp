@@ -86,20 +86,5 @@ TEST(ContactHistory, ContactSeenAgainAfterAGapStartsFromZero) {
   EXPECT_EQ(h.touch(pair_key(1, 2), 13).x, 0);  // missed step 12: a new contact
 }
 
-TEST(ContactHistory, SwapEntriesExchangesOrMovesHistories) {
-  ContactHistory h;
-  h.touch(1, 5) = {1, 0, 0};
-  h.touch(2, 6) = {2, 0, 0};
-  h.swap_entries(1, 2);
-  EXPECT_EQ(h.find(1)->x, 2);
-  EXPECT_EQ(h.find(2)->x, 1);
-  EXPECT_EQ(h.touch(2, 6).x, 1);  // key 2 now carries key 1's last step (5): continued at 6
-  h.swap_entries(1, 3);           // 3 absent: 1 moves there
-  EXPECT_EQ(h.find(1), nullptr);
-  EXPECT_EQ(h.find(3)->x, 2);
-  h.swap_entries(7, 8);           // both absent: nothing
-  EXPECT_EQ(h.size(), 2u);
-}
-
 }  // namespace
 }  // namespace vd
