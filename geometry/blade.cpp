@@ -122,7 +122,8 @@ void Blade::rebuild(const GrainState& g, double, double skin_m, int part, const 
     }
 }
 
-void Blade::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s, int part) {
+void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const ContactStep& step, int part) {
+  const double dt_s = step.dt_s;
   const double cos_t = std::cos(theta_), sin_t = std::sin(theta_);
   double torque = 0, work = 0, elastic = 0, deepest = 0;
   std::uint32_t deepest_slot = 0;
@@ -131,15 +132,14 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
     const std::size_t i = c.slot;
     const double radius = g.radius_m[i];
     const BladeContact bc = closest_point(shape_, cos_t, sin_t, {g.x[i], g.y[i], g.z[i]});
-    if (bc.distance_m >= radius) {  // not touching: the history ends
+    if (bc.distance_m >= radius + step.reach_m) {  // not touching (nor within reach): the history ends
       c.touching = 0;
       c.shear = {0, 0, 0};
       continue;
     }
     c.normal = bc.normal;
     c.point = bc.point;
-    ++contacts;
-    c.touching = 1;
+    c.touching = 1;  // evaluated; with no overlap (resolved) the history stays zero
     const Vec3& n = bc.normal;
     const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
     // the blade's surface at the contact point moves with omega e_z x c
@@ -151,7 +151,10 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
     in.n = n;
     in.g = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(w_i, n) - v_blade;
     const ContactCoefficients& cc = coefficients_[g.material[i]];
-    const auto out = hertz_mindlin(in, c.shear, dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu);
+    const auto out = step.scheme == Collision::resolved
+        ? hertz_mindlin<Collision::resolved>(in, c.shear, dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu)
+        : hertz_mindlin(in, c.shear, dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu);
+    if (in.overlap_m > 0) ++contacts;
     const Vec3 t_unit = cross(n, out.tangential);
     f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
     f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
@@ -161,7 +164,7 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
     // kinetic energy is part of the system's)
     work += 0.5 * dt_s * dot(out.force, in.g);  // this end's half (EnergyLedger)
     c.force = out.force;
-    const double xi = in.overlap_m;
+    const double xi = std::max(in.overlap_m, 0.0);
     elastic += std::sqrt(radius * xi) * (0.4 * cc.kn_pa * xi * xi + 0.5 * cc.kt_pa * dot(c.shear, c.shear));
     if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
   }

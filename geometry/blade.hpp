@@ -56,7 +56,7 @@ class Blade : public Boundary {
 
   void save_histories(const GrainState& grains) override;
   void rebuild(const GrainState& grains, double t_s, double skin_m, int part, const SlotRanges& owned) override;
-  void add_forces(const GrainState& grains, ForceView f, double t_s, double dt_s, int part) override;
+  void add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step, int part) override;
   // velocity Verlet, staged as the grains: first half kick and drift, then the second half
   // kick with the torque at the new angle
   void kick_drift(double dt_s) override;

@@ -1,5 +1,6 @@
 #include "geometry/walls.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -131,7 +132,8 @@ void Walls::follow_apex_sides(Candidate& c, const Vec3& p, double slope) {
   prev[1] = uy;
 }
 
-void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s, int part) {
+void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const ContactStep& step, int part) {
+  const double dt_s = step.dt_s;
   const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
   const double vz_mid = motion_.velocity_z(t_s - 0.5 * dt_s);
   std::uint64_t contacts = 0;
@@ -147,14 +149,14 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
     SurfaceContact sc[2];
     const int k = wall_contacts(shapes_[c.wall], p, sc);
     for (int m = 0; m < 2; ++m) {
-      if (m >= k || sc[m].distance_m >= radius) {  // not touching: the history ends
+      // not touching (nor within reach of the resolved scheme): the history ends
+      if (m >= k || sc[m].distance_m >= radius + step.reach_m) {
         c.touching[m] = 0;
         c.shear[m] = {0, 0, 0};
         c.force[m] = {0, 0, 0};
         continue;
       }
-      ++contacts;
-      c.touching[m] = 1;
+      c.touching[m] = 1;  // evaluated; with no overlap (resolved) the history stays zero
       const Vec3& n = sc[m].normal;
       const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
       ContactLawInput<double> in;
@@ -164,7 +166,10 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
       in.n = n;
       in.g = Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c} - radius * cross(w_i, n);
       const ContactCoefficients& cc = coefficients_[g.material[i]];
-      const auto out = hertz_mindlin(in, c.shear[m], dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu);
+      const auto out = step.scheme == Collision::resolved
+          ? hertz_mindlin<Collision::resolved>(in, c.shear[m], dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu)
+          : hertz_mindlin(in, c.shear[m], dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu);
+      if (in.overlap_m > 0) ++contacts;
       const Vec3 t_unit = cross(n, out.tangential);
       f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
       f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
@@ -174,7 +179,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, double dt_s
       const Vec3 v_point = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(w_i, n);
       work += 0.5 * dt_s * (dot(out.force, v_point) - out.force.z * vz_mid);
       wall_work += 0.5 * dt_s * out.force.z * vz_mid;  // the walls move along z only
-      const double xi = in.overlap_m;
+      const double xi = std::max(in.overlap_m, 0.0);
       elastic += std::sqrt(radius * xi) * (0.4 * cc.kn_pa * xi * xi + 0.5 * cc.kt_pa * dot(c.shear[m], c.shear[m]));
       if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
     }

@@ -77,7 +77,7 @@ class Walls : public Boundary {
   void on_permute(const std::vector<std::uint32_t>& perm) override;
   void rebuild(const GrainState& grains, double t_s, double skin_m, int part,
                const SlotRanges& owned) override;
-  void add_forces(const GrainState& grains, ForceView f, double t_s, double dt_s, int part) override;
+  void add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step, int part) override;
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, const double*& in) override;
   void add_energy(EnergyLedger& ledger) const override;

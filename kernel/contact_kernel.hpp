@@ -55,8 +55,8 @@ struct ContactList {
 std::size_t simd_width();
 
 void contact_forces_scalar(const GrainState& g, const CoefficientArrays& c, double dt_s,
-                           ContactList& list, ShearArrays& shear);
+                           ContactList& list, ShearArrays& shear, Collision scheme = Collision::verlet);
 void contact_forces_simd(const GrainState& g, const CoefficientArrays& c, double dt_s,
-                         ContactList& list, ShearArrays& shear);
+                         ContactList& list, ShearArrays& shear, Collision scheme = Collision::verlet);
 
 }  // namespace vd

@@ -8,7 +8,7 @@
 
 namespace vd {
 
-template <class Ops>
+template <class Ops, Collision scheme>
 void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double dt_s,
                          ContactList& l, ShearArrays& s) {
   using B = typename Ops::Real;
@@ -35,7 +35,7 @@ void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double
     const Vec3T<B> v_rel{at(g.vx, i) - at(g.vx, j), at(g.vy, i) - at(g.vy, j), at(g.vz, i) - at(g.vz, j)};
     in.g = v_rel - cross(w_sum, n);
     Vec3T<B> shear{at(s.x, k), at(s.y, k), at(s.z, k)};
-    const auto out = hertz_mindlin(in, shear, dt, at(c.kn, m), at(c.kt, m), at(c.gamma_n, m),
+    const auto out = hertz_mindlin<scheme>(in, shear, dt, at(c.kn, m), at(c.kt, m), at(c.gamma_n, m),
                                    at(c.gamma_t, m), at(c.mu, m));
     Ops::scatter(shear.x, s.x.data(), k);
     Ops::scatter(shear.y, s.y.data(), k);
@@ -43,7 +43,7 @@ void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double
     const Vec3T<B> u = cross(n, out.tangential);
     Ops::store(out.force.x, &l.fx[q]); Ops::store(out.force.y, &l.fy[q]); Ops::store(out.force.z, &l.fz[q]);
     Ops::store(u.x, &l.ux[q]); Ops::store(u.y, &l.uy[q]); Ops::store(u.z, &l.uz[q]);
-    Ops::store(in.overlap_m, &l.overlap[q]);
+    Ops::store(in.overlap_m, &l.overlap[q]);  // negative for a resolved pair not yet (or no longer) touching
     Ops::store(dot(out.force, in.g), &l.power[q]);
     Ops::store(n.x, &l.nx[q]); Ops::store(n.y, &l.ny[q]); Ops::store(n.z, &l.nz[q]);
   }

@@ -30,8 +30,9 @@ void ContactList::pad(std::size_t width) {
 }
 
 void contact_forces_scalar(const GrainState& g, const CoefficientArrays& c, double dt_s,
-                           ContactList& list, ShearArrays& shear) {
-  contact_forces_impl<ScalarOps>(g, c, dt_s, list, shear);
+                         ContactList& list, ShearArrays& shear, Collision scheme) {
+  if (scheme == Collision::resolved) contact_forces_impl<ScalarOps, Collision::resolved>(g, c, dt_s, list, shear);
+  else contact_forces_impl<ScalarOps, Collision::verlet>(g, c, dt_s, list, shear);
 }
 
 }  // namespace vd

@@ -30,8 +30,9 @@ struct SimdOps {
 std::size_t simd_width() { return SimdOps::width; }
 
 void contact_forces_simd(const GrainState& g, const CoefficientArrays& c, double dt_s,
-                         ContactList& list, ShearArrays& shear) {
-  contact_forces_impl<SimdOps>(g, c, dt_s, list, shear);
+                         ContactList& list, ShearArrays& shear, Collision scheme) {
+  if (scheme == Collision::resolved) contact_forces_impl<SimdOps, Collision::resolved>(g, c, dt_s, list, shear);
+  else contact_forces_impl<SimdOps, Collision::verlet>(g, c, dt_s, list, shear);
 }
 
 }  // namespace vd

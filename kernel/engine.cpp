@@ -23,6 +23,8 @@ Engine::Engine(GrainState grains, CoefficientTable table, EngineSettings setting
       coefficients_.mu.push_back(c.mu);
     }
   set_threads(settings.threads);
+  contact_step_ = {settings_.dt_s, settings_.collision, 0.0};
+  rebuild_limit2_ = 0.25 * settings_.skin_m * settings_.skin_m;
 }
 
 void Engine::add_boundary(std::shared_ptr<Boundary> b) {
@@ -57,6 +59,19 @@ void Engine::prepare_rebuild() {
   if (!restored_)
     for (auto& b : boundaries_) b->save_histories(g);
   restored_ = false;
+  if (settings_.collision == Collision::resolved) {
+    // Pairs up to `reach` apart take part in the resolved force: no pair closes faster than
+    // twice the fastest grain, and the factor two more covers grains sped up before the
+    // next rebuild (a miss only falls back to Verlet's sampling for that impact). The skin
+    // must still hold every pair that can come within reach: the rebuild triggers earlier.
+    double v2_max = 0;
+    for (std::size_t i = 0; i < g.size(); ++i)
+      v2_max = std::max(v2_max, g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
+    const double reach = settings_.dt_s * std::max(4 * std::sqrt(v2_max), 1.0);
+    contact_step_.reach_m = std::min(reach, 0.5 * settings_.skin_m);
+    const double limit = 0.5 * (settings_.skin_m - contact_step_.reach_m);
+    rebuild_limit2_ = limit * limit;
+  }
   const bool sort = force_sort_ || (settings_.sort_every_builds > 0 && counters_.list_builds % settings_.sort_every_builds == 0);
   force_sort_ = false;
   if (sort) {
@@ -154,13 +169,14 @@ void Engine::partition_forces(int p, double t_s) {
   std::int64_t* __restrict ci = c.i.data(); std::int64_t* __restrict cj = c.j.data();
   std::int64_t* __restrict ck = c.k.data(); std::int64_t* __restrict cm = c.m.data();
   std::size_t n = 0;
+  const double reach = contact_step_.reach_m;  // 0 for Verlet: touching pairs only
   // candidate test; a pair that stopped touching loses its history (LAMMPS: history dies
   // at separation)
   const std::uint32_t* __restrict rows_i = P.rows.i.data();
   for (std::size_t k = 0; k < nk; ++k) {
     const std::uint32_t i = rows_i[k], j = rows_j[k];
     const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-    const double r_sum = radius[i] + radius[j];
+    const double r_sum = radius[i] + radius[j] + reach;
     const bool touch = dx * dx + dy * dy + dz * dz < r_sum * r_sum;
     if (touch) {
       ci[n] = i; cj[n] = j; ck[n] = static_cast<std::int64_t>(k); cm[n] = material[i] * m + material[j];
@@ -173,8 +189,8 @@ void Engine::partition_forces(int p, double t_s) {
   c.count = n;
   const std::size_t width = settings_.simd ? simd_width() : 1;
   c.pad(width);
-  if (settings_.simd) contact_forces_simd(g, coefficients_, settings_.dt_s, c, P.shear);
-  else contact_forces_scalar(g, coefficients_, settings_.dt_s, c, P.shear);
+  if (settings_.simd) contact_forces_simd(g, coefficients_, settings_.dt_s, c, P.shear, settings_.collision);
+  else contact_forces_scalar(g, coefficients_, settings_.dt_s, c, P.shear, settings_.collision);
   P.cross.clear();
   const double dt = settings_.dt_s;
   double contact_work = 0, elastic = 0, deepest = 0;
@@ -183,7 +199,7 @@ void Engine::partition_forces(int p, double t_s) {
     const auto i = c.i[q], j = c.j[q];
     const double ri = radius[i];
     {  // energy ledger and stability guard
-      const double rj = radius[j], xi = c.overlap[q], r_eff = ri * rj / (ri + rj);
+      const double rj = radius[j], xi = std::max(c.overlap[q], 0.0), r_eff = ri * rj / (ri + rj);
       const auto k = c.k[q], mq = c.m[q];
       const double s2 = sx[k] * sx[k] + sy[k] * sy[k] + sz[k] * sz[k];
       contact_work += 0.5 * dt * c.power[q];  // this end's half, see EnergyLedger
@@ -208,7 +224,7 @@ void Engine::partition_forces(int p, double t_s) {
     P.fault = "grains " + std::to_string(g.id[i] + 1) + " and " + std::to_string(g.id[j] + 1) + " overlap by " +
               std::to_string(100 * deepest) + " % of a radius";
   }
-  for (auto& b : boundaries_) b->add_forces(g, f, t_s, settings_.dt_s, p);
+  for (auto& b : boundaries_) b->add_forces(g, f, t_s, contact_step_, p);
 }
 
 // the other half of the last step's contact forces in the budget: against the half-step
@@ -333,7 +349,6 @@ void Engine::run(std::uint64_t steps) {
   if (!forces_ready_) compute_forces();
   const std::uint64_t step0 = step_;
   const double dt = settings_.dt_s;
-  const double limit2 = 0.25 * settings_.skin_m * settings_.skin_m;
   const int threads = settings_.threads;
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
@@ -347,7 +362,7 @@ void Engine::run(std::uint64_t steps) {
       for (int p = tid; p < kPartitions; p += stride) account_previous(p, t - 0.5 * dt);
       // every thread reaches the same decision from the partitions' displacements
       bool rebuild = settings_.rebuild_every_step;
-      for (const Partition& P : parts_) rebuild = rebuild || P.max_moved2 > limit2;
+      for (const Partition& P : parts_) rebuild = rebuild || P.max_moved2 > rebuild_limit2_;
       if (rebuild) {
 #pragma omp barrier
 #pragma omp single

@@ -91,7 +91,7 @@ class Boundary {
   virtual void rebuild(const GrainState& grains, double t_s, double skin_m, int part,
                        const SlotRanges& owned) = 0;
   // forces at t_s on the partition's grains, added into f
-  virtual void add_forces(const GrainState& grains, ForceView f, double t_s, double dt_s,
+  virtual void add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step,
                           int part) = 0;
   // A boundary with its own degrees of freedom (the blade) integrates them with the grains'
   // velocity Verlet. Both hooks run on one thread: kick_drift() with the grains' first half
@@ -127,6 +127,7 @@ struct EngineSettings {
   bool rebuild_every_step = false;  // for tests: the reference against the skin criterion
   int threads = 1;                  // 1 .. kPartitions
   bool simd = true;                 // the xsimd contact kernel; false: the scalar reference
+  Collision collision = Collision::verlet;  // see hertz_mindlin.hpp
   // the stability guard: no Hertz contact here comes near a quarter of a radius (a grain
   // hitting a wall at 1 m/s overlaps it by 5.5 % of its radius, at 6 m/s by 25 %)
   double max_overlap_fraction = 0.25;
@@ -170,6 +171,8 @@ class Engine {
   // a state restored from a file continues its clock
   void set_step_index(std::uint64_t s) { step_ = s; forces_ready_ = false; }
   const EngineSettings& settings() const { return settings_; }
+  // this step's contact evaluation (for Collision::resolved, the reach of the last rebuild)
+  const ContactStep& contact_step() const { return contact_step_; }
   void set_threads(int threads);
   GrainState& grains() { return grains_; }
   const GrainState& grains() const { return grains_; }
@@ -229,6 +232,8 @@ class Engine {
   ContactHistory saved_;  // shears in transit across a rebuild
   EnergyLedger work_before_;  // cumulative work folded in at the last checkpoint
   EngineCounters counters_;
+  ContactStep contact_step_;
+  double rebuild_limit2_ = 0;  // squared displacement since the build that triggers the next
   std::size_t split_ = 0;  // first slot of partition 1
   std::uint64_t step_ = 0;
   bool forces_ready_ = false;

@@ -9,6 +9,18 @@
 // The function is stateless and templated on the number type so that the scalar reference
 // loop and the SIMD loop evaluate the same expressions. It has no branches: the cap is a
 // select, so a batch of lanes takes it lane by lane.
+//
+// Two collision schemes (a scene option). `verlet` samples the normal force at the step's
+// positions, as LAMMPS does. At dt = 1.35e-5 s an impact lasts about 20 steps and the Hertz
+// force is not smooth at first touch (its third derivative in the overlap is singular
+// there), so each impact's restitution carries an error of the size of its physical loss
+// (SPEC.md section 2) whose sign depends on where in a step the contact began. `resolved`
+// applies instead the normal force averaged over the step's interval [t - dt/2, t + dt/2],
+// integrated along the pair's own normal motion through the sampled overlap: the exact
+// impulse of a binary collision whatever its phase, to the neglect of the other forces on
+// the two grains during one step (bench/results/speed_error_*.md has the numbers). Pairs
+// just before or after contact (overlap > -reach) take part: the step's interval may hold
+// part of their contact.
 #pragma once
 
 #include <cmath>
@@ -41,8 +53,65 @@ struct ContactLawOutput {
   T normal_force_n;       // signed magnitude along n (positive = repulsive)
 };
 
-// Advances the shear history `shear` (m) by one step dt_s and returns the force on i.
+enum class Collision { verlet, resolved };
+
+// sub-steps per half step of the resolved normal force: 2 bring the restitution error at
+// the paper's dt from ~3e-4 to ~1e-5 (4 to ~5e-7, for twice the cost)
+inline constexpr int kResolvedSubsteps = 2;
+
+// Hertz normal force (positive = repulsive) at overlap xi and overlap rate xi_dot = -g.n;
+// zero out of contact
 template <class T>
+inline T hertz_normal_force(const T& xi, const T& xi_dot, const T& r_eff, const T& m_eff,
+                            const T& kn, const T& gamma_n) {
+  using std::sqrt;
+  const T pos = select(xi > T(0), xi, T(0));
+  return sqrt(r_eff * pos) * (kn * pos + m_eff * gamma_n * xi_dot);
+}
+
+// The mean normal force over [t - dt/2, t + dt/2] of the pair's one-dimensional normal
+// motion through the overlap xi at t: integrated forwards to t + dt/2 and backwards to
+// t - dt/2 by kResolvedSubsteps velocity-Verlet sub-steps each. The overlap rate at t is
+// Verlet's own estimate from the half-step rate the force sees, xi_dot_half at t - dt/2.
+template <class T>
+inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& r_eff, const T& m_eff,
+                               const T& kn, const T& gamma_n, const T& dt_s) {
+  const T inv_m = T(1) / m_eff;
+  const T rate = xi_dot_half - T(0.5) * dt_s * inv_m *
+                                   hertz_normal_force(xi, xi_dot_half, r_eff, m_eff, kn, gamma_n);
+  const T f_start = hertz_normal_force(xi, rate, r_eff, m_eff, kn, gamma_n);
+  const T h = dt_s * T(0.5 / kResolvedSubsteps);
+  const T half_h_over_m = T(0.5) * h * inv_m;
+  T impulse(0);
+  for (int direction = 1; direction >= -1; direction -= 2) {
+    // s runs with time forwards, against it backwards; d xi/ds = v, d2 xi/ds2 = -F/m
+    const T sign(direction);
+    T x = xi, v = sign * rate, f = f_start;
+    for (int k = 0; k < kResolvedSubsteps; ++k) {
+      const T v_half = v - half_h_over_m * f;
+      x = x + h * v_half;
+      const T f_next = hertz_normal_force(x, sign * v_half, r_eff, m_eff, kn, gamma_n);
+      v = v_half - half_h_over_m * f_next;
+      impulse = impulse + T(0.5) * h * (f + f_next);
+      f = f_next;
+    }
+  }
+  return impulse / dt_s;
+}
+
+// How a step evaluates its contacts: the scheme, and for `resolved` the gap (m) below which a
+// pair apart at the sample may still touch within the step (the engine's bound on the
+// approach speed times dt).
+struct ContactStep {
+  double dt_s = 0;
+  Collision scheme = Collision::verlet;
+  double reach_m = 0;
+};
+
+// Advances the shear history `shear` (m) by one step dt_s and returns the force on i.
+// With Collision::verlet the overlap must be positive; with resolved it may be down to
+// -reach, and a pair out of contact keeps no history.
+template <Collision scheme = Collision::verlet, class T>
 inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>& shear,
                                          const T& dt_s, const T& kn, const T& kt,
                                          const T& gamma_n, const T& gamma_t, const T& mu) {
@@ -50,10 +119,18 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
   using std::sqrt;
   const T g_normal = dot(in.g, in.n);
   const Vec3T<T> g_t = in.g - g_normal * in.n;
-  const T poly_hertz = sqrt(in.r_eff_m * in.overlap_m);
-  const T fn = poly_hertz * (kn * in.overlap_m - in.m_eff_kg * gamma_n * g_normal);
+  T poly_hertz, fn;
+  if constexpr (scheme == Collision::verlet) {
+    poly_hertz = sqrt(in.r_eff_m * in.overlap_m);
+    fn = poly_hertz * (kn * in.overlap_m - in.m_eff_kg * gamma_n * g_normal);
+  } else {
+    const auto touching = in.overlap_m > T(0);
+    poly_hertz = sqrt(in.r_eff_m * select(touching, in.overlap_m, T(0)));
+    fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, in.r_eff_m, in.m_eff_kg, kn, gamma_n, dt_s);
+  }
 
-  // history: integrate, then rotate back into the tangent plane
+  // history: integrate, then rotate back into the tangent plane (a pair out of contact
+  // has poly_hertz = 0: no tangential force, and its history is dropped below)
   shear = shear + dt_s * g_t;
   shear = shear - dot(shear, in.n) * in.n;
   const T damp_t = in.m_eff_kg * gamma_t;
@@ -68,6 +145,11 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
   const T damp_over_kt = select(kt > T(0), damp_t / select(kt > T(0), kt, T(1)), T(0));
   shear = scale * shear + ((scale - T(1)) * damp_over_kt) * g_t;
   ft = scale * ft;
+  if constexpr (scheme == Collision::resolved) {
+    const auto touching = in.overlap_m > T(0);
+    shear = Vec3T<T>{select(touching, shear.x, T(0)), select(touching, shear.y, T(0)),
+                     select(touching, shear.z, T(0))};
+  }
 
   return {fn * in.n + ft, ft, fn};
 }

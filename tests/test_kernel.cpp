@@ -23,7 +23,9 @@ struct RandomContacts {
   ShearArrays shear;
 };
 
-RandomContacts random_contacts(int pairs, std::uint64_t seed) {
+// `gap_fraction`: the largest separation, as a fraction of R_i + R_j, of pairs not yet in
+// contact (the resolved scheme's pairs within reach); 0: all touch
+RandomContacts random_contacts(int pairs, std::uint64_t seed, double gap_fraction = 0) {
   RandomContacts r;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
@@ -42,7 +44,8 @@ RandomContacts random_contacts(int pairs, std::uint64_t seed) {
     const double ri = 0.002 * (1 + 0.2 * u(rng)), rj = 0.002 * (1 + 0.2 * u(rng));
     Vec3 dir{u(rng), u(rng), u(rng)};
     dir = (1 / std::sqrt(dot(dir, dir))) * dir;
-    const double dist = (ri + rj) * (1 - 0.01 * (0.5 + 0.5 * u(rng)));  // overlaps up to 1 %
+    const double w = 0.5 + 0.5 * u(rng);  // overlaps up to 1 %, gaps up to gap_fraction
+    const double dist = (ri + rj) * (1 - 0.01 * w + gap_fraction * (1 - w));
     const Vec3 pi{0.01 * u(rng), 0.01 * u(rng), 0.02 + 0.01 * u(rng)};
     const Vec3 pj = pi - dist * dir;
     const int mi = q % 2, mj = (q / 2) % 2;
@@ -70,17 +73,21 @@ RandomContacts random_contacts(int pairs, std::uint64_t seed) {
 // dependent operations, each rounding differently where one kernel fused: we allow 1e-13 of
 // that scale (~900 ulps; measured worst 1.2e-14 on these 1400 contacts). A wrong lane, a
 // missed select or a lost padding copy is off by order one.
-TEST(ContactKernel, SimdMatchesScalarReference) {
-  int capped = 0;
+// The resolved scheme adds pairs up to a few micrometres apart and the sub-stepped normal
+// force, whose overlaps reach |xi| + |g| dt: that is the scale there.
+void check_simd_against_scalar(Collision scheme) {
+  const bool resolved = scheme == Collision::resolved;
+  int capped = 0, apart = 0;
   double worst_force = 0, worst_shear = 0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
-    RandomContacts a = random_contacts(61 + static_cast<int>(seed), seed);  // never a multiple of 8
+    // never a multiple of 8
+    RandomContacts a = random_contacts(61 + static_cast<int>(seed), seed, resolved ? 0.004 : 0.0);
     RandomContacts b = a;
     const ShearArrays before = a.shear;
     a.list.pad(1);
     b.list.pad(simd_width());
-    contact_forces_scalar(a.grains, a.coefficients, kDt, a.list, a.shear);
-    contact_forces_simd(b.grains, b.coefficients, kDt, b.list, b.shear);
+    contact_forces_scalar(a.grains, a.coefficients, kDt, a.list, a.shear, scheme);
+    contact_forces_simd(b.grains, b.coefficients, kDt, b.list, b.shear, scheme);
     const GrainState& g = a.grains;
     for (std::size_t q = 0; q < a.list.count; ++q) {
       const auto i = a.list.i[q], j = a.list.j[q], m = a.list.m[q];
@@ -95,7 +102,13 @@ TEST(ContactKernel, SimdMatchesScalarReference) {
       const double g_max = speed(i) + speed(j);
       const double s_mag = std::sqrt(before.x[q] * before.x[q] + before.y[q] * before.y[q] + before.z[q] * before.z[q]);
       const auto& c = a.coefficients;
-      const double f_scale = std::sqrt(r_eff * xi) * (c.kn[m] * (g.radius_m[i] + g.radius_m[j]) + m_eff * c.gamma_n[m] * g_max +
+      if (xi <= 0) {  // apart: no history, no tangential force
+        ++apart;
+        EXPECT_EQ(a.shear.x[q], 0.0); EXPECT_EQ(a.shear.y[q], 0.0); EXPECT_EQ(a.shear.z[q], 0.0);
+        EXPECT_EQ(a.list.ux[q], 0.0); EXPECT_EQ(a.list.uy[q], 0.0); EXPECT_EQ(a.list.uz[q], 0.0);
+      }
+      const double xi_scale = resolved ? std::abs(xi) + g_max * kDt : xi;
+      const double f_scale = std::sqrt(r_eff * xi_scale) * (c.kn[m] * (g.radius_m[i] + g.radius_m[j]) + m_eff * c.gamma_n[m] * g_max +
                                                       c.kt[m] * (s_mag + g_max * kDt) + m_eff * c.gamma_t[m] * g_max);
       const double s_scale = s_mag + g_max * kDt;
       const double df = std::max({std::abs(a.list.fx[q] - b.list.fx[q]), std::abs(a.list.fy[q] - b.list.fy[q]),
@@ -114,15 +127,20 @@ TEST(ContactKernel, SimdMatchesScalarReference) {
       if (std::abs(ut - c.mu[m] * fn) < 1e-9 * ft) ++capped;
     }
   }
-  std::printf("SIMD width %zu: worst difference %.2e of the force scale, %.2e of the shear scale; %d capped contacts\n",
-              simd_width(), worst_force, worst_shear, capped);
+  std::printf("%s, SIMD width %zu: worst difference %.2e of the force scale, %.2e of the shear scale; %d capped "
+              "contacts, %d apart\n", resolved ? "resolved" : "verlet", simd_width(), worst_force, worst_shear, capped, apart);
   EXPECT_GT(capped, 100);  // the sliding branch ran, beside the sticking one
+  if (resolved) EXPECT_GT(apart, 100);
 }
+
+TEST(ContactKernel, SimdMatchesScalarReference) { check_simd_against_scalar(Collision::verlet); }
+TEST(ContactKernel, SimdMatchesScalarReferenceResolved) { check_simd_against_scalar(Collision::resolved); }
 
 // A vibrated bed in the funnel container: grains fall from a lattice into the floor at
 // Gamma = 39.8 and collide for 20000 steps, across neighbour rebuilds, Morton sorts, wall
 // and pair histories. One and two threads must give the same bits.
-Engine vibrated_bed(int threads, bool simd, double z_lowest_m = 0.015, double dt_s = kDt) {
+Engine vibrated_bed(int threads, bool simd, double z_lowest_m = 0.015, double dt_s = kDt,
+                    Collision scheme = Collision::verlet) {
   GrainState g;
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> jitter(-1e-4, 1e-4);
@@ -135,6 +153,7 @@ Engine vibrated_bed(int threads, bool simd, double z_lowest_m = 0.015, double dt
   s.gravity_m_s2 = {0, 0, -9.81};
   s.threads = threads;
   s.simd = simd;
+  s.collision = scheme;
   CoefficientTable table(1);
   table.set(0, 0, grain_grain());
   Engine e(std::move(g), table, s);
@@ -157,8 +176,9 @@ std::vector<double> state_by_id(const Engine& e) {
 }
 
 // the same bed with the blade turning in it
-Engine vibrated_bed_with_blade(int threads, std::shared_ptr<Blade>* blade_out = nullptr, double dt_s = kDt) {
-  Engine e = vibrated_bed(threads, true, 0.0235, dt_s);  // above the blade's top at 21 mm
+Engine vibrated_bed_with_blade(int threads, std::shared_ptr<Blade>* blade_out = nullptr, double dt_s = kDt,
+                               Collision scheme = Collision::verlet) {
+  Engine e = vibrated_bed(threads, true, 0.0235, dt_s, scheme);  // above the blade's top at 21 mm
   BladeShape shape;
   shape.z_bottom_m = 0.006;
   auto blade = std::make_shared<Blade>(shape, 3.53e-7, std::vector<ContactCoefficients>{grain_wall()});
@@ -171,14 +191,14 @@ Engine vibrated_bed_with_blade(int threads, std::shared_ptr<Blade>* blade_out = 
 // that went on: the checkpoint holds every grain's state and forces, every history by id,
 // the counters and the boundaries' own state, and both runs continue from the same sorted
 // rebuild.
-TEST(Checkpoint, ResumedRunIsBitwiseIdentical) {
+void check_resume(Collision scheme) {
   std::shared_ptr<Blade> blade_a, blade_b;
-  Engine a = vibrated_bed_with_blade(2, &blade_a);
+  Engine a = vibrated_bed_with_blade(2, &blade_a, kDt, scheme);
   a.run(6000);
   const std::vector<double> state = a.checkpoint();
   a.run(6000);
 
-  Engine b = vibrated_bed_with_blade(1, &blade_b);  // another engine, another thread count
+  Engine b = vibrated_bed_with_blade(1, &blade_b, kDt, scheme);  // another engine, another thread count
   b.restore(state);
   EXPECT_EQ(b.step_index(), 6000u);
   b.run(6000);
@@ -196,8 +216,11 @@ TEST(Checkpoint, ResumedRunIsBitwiseIdentical) {
   EXPECT_THROW(small.restore(state), std::invalid_argument);
 }
 
-TEST(Threads, OneAndTwoThreadsGiveTheSameBits) {
-  Engine one = vibrated_bed(1, true), two = vibrated_bed(2, true);
+TEST(Checkpoint, ResumedRunIsBitwiseIdentical) { check_resume(Collision::verlet); }
+TEST(Checkpoint, ResumedRunIsBitwiseIdenticalResolved) { check_resume(Collision::resolved); }
+
+void check_threads(Collision scheme) {
+  Engine one = vibrated_bed(1, true, 0.015, kDt, scheme), two = vibrated_bed(2, true, 0.015, kDt, scheme);
   for (int chunk = 0; chunk < 20; ++chunk) {
     one.run(1000);
     two.run(1000);
@@ -216,6 +239,9 @@ TEST(Threads, OneAndTwoThreadsGiveTheSameBits) {
     EXPECT_EQ(std::memcmp(&entry.shear, other, sizeof(Vec3)), 0);
   }
 }
+
+TEST(Threads, OneAndTwoThreadsGiveTheSameBits) { check_threads(Collision::verlet); }
+TEST(Threads, OneAndTwoThreadsGiveTheSameBitsResolved) { check_threads(Collision::resolved); }
 
 }  // namespace
 }  // namespace vd::testing
@@ -240,8 +266,8 @@ double kinetic_plus_potential(const Engine& e) {
 // grains (EnergyLedger), the identity holds up to the boundary term (dt^2/8m)(F_end^2 -
 // F_start^2), second order in dt, and round-off: the closure must be tiny and shrink as dt^2,
 // while the dissipation it yields converges.
-double closure_fraction(double dt_s, double duration_s) {
-  Engine e = vibrated_bed_with_blade(1, nullptr, dt_s);
+double closure_fraction(double dt_s, double duration_s, Collision scheme = Collision::verlet) {
+  Engine e = vibrated_bed_with_blade(1, nullptr, dt_s, scheme);
   e.compute_forces();
   const double e0 = kinetic_plus_potential(e);
   const EnergyLedger l0 = e.energy();
@@ -251,8 +277,8 @@ double closure_fraction(double dt_s, double duration_s) {
   const double flowed = l.wall_work_j - l0.wall_work_j;
   const double closure = change - (l.contact_work_j - l0.contact_work_j) - flowed;
   const double dissipated = -(l.contact_work_j - l0.contact_work_j) - (l.elastic_j - l0.elastic_j);
-  std::printf("dt %.3g s: energy change %.4g J, wall work %.4g J, dissipated %.4g J, closure %.3g J (%.2e of the wall work)\n",
-              dt_s, change, flowed, dissipated, closure, closure / flowed);
+  std::printf("%s dt %.3g s: energy change %.4g J, wall work %.4g J, dissipated %.4g J, closure %.3g J (%.2e of the wall work)\n",
+              scheme == Collision::resolved ? "resolved" : "verlet", dt_s, change, flowed, dissipated, closure, closure / flowed);
   EXPECT_GT(flowed, 0.0);       // the walls feed the bed
   EXPECT_GT(dissipated, 0.0);   // the contacts dissipate
   return std::abs(closure / flowed);
@@ -265,6 +291,15 @@ TEST(EnergyBudget, ClosureErrorIsSmallAndShrinksWithTheTimeStep) {
   const double coarse = closure_fraction(2 * kDt, 0.1), fine = closure_fraction(kDt / 2, 0.1);
   EXPECT_LT(coarse, 1e-3);
   EXPECT_LT(fine, coarse / 8);  // second order: a factor 16 between 2 dt and dt / 2
+}
+
+// The resolved force is not the gradient of the stored elastic energy at the sample, but the
+// ledger sums the work of the forces applied, whatever they are: the same closure holds.
+TEST(EnergyBudget, ClosureHoldsWithTheResolvedScheme) {
+  const double coarse = closure_fraction(2 * kDt, 0.1, Collision::resolved);
+  const double fine = closure_fraction(kDt / 2, 0.1, Collision::resolved);
+  EXPECT_LT(coarse, 1e-3);
+  EXPECT_LT(fine, coarse / 8);
 }
 
 // the stability guard: a grain fired into the floor at 50 m/s with a coarse step overlaps it

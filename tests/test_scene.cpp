@@ -123,6 +123,14 @@ TEST_F(SceneFiles, OutOfRangeValuesAreRejectedWithTheRange) {
   expect_error(variant("duration_s = 0.01", "duration_s = 1e-6"), {"[time] duration_s", "at least one step"});
   expect_error(variant("dt_s = 1.35e-5", "dt_s = 1e-4"), {"[time] dt_s = 0.0001", "Rayleigh time 6.771e-05 s"});
   expect_error(variant("funnel_depth_m = 0.005", "funnel_depth_m = 0.05"), {"[container] funnel_depth_m", "[0, 0.04)"});
+  expect_error(variant("dt_s = 1.35e-5", "dt_s = 1.35e-5\ncollision = \"exact\""),
+               {"scene.toml: [time] collision", "\"exact\"", "\"verlet\"", "\"resolved\""});
+}
+
+TEST_F(SceneFiles, CollisionSchemeIsReadFromTheTimeTable) {
+  EXPECT_EQ(load_scene(variant("dt_s = 1.35e-5", "dt_s = 1.35e-5")).collision, Collision::verlet);
+  EXPECT_EQ(load_scene(variant("dt_s = 1.35e-5", "dt_s = 1.35e-5\ncollision = \"resolved\"")).collision,
+            Collision::resolved);
 }
 
 TEST_F(SceneFiles, MissingAndContradictoryKeysAreRejected) {

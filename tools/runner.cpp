@@ -162,6 +162,7 @@ void write_final(const std::string& path, const Scene& s, const World& w, std::u
   const double n = static_cast<double>(e.grains().size());
   h5::write_attribute(run.id(), "steps", static_cast<std::int64_t>(steps));
   h5::write_attribute(run.id(), "dt_s", s.dt_s);
+  h5::write_attribute(run.id(), "collision", std::string(s.collision == Collision::resolved ? "resolved" : "verlet"));
   h5::write_attribute(run.id(), "loop_wall_s", loop_wall_s);
   h5::write_attribute(run.id(), "grain_steps_per_s", n * static_cast<double>(steps) / loop_wall_s);
   h5::write_attribute(run.id(), "neighbor_list_builds", static_cast<std::int64_t>(e.counters().list_builds));

@@ -446,6 +446,11 @@ Scene load_scene(const std::string& path) {
     TableReader r(f, "[time]", *time);
     s.dt_s = r.number("dt_s", std::nullopt, Range{0, 1e-2, true, false});
     s.duration_s = r.number("duration_s", std::nullopt, Range{0, 1e6, true, false});
+    const std::string scheme = r.string("collision", "verlet");
+    if (scheme == "resolved") s.collision = Collision::resolved;
+    else if (scheme != "verlet")
+      r.fail("collision", fmt::format("\"{}\": must be \"verlet\" (the force at the step's positions, as LAMMPS) or "
+                                      "\"resolved\" (the impulse over the step, see kernel/hertz_mindlin.hpp)", scheme));
     r.finish();
     if (s.duration_s < s.dt_s) r.fail("duration_s", fmt::format("must be at least one step (dt_s = {})", s.dt_s));
     // the stability limit of explicit DEM: a step must resolve the surface waves that carry

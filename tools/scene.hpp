@@ -118,6 +118,7 @@ struct Scene {
   Vec3 gravity_m_s2{0, 0, -9.81};
   double dt_s = 1.35e-5;
   double duration_s = 1.0;
+  Collision collision = Collision::verlet;  // [time] collision
   double skin_m = 0.5e-3;
   int sort_every_builds = 20;
   double status_every_s = 5.0;   // wall-clock seconds between progress lines

@@ -59,8 +59,9 @@ void describe(const Scene& s) {
     return 0.8 * std::beta(0.4, 0.5) * xi / v_typ;
   };
   const double tc_gg = hertz_tc(r / 2, m / 2, gg.kn_pa);
-  say(fmt::format("  time: dt = {:.4g} s = {:.3f} t_Rayleigh (t_R = {:.4g} s), duration {} s = {} steps",
-                  s.dt_s, s.dt_s / t_r, t_r, s.duration_s, s.steps()));
+  say(fmt::format("  time: dt = {:.4g} s = {:.3f} t_Rayleigh (t_R = {:.4g} s), duration {} s = {} steps, {} collisions",
+                  s.dt_s, s.dt_s / t_r, t_r, s.duration_s, s.steps(),
+                  s.collision == Collision::resolved ? "resolved" : "verlet"));
   std::string wall_tc;
   if (s.container) {
     const int cm = s.material_id(s.container->material);

@@ -131,6 +131,7 @@ GrainState explicit_grains(const Scene& s) {
 World make_world(const Scene& s, GrainState grains, double t_s, WorldMode mode) {
   EngineSettings settings;
   settings.dt_s = s.dt_s;
+  settings.collision = s.collision;
   settings.gravity_m_s2 = s.gravity_m_s2;
   settings.skin_m = s.skin_m;
   settings.sort_every_builds = s.sort_every_builds;

@@ -1,0 +1,179 @@
+// The resolved collision scheme (kernel/hertz_mindlin.hpp) against the converged impact,
+// over the phase at which contact begins within a step: that phase is what decides the
+// sign and size of Verlet's error at the paper's dt, and in a bed it is uniformly random.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "tests/impact_measurement.hpp"
+#include "tests/scenes_for_tests.hpp"
+
+namespace vd::testing {
+namespace {
+
+const double kSpeeds[] = {0.05, 0.1, 0.5, 1.0};
+constexpr int kPhases = 16;
+
+// a head-on impact whose first touch falls at `phase` (0..1) of a step
+Engine pair_at_phase(double v, double dt, Collision scheme, double phase, ContactCoefficients c = grain_grain()) {
+  Engine e = two_grains(v, dt, c, 0.0, 1e-4 + phase * v * dt);
+  EngineSettings s = e.settings();
+  s.collision = scheme;
+  CoefficientTable table(1);
+  table.set(0, 0, c);
+  return Engine(e.grains(), table, s);
+}
+
+Engine wall_at_phase(double v, double dt, Collision scheme, double phase) {
+  GrainState g;
+  g.add(0, 0, kDiameter / 2 + 1e-4 + phase * v * dt, kDiameter / 2, grain_mass(), 0);
+  g.vz[0] = -v;
+  EngineSettings s = free_space(dt);
+  s.collision = scheme;
+  Engine e(std::move(g), CoefficientTable(1), s);
+  e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
+                                         std::vector<ContactCoefficients>{grain_wall()}));
+  return e;
+}
+
+double pair_gap_overlap(const Engine& e) {
+  const auto& g = e.grains();
+  return g.radius_m[0] + g.radius_m[1] - std::abs(g.x[1] - g.x[0]);
+}
+
+struct PhaseErrors { double mean = 0, max_abs = 0; };
+
+// restitution error against the converged reference over kPhases onset phases
+PhaseErrors pair_errors(double v, double dt, Collision scheme) {
+  const auto ref = reference_head_on(v, kDiameter / 4, grain_mass() / 2, 153e6, 3e4);
+  PhaseErrors r;
+  for (int k = 0; k < kPhases; ++k) {
+    Engine e = pair_at_phase(v, dt, scheme, (k + 0.5) / kPhases);
+    e.run(static_cast<int>((1e-4 + 2 * v * dt) / v / dt) + 4 * static_cast<int>(ref.contact_time_s / dt) + 8);
+    const auto& g = e.grains();
+    const double err = -(g.vx[g.slot_of_id[0]] - g.vx[g.slot_of_id[1]]) / v - ref.restitution;
+    EXPECT_LT(pair_gap_overlap(e), -2 * v * dt) << "the impact must be over";
+    r.mean += err / kPhases;
+    r.max_abs = std::max(r.max_abs, std::abs(err));
+  }
+  return r;
+}
+
+PhaseErrors wall_errors(double v, double dt, Collision scheme) {
+  const auto ref = reference_head_on(v, kDiameter / 2, grain_mass(), 61.1e6, 3e7);
+  PhaseErrors r;
+  for (int k = 0; k < kPhases; ++k) {
+    Engine e = wall_at_phase(v, dt, scheme, (k + 0.5) / kPhases);
+    e.run(static_cast<int>((1e-4 + 2 * v * dt) / v / dt) + 4 * static_cast<int>(ref.contact_time_s / dt) + 8);
+    const double err = e.grains().vz[0] / v - ref.restitution;
+    r.mean += err / kPhases;
+    r.max_abs = std::max(r.max_abs, std::abs(err));
+  }
+  return r;
+}
+
+// Verlet's grain-grain error has almost no mean over the phases (its energy error is that
+// of the shadow energy, odd in the onset phase) but each impact is off by up to ~1.3x its
+// physical loss 1 - e. The resolved force is the impulse of the pair's own motion over the
+// step, integrated with steps of dt/4: what is left is Verlet's error at dt/4, 1/16 of it
+// (plus the rate estimate's O(dt^2) on the small damping term). Required: at dt, every
+// impact within a tenth of its physical loss (nine tenths of the gap closed); at 2 dt, four
+// times closer than Verlet at 2 dt (there the main steps' own error, at 6-10 steps per
+// contact, is no longer small: comparable with Verlet's at dt above 0.5 m/s).
+TEST(ResolvedCollision, GrainPairRestitutionOverOnsetPhases) {
+  for (double v : kSpeeds) {
+    const double loss = 1 - reference_head_on(v, kDiameter / 4, grain_mass() / 2, 153e6, 3e4).restitution;
+    const auto verlet = pair_errors(v, kDt, Collision::verlet);
+    const auto resolved = pair_errors(v, kDt, Collision::resolved);
+    const auto resolved2 = pair_errors(v, 2 * kDt, Collision::resolved);
+    const auto verlet2 = pair_errors(v, 2 * kDt, Collision::verlet);
+    std::printf("pair v=%.2f loss %.3e | verlet dt: mean %+.2e max %.2e | resolved dt: mean %+.2e max %.2e | verlet 2dt: max %.2e | resolved 2dt: mean %+.2e max %.2e\n",
+                v, loss, verlet.mean, verlet.max_abs, resolved.mean, resolved.max_abs, verlet2.max_abs, resolved2.mean, resolved2.max_abs);
+    EXPECT_GT(verlet.max_abs, 0.5 * loss) << "the case must be one Verlet gets wrong, v=" << v;
+    EXPECT_LT(resolved.max_abs, 0.1 * loss) << "v=" << v;
+    EXPECT_LT(resolved2.max_abs, verlet2.max_abs / 4) << "v=" << v;
+    // and it converges at second order: a quarter of the step, a sixteenth of the error
+    // (a factor 4 allowed for the phase sampling)
+    const auto fine = pair_errors(v, kDt / 4, Collision::resolved);
+    EXPECT_LT(fine.max_abs, resolved.max_abs / 4) << "v=" << v;
+  }
+}
+
+// A grain-wall impact is strongly damped (e ~ 0.3-0.4): Verlet's error there is the damping
+// force's half-step lag, a bias of (1 - e) dt / (2 t_c) at most. The resolved force takes
+// the overlap rate at the sample time, so only the O(dt^2) of that estimate is left:
+// required, a bias at least four times smaller than Verlet's at dt and at 2 dt.
+TEST(ResolvedCollision, WallRestitutionBiasShrinks) {
+  for (double v : {0.1, 0.5}) {
+    for (double dt : {kDt, 2 * kDt}) {
+      const auto verlet = wall_errors(v, dt, Collision::verlet);
+      const auto resolved = wall_errors(v, dt, Collision::resolved);
+      std::printf("wall v=%.2f dt=%.3g | verlet mean %+.2e max %.2e | resolved mean %+.2e max %.2e\n", v, dt,
+                  verlet.mean, verlet.max_abs, resolved.mean, resolved.max_abs);
+      EXPECT_LT(resolved.max_abs, verlet.max_abs / 4) << "v=" << v << " dt=" << dt;
+    }
+  }
+}
+
+// The Coulomb cap takes the resolved normal force, so while the grain overlaps the floor a
+// sliding impact transfers mu times the normal impulse tangentially. In the one or two
+// steps before and after, where the sample is apart but the step's interval holds some of
+// the contact, the normal force acts without friction (no history is born out of
+// contact): at most 2 dt k_n sqrt(R) (v dt)^(3/2) of the 2 m v normal impulse, 2e-3 of it
+// here. The spin follows exactly from the angular momentum about the contact point.
+TEST(ResolvedCollision, SlidingImpactKeepsTheCoulombImpulseRatio) {
+  const double vn = 0.1, mu = 0.5, R = kDiameter / 2;
+  for (double phase : {0.1, 0.6}) {
+    GrainState g;
+    g.add(0, 0, R + 1e-4 + phase * vn * kDt, R, grain_mass(), 0);
+    g.vx[0] = 6 * mu * 2 * vn;  // psi = 6: slides throughout
+    g.vz[0] = -vn;
+    EngineSettings s = free_space(kDt);
+    s.collision = Collision::resolved;
+    ContactCoefficients c = grain_wall();
+    c.gamma_n = 0;
+    Engine e(std::move(g), CoefficientTable(1), s);
+    e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
+                                           std::vector<ContactCoefficients>{c}));
+    e.run(static_cast<int>(0.002 / kDt));
+    const auto& out = e.grains();
+    ASSERT_GT(out.z[0], R + vn * kDt);  // left the floor
+    const double dvt = out.vx[0] - 6 * mu * 2 * vn, dvn = out.vz[0] + vn;
+    const double apart_share = 2 * kDt * c.kn_pa * std::sqrt(R) * std::pow(vn * kDt, 1.5) / (2 * grain_mass() * vn);
+    EXPECT_LE(-dvt / (mu * dvn), 1.0 + 1e-9) << "phase " << phase;
+    EXPECT_GE(-dvt / (mu * dvn), 1.0 - apart_share) << "phase " << phase;
+    EXPECT_NEAR(out.wy[0] * 2 * R / (5 * -dvt), 1.0, 1e-9);
+    EXPECT_NEAR(dvn / vn, 2.0, 1e-3);  // elastic normal impact, e_n ~ 1
+  }
+}
+
+// A resting contact is where the scheme's neglect of the other forces shows. The overlap
+// rate at the sample is estimated as if the contact force alone moved the pair: at rest on
+// the floor, -g dt/2 instead of 0, so the damping adds -m gamma_n sqrt(R xi) g dt/2 to the
+// mean force, a relative bias b = gamma_n sqrt(R xi) dt/2 whatever the load (9e-3 for the
+// grain-wall damping, 1e-5 for grain-grain). And the pair's own motion within the step,
+// away from the sample by (F/m) t^2/2, lowers the mean force by 1.5 g dt^2 / (24 xi). The
+// grain sinks until the mean force carries it: a static overlap deeper than Hertz's by
+// (2/3)(b + 1.5 g dt^2 / (24 xi)) (Verlet's fixed point is exact). Checked to 5 % of it.
+TEST(ResolvedCollision, RestingGrainSinksByTheSecondOrderOffset) {
+  GrainState g;
+  g.add(0, 0, kDiameter / 2, kDiameter / 2, grain_mass(), 0);
+  EngineSettings s = free_space(kDt);
+  s.gravity_m_s2 = {0, 0, -9.81};
+  s.collision = Collision::resolved;
+  Engine e(std::move(g), CoefficientTable(1), s);
+  e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
+                                         std::vector<ContactCoefficients>{grain_wall()}));
+  e.run(static_cast<int>(0.1 / kDt));
+  const double R = kDiameter / 2;
+  const double hertz = std::pow(grain_mass() * 9.81 / (61.1e6 * std::sqrt(R)), 2.0 / 3.0);
+  const double bias = 3e7 * std::sqrt(R * hertz) * kDt / 2;
+  const double offset = (2.0 / 3.0) * (bias + 1.5 * 9.81 * kDt * kDt / (24 * hertz));
+  const double measured = (R - e.grains().z[0]) / hertz - 1;
+  std::printf("resting grain: overlap %+.3e relative to Hertz, expected %+.3e\n", measured, offset);
+  EXPECT_NEAR(measured, offset, 0.05 * offset);
+}
+
+}  // namespace
+}  // namespace vd::testing
