@@ -1,14 +1,16 @@
-// Speed against error: for time steps of 0.5, 1, 2 and 3 times the paper's 1.35e-5 s, the
-// throughput of the engine next to
-//   (a) the two-body errors against the converged integration of the same law: grain-grain
-//       restitution at 0.1 and 0.5 m/s, grain-wall restitution at 0.1 m/s, contact time;
+// Speed against error: for both collision schemes (verlet, resolved) and time steps of 0.5,
+// 1, 2 and 3 times the paper's 1.35e-5 s, the throughput of the engine next to
+//   (a) the two-body errors against the converged integration of the same law, over 16
+//       onset phases (tests/phase_impacts.hpp): grain-grain 1 - e at 0.1 and 0.5 m/s (mean,
+//       the bias a bed feels, and largest), grain-wall at 0.1 m/s, contact time at 0.1 m/s;
 //   (b) the energy budget of the vibrated bed: its closure |d(KE + PE) - contact work - wall
 //       work| over the wall work (see EnergyLedger), and the drift of the dissipation rate
 //       against the dt/4 reference;
 //   (c) the drift of the bed's time-averaged observables (kinetic energy per grain, mean
 //       height, packing fraction) against a dt/4 reference run from the same state, with
 //       the reference's own statistical error (batch means) to read them against.
-// All in double precision: single precision is used nowhere in the engine.
+// The reference is Verlet at dt/4. All in double precision: single precision is used
+// nowhere in the engine.
 //
 //   speed_error [--scene FILE] [--average-s T] [--threads K] [--csv FILE]
 // prints a Markdown table; the CSV feeds bench/plot_speed_error.py.
@@ -20,8 +22,7 @@
 #include <cstdio>
 #include <fstream>
 
-#include "tests/impact_measurement.hpp"
-#include "tests/scenes_for_tests.hpp"
+#include "tests/phase_impacts.hpp"
 #include "tools/scene.hpp"
 #include "tools/world.hpp"
 
@@ -39,29 +40,20 @@ double pair_overlap(const Engine& e) {
 }
 
 struct TwoBody {
-  double pair_e_err_01, pair_e_err_05, wall_e_err_01, pair_tc_err_01;
+  testing::PhaseErrors pair_01, pair_05, wall_01;
+  double pair_tc_err_01;
 };
 
-TwoBody two_body_errors(double dt) {
+TwoBody two_body_errors(double dt, Collision scheme) {
   TwoBody out{};
-  const double m = testing::grain_mass();
-  for (double v : {0.1, 0.5}) {
-    const auto ref = testing::reference_head_on(v, kDiameter / 4, m / 2, 153e6, 3e4);
-    Engine e = testing::two_grains(v, dt, grain_grain());
-    const auto r = testing::run_impact(e, [&] { return pair_overlap(e); }, static_cast<int>(0.01 / dt));
-    const auto& g = e.grains();
-    const double restitution = -(g.vx[g.slot_of_id[0]] - g.vx[g.slot_of_id[1]]) / v;
-    if (v == 0.1) {
-      out.pair_e_err_01 = restitution - ref.restitution;
-      out.pair_tc_err_01 = r.contact_time_s / ref.contact_time_s - 1;
-    } else {
-      out.pair_e_err_05 = restitution - ref.restitution;
-    }
-  }
-  const auto refw = testing::reference_head_on(0.1, kDiameter / 2, m, 61.1e6, 3e7);
-  Engine w = testing::grain_on_plane(0.1, 0.0, dt, grain_wall());
-  testing::run_impact(w, [&] { return w.grains().radius_m[0] - w.grains().z[0]; }, static_cast<int>(0.01 / dt));
-  out.wall_e_err_01 = w.grains().vz[0] / 0.1 - refw.restitution;
+  out.pair_01 = testing::restitution_errors(0.1, dt, scheme, false);
+  out.pair_05 = testing::restitution_errors(0.5, dt, scheme, false);
+  out.wall_01 = testing::restitution_errors(0.1, dt, scheme, true);
+  const double v = 0.1, m = testing::grain_mass();
+  const auto ref = testing::reference_head_on(v, kDiameter / 4, m / 2, 153e6, 3e4);
+  Engine e = testing::pair_at_phase(v, dt, scheme, 0.5);
+  const auto r = testing::run_impact(e, [&] { return pair_overlap(e); }, static_cast<int>(0.01 / dt));
+  out.pair_tc_err_01 = r.contact_time_s / ref.contact_time_s - 1;
   return out;
 }
 
@@ -93,9 +85,11 @@ struct BedRun {
   double ke_err, height_err, phi_err;  // standard errors of the means (batch means)
 };
 
-BedRun run_bed(const Scene& s, const GrainState& start, double t0_s, double dt, double average_s, int threads) {
+BedRun run_bed(const Scene& s, const GrainState& start, double t0_s, double dt, Collision scheme, double average_s,
+               int threads) {
   Scene scene = s;
   scene.dt_s = dt;
+  scene.collision = scheme;
   World w = make_world(scene, start, t0_s);
   Engine& e = *w.engine;
   e.set_threads(threads);
@@ -166,31 +160,40 @@ int main(int argc, char** argv) {
   const GrainState start = w.engine->grains();
   const double t0 = w.engine->time_s();
   const double base = 1.35e-5;
-  const BedRun ref = run_bed(s, start, t0, base / 4, average_s, threads);
+  const BedRun ref = run_bed(s, start, t0, base / 4, Collision::verlet, average_s, threads);
   std::printf("# speed against error, %s, N = %zu, Gamma = %.3g, %d threads, averages over %.3g s (reference dt/4 = %.4g s)\n",
               s.name.c_str(), start.size(), s.gamma(), threads, average_s, base / 4);
   std::printf("# reference: KE/grain %.5g +- %.2g J, mean height %.5g +- %.2g mm, packing %.5g +- %.2g, dissipation %.4g W\n",
               ref.ke, ref.ke_err, ref.height * 1e3, ref.height_err * 1e3, ref.phi, ref.phi_err, ref.dissipation_w);
-  std::printf("| dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s | gg 0.5 m/s | gw 0.1 m/s | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| scheme | dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s: mean / max | gg 0.5 m/s: mean / max | gw 0.1 m/s: mean / max | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::ofstream csv(csv_path);
-  csv << "dt_factor,dt_s,grain_steps_per_s,sim_s_per_hour,pair_e_err_01,pair_e_err_05,wall_e_err_01,pair_tc_err_01,closure,dissipation_drift,ke_drift,height_drift,phi_drift,ke_sem,height_sem,phi_sem\n";
-  for (double f : {0.5, 1.0, 2.0, 3.0}) {
-    const double dt = base * f;
-    const TwoBody tb = two_body_errors(dt);
-    const BedRun r = run_bed(s, start, t0, dt, average_s, threads);
-    const double sim_per_hour = r.throughput * dt / start.size() * 3600;
-    const double dke = r.ke / ref.ke - 1, dh = r.height / ref.height - 1, dphi = r.phi / ref.phi - 1;
-    const double ddiss = r.dissipation_w / ref.dissipation_w - 1;
-    std::printf("| %.1f | %.3g | %.0f | %+.2e | %+.2e | %+.2e | %+.2e | %.2e | %+.2e | %+.2e (+-%.1e) | %+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", f,
-                r.throughput, sim_per_hour, -tb.pair_e_err_01, -tb.pair_e_err_05, -tb.wall_e_err_01, tb.pair_tc_err_01,
-                r.closure, ddiss, dke, r.ke_err / ref.ke, dh, r.height_err / ref.height, dphi, r.phi_err / ref.phi);
-    std::fflush(stdout);
-    csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", f, dt, r.throughput, sim_per_hour, tb.pair_e_err_01,
-                       tb.pair_e_err_05, tb.wall_e_err_01, tb.pair_tc_err_01, r.closure, ddiss, dke, dh, dphi, r.ke_err / ref.ke,
-                       r.height_err / ref.height, r.phi_err / ref.phi);
+  csv << "scheme,dt_factor,dt_s,grain_steps_per_s,sim_s_per_hour,pair_e_err_01_mean,pair_e_err_01_max,pair_e_err_05_mean,"
+         "pair_e_err_05_max,wall_e_err_01_mean,wall_e_err_01_max,pair_tc_err_01,closure,dissipation_drift,ke_drift,"
+         "height_drift,phi_drift,ke_sem,height_sem,phi_sem\n";
+  for (const Collision scheme : {Collision::verlet, Collision::resolved}) {
+    const char* name = scheme == Collision::resolved ? "resolved" : "verlet";
+    for (double f : {0.5, 1.0, 2.0, 3.0}) {
+      const double dt = base * f;
+      const TwoBody tb = two_body_errors(dt, scheme);
+      const BedRun r = run_bed(s, start, t0, dt, scheme, average_s, threads);
+      const double sim_per_hour = r.throughput * dt / start.size() * 3600;
+      const double dke = r.ke / ref.ke - 1, dh = r.height / ref.height - 1, dphi = r.phi / ref.phi - 1;
+      const double ddiss = r.dissipation_w / ref.dissipation_w - 1;
+      // 1 - e errors: e_ref - e
+      std::printf("| %s | %.1f | %.3g | %.0f | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.2e | %.2e | %+.2e | %+.2e (+-%.1e) | "
+                  "%+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", name, f, r.throughput, sim_per_hour,
+                  -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs, -tb.wall_01.mean,
+                  tb.wall_01.max_abs, tb.pair_tc_err_01, r.closure, ddiss, dke, r.ke_err / ref.ke, dh,
+                  r.height_err / ref.height, dphi, r.phi_err / ref.phi);
+      std::fflush(stdout);
+      csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", name, f, dt, r.throughput, sim_per_hour,
+                         -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs, -tb.wall_01.mean,
+                         tb.wall_01.max_abs, tb.pair_tc_err_01, r.closure, ddiss, dke, dh, dphi, r.ke_err / ref.ke,
+                         r.height_err / ref.height, r.phi_err / ref.phi);
+    }
   }
-  std::printf("(1-e error: the error of 1 - e, i.e. e_ref - e; drifts relative to the dt/4 reference, with the reference's\n"
+  std::printf("(1-e error: the error of 1 - e, i.e. e_ref - e, mean and largest |.| over 16 onset phases; drifts relative to the dt/4 reference, with the reference's\n"
               " standard error of the mean beside them; closure relative to the work done by the walls.)\n");
   return 0;
 }

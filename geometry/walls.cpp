@@ -149,8 +149,11 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     SurfaceContact sc[2];
     const int k = wall_contacts(shapes_[c.wall], p, sc);
     for (int m = 0; m < 2; ++m) {
-      // not touching (nor within reach of the resolved scheme): the history ends
-      if (m >= k || sc[m].distance_m >= radius + step.reach_m) {
+      // not touching, nor (resolved) able to close the gap within the step at the grain's
+      // speed against the wall's: the history ends
+      const double gap = m < k ? sc[m].distance_m - radius : 0;
+      const double v_rel2 = g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + (g.vz[i] - vz_c) * (g.vz[i] - vz_c);
+      if (m >= k || (gap >= 0 && (gap >= step.reach_m || gap * gap >= v_rel2 * dt_s * dt_s))) {
         c.touching[m] = 0;
         c.shear[m] = {0, 0, 0};
         c.force[m] = {0, 0, 0};

@@ -60,14 +60,17 @@ void Engine::prepare_rebuild() {
     for (auto& b : boundaries_) b->save_histories(g);
   restored_ = false;
   if (settings_.collision == Collision::resolved) {
-    // Pairs up to `reach` apart take part in the resolved force: no pair closes faster than
-    // twice the fastest grain, and the factor two more covers grains sped up before the
-    // next rebuild (a miss only falls back to Verlet's sampling for that impact). The skin
-    // must still hold every pair that can come within reach: the rebuild triggers earlier.
+    // Pairs apart at the sample take part in the resolved force if they can close the gap
+    // within the step (partition_forces, per pair: gap < |v_i - v_j| dt); `reach` bounds
+    // that gap for all: no pair closes faster than twice the fastest grain, or a grain and
+    // a wall faster than the grain plus ~0.3 m/s (the paper's walls), and the margin 1.5
+    // covers grains sped up before the next rebuild (a miss only falls back to Verlet's
+    // sampling for that onset). The skin must still hold every pair that can come within
+    // reach: the rebuild triggers earlier.
     double v2_max = 0;
     for (std::size_t i = 0; i < g.size(); ++i)
       v2_max = std::max(v2_max, g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
-    const double reach = settings_.dt_s * std::max(4 * std::sqrt(v2_max), 1.0);
+    const double reach = 1.5 * settings_.dt_s * std::max(2 * std::sqrt(v2_max), 0.5);
     contact_step_.reach_m = std::min(reach, 0.5 * settings_.skin_m);
     const double limit = 0.5 * (settings_.skin_m - contact_step_.reach_m);
     rebuild_limit2_ = limit * limit;
@@ -170,14 +173,25 @@ void Engine::partition_forces(int p, double t_s) {
   std::int64_t* __restrict ck = c.k.data(); std::int64_t* __restrict cm = c.m.data();
   std::size_t n = 0;
   const double reach = contact_step_.reach_m;  // 0 for Verlet: touching pairs only
+  const double dt_s = settings_.dt_s;
+  const double* __restrict vx = g.vx.data(); const double* __restrict vy = g.vy.data();
+  const double* __restrict vz = g.vz.data();
   // candidate test; a pair that stopped touching loses its history (LAMMPS: history dies
   // at separation)
   const std::uint32_t* __restrict rows_i = P.rows.i.data();
   for (std::size_t k = 0; k < nk; ++k) {
     const std::uint32_t i = rows_i[k], j = rows_j[k];
     const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-    const double r_sum = radius[i] + radius[j] + reach;
-    const bool touch = dx * dx + dy * dy + dz * dz < r_sum * r_sum;
+    const double r_sum = radius[i] + radius[j];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    bool touch = d2 < r_sum * r_sum;
+    if (!touch && d2 < (r_sum + reach) * (r_sum + reach)) {
+      // resolved, apart at the sample: in if the pair can close the gap within the step
+      // (half a step at its relative speed, twice that for its acceleration)
+      const double gap = std::sqrt(d2) - r_sum;
+      const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
+      touch = gap * gap < (dvx * dvx + dvy * dvy + dvz * dvz) * dt_s * dt_s;
+    }
     if (touch) {
       ci[n] = i; cj[n] = j; ck[n] = static_cast<std::int64_t>(k); cm[n] = material[i] * m + material[j];
       ++n;

@@ -1,75 +1,25 @@
 // The resolved collision scheme (kernel/hertz_mindlin.hpp) against the converged impact,
-// over the phase at which contact begins within a step: that phase is what decides the
-// sign and size of Verlet's error at the paper's dt, and in a bed it is uniformly random.
+// over the phase at which contact begins within a step (tests/phase_impacts.hpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdio>
 
-#include "tests/impact_measurement.hpp"
-#include "tests/scenes_for_tests.hpp"
+#include "tests/phase_impacts.hpp"
 
 namespace vd::testing {
 namespace {
 
 const double kSpeeds[] = {0.05, 0.1, 0.5, 1.0};
-constexpr int kPhases = 16;
 
-// a head-on impact whose first touch falls at `phase` (0..1) of a step
-Engine pair_at_phase(double v, double dt, Collision scheme, double phase, ContactCoefficients c = grain_grain()) {
-  Engine e = two_grains(v, dt, c, 0.0, 1e-4 + phase * v * dt);
-  EngineSettings s = e.settings();
-  s.collision = scheme;
-  CoefficientTable table(1);
-  table.set(0, 0, c);
-  return Engine(e.grains(), table, s);
-}
-
-Engine wall_at_phase(double v, double dt, Collision scheme, double phase) {
-  GrainState g;
-  g.add(0, 0, kDiameter / 2 + 1e-4 + phase * v * dt, kDiameter / 2, grain_mass(), 0);
-  g.vz[0] = -v;
-  EngineSettings s = free_space(dt);
-  s.collision = scheme;
-  Engine e(std::move(g), CoefficientTable(1), s);
-  e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
-                                         std::vector<ContactCoefficients>{grain_wall()}));
-  return e;
-}
-
-double pair_gap_overlap(const Engine& e) {
-  const auto& g = e.grains();
-  return g.radius_m[0] + g.radius_m[1] - std::abs(g.x[1] - g.x[0]);
-}
-
-struct PhaseErrors { double mean = 0, max_abs = 0; };
-
-// restitution error against the converged reference over kPhases onset phases
 PhaseErrors pair_errors(double v, double dt, Collision scheme) {
-  const auto ref = reference_head_on(v, kDiameter / 4, grain_mass() / 2, 153e6, 3e4);
-  PhaseErrors r;
-  for (int k = 0; k < kPhases; ++k) {
-    Engine e = pair_at_phase(v, dt, scheme, (k + 0.5) / kPhases);
-    e.run(static_cast<int>((1e-4 + 2 * v * dt) / v / dt) + 4 * static_cast<int>(ref.contact_time_s / dt) + 8);
-    const auto& g = e.grains();
-    const double err = -(g.vx[g.slot_of_id[0]] - g.vx[g.slot_of_id[1]]) / v - ref.restitution;
-    EXPECT_LT(pair_gap_overlap(e), -2 * v * dt) << "the impact must be over";
-    r.mean += err / kPhases;
-    r.max_abs = std::max(r.max_abs, std::abs(err));
-  }
+  const PhaseErrors r = restitution_errors(v, dt, scheme, false);
+  EXPECT_TRUE(r.all_over) << "the impacts must be over, v=" << v;
   return r;
 }
-
 PhaseErrors wall_errors(double v, double dt, Collision scheme) {
-  const auto ref = reference_head_on(v, kDiameter / 2, grain_mass(), 61.1e6, 3e7);
-  PhaseErrors r;
-  for (int k = 0; k < kPhases; ++k) {
-    Engine e = wall_at_phase(v, dt, scheme, (k + 0.5) / kPhases);
-    e.run(static_cast<int>((1e-4 + 2 * v * dt) / v / dt) + 4 * static_cast<int>(ref.contact_time_s / dt) + 8);
-    const double err = e.grains().vz[0] / v - ref.restitution;
-    r.mean += err / kPhases;
-    r.max_abs = std::max(r.max_abs, std::abs(err));
-  }
+  const PhaseErrors r = restitution_errors(v, dt, scheme, true);
+  EXPECT_TRUE(r.all_over) << "the impacts must be over, v=" << v;
   return r;
 }
 
