@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <tuple>
 
 #include "geometry/walls.hpp"
 #include "kernel/contact_history.hpp"
@@ -22,13 +23,14 @@
 namespace vd {
 namespace {
 
-// the fluidized bed of a paper scene, prepared once per (N, Gamma)
-World& fluidized(int n, double gamma) {
-  static std::map<std::pair<int, double>, World> cache;
-  const auto key = std::make_pair(n, gamma);
+// the fluidized bed of a paper scene, prepared once per (N, Gamma, collision scheme)
+World& fluidized(int n, double gamma, Collision scheme = Collision::verlet) {
+  static std::map<std::tuple<int, double, Collision>, World> cache;
+  const auto key = std::make_tuple(n, gamma, scheme);
   auto it = cache.find(key);
   if (it == cache.end()) {
-    const Scene s = load_scene(fmt::format("{}/scenes/paper/blade-free_N{}_G{}.toml", VD_SOURCE_DIR, n, gamma));
+    Scene s = load_scene(fmt::format("{}/scenes/paper/blade-free_N{}_G{}.toml", VD_SOURCE_DIR, n, gamma));
+    s.collision = scheme;
     World w = fill(s, nullptr);
     w.engine->run(static_cast<std::uint64_t>(0.3 / s.dt_s));
     it = cache.emplace(key, std::move(w)).first;
@@ -40,7 +42,8 @@ void BM_EndToEnd(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const double gamma = state.range(1) / 10.0;
   const int threads = static_cast<int>(state.range(2));
-  World& w = fluidized(n, gamma);
+  const Collision scheme = state.range(3) == 1 ? Collision::resolved : Collision::verlet;
+  World& w = fluidized(n, gamma, scheme);
   w.engine->set_threads(threads);
   // 100 steps an iteration: one OpenMP region per run() call, as in the runner
   constexpr int kSteps = 100;
@@ -50,9 +53,16 @@ void BM_EndToEnd(benchmark::State& state) {
   state.counters["candidates_part0"] = static_cast<double>(w.engine->counters().candidates[0]);
   state.counters["candidates_part1"] = static_cast<double>(w.engine->counters().candidates[1]);
   state.counters["gg_contacts_per_grain"] = static_cast<double>(w.engine->counters().pair_contacts_last_step) / n;
-  state.SetLabel(fmt::format("N={} Gamma={} threads={}", n, gamma, threads));
+  state.SetLabel(fmt::format("N={} Gamma={} threads={} {}", n, gamma, threads,
+                             scheme == Collision::resolved ? "resolved" : "verlet"));
 }
-BENCHMARK(BM_EndToEnd)->ArgsProduct({{300, 1300, 2600}, {195, 398}, {1, 2}})->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+BENCHMARK(BM_EndToEnd)
+    ->ArgsProduct({{300, 1300, 2600}, {195, 398}, {1, 2}, {0}})
+    ->Args({2600, 398, 1, 1})
+    ->Args({2600, 398, 2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->MinTime(2.0)
+    ->UseRealTime();
 
 void BM_NeighborBuild(benchmark::State& state) {
   World& w = fluidized(2600, 39.8);
@@ -94,10 +104,15 @@ void BM_ContactHistoryStep(benchmark::State& state) {
 BENCHMARK(BM_ContactHistoryStep)->Unit(benchmark::kMicrosecond);
 
 // The contact law alone over the touching pairs of the fluidized N = 2600 bed, repeated to
-// 4096 contacts: scalar reference against xsimd. Per contact: ~150 flops (counted from the
-// law: 3 sqrt, 2 div, ~60 mul, ~70 add/sub/fma), 31 gathered doubles, 3 scattered.
+// 4096 contacts: scalar reference against xsimd, both collision schemes. Per contact, Verlet:
+// ~150 flops (counted from the law: 3 sqrt, 2 div, ~60 mul, ~70 add/sub/fma), 31 gathered
+// doubles, 3 scattered; resolved adds the sub-stepped normal force: 6 force evaluations
+// (1 sqrt, ~7 flops each), 4 sub-step updates (~10 flops), the rate estimate and 2 div,
+// ~100 flops more.
 void BM_ContactKernel(benchmark::State& state) {
   const bool simd = state.range(0) == 1;
+  const Collision scheme = state.range(1) == 1 ? Collision::resolved : Collision::verlet;
+  const double flops = scheme == Collision::resolved ? 250.0 : 150.0;
   World& w = fluidized(2600, 39.8);
   const GrainState& g = w.engine->grains();
   // touching pairs of the bed, found by brute force over a cell-free O(N^2) scan
@@ -124,15 +139,16 @@ void BM_ContactKernel(benchmark::State& state) {
   c.materials = 1;
   c.kn = {153e6}; c.kt = {355e6}; c.gamma_n = {3e4}; c.gamma_t = {1e4}; c.mu = {0.5};
   for (auto _ : state) {
-    if (simd) contact_forces_simd(g, c, 1.35e-5, list, shear);
-    else contact_forces_scalar(g, c, 1.35e-5, list, shear);
+    if (simd) contact_forces_simd(g, c, 1.35e-5, list, shear, scheme);
+    else contact_forces_scalar(g, c, 1.35e-5, list, shear, scheme);
     benchmark::DoNotOptimize(list.fx.data());
   }
   state.counters["ns_per_contact"] = benchmark::Counter(static_cast<double>(n) * state.iterations(), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["GFLOP_per_s"] = benchmark::Counter(150.0 * n * state.iterations() / 1e9, benchmark::Counter::kIsRate);
-  state.SetLabel(simd ? fmt::format("xsimd, {} lanes", simd_width()) : "scalar reference");
+  state.counters["GFLOP_per_s"] = benchmark::Counter(flops * n * state.iterations() / 1e9, benchmark::Counter::kIsRate);
+  state.SetLabel(fmt::format("{}, {}", simd ? fmt::format("xsimd, {} lanes", simd_width()) : "scalar reference",
+                             scheme == Collision::resolved ? "resolved" : "verlet"));
 }
-BENCHMARK(BM_ContactKernel)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ContactKernel)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 // the walls of the funnel container against the fluidized bed: candidate lists rebuilt once,
 // then the per-step contact evaluation

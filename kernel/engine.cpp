@@ -66,12 +66,14 @@ void Engine::prepare_rebuild() {
     // a wall faster than the grain plus ~0.3 m/s (the paper's walls), and the margin 1.5
     // covers grains sped up before the next rebuild (a miss only falls back to Verlet's
     // sampling for that onset). The skin must still hold every pair that can come within
-    // reach: the rebuild triggers earlier.
+    // reach, so the rebuild triggers earlier; reach is capped at a tenth of the skin, or the
+    // few fastest grains of a vibrated bed would double the rebuilds at 2 dt (measured:
+    // -35 % throughput). Faster pairs start their impact with Verlet's onset.
     double v2_max = 0;
     for (std::size_t i = 0; i < g.size(); ++i)
       v2_max = std::max(v2_max, g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
     const double reach = 1.5 * settings_.dt_s * std::max(2 * std::sqrt(v2_max), 0.5);
-    contact_step_.reach_m = std::min(reach, 0.5 * settings_.skin_m);
+    contact_step_.reach_m = std::min(reach, 0.1 * settings_.skin_m);
     const double limit = 0.5 * (settings_.skin_m - contact_step_.reach_m);
     rebuild_limit2_ = limit * limit;
   }
