@@ -130,7 +130,9 @@ void check_simd_against_scalar(Collision scheme) {
   std::printf("%s, SIMD width %zu: worst difference %.2e of the force scale, %.2e of the shear scale; %d capped "
               "contacts, %d apart\n", resolved ? "resolved" : "verlet", simd_width(), worst_force, worst_shear, capped, apart);
   EXPECT_GT(capped, 100);  // the sliding branch ran, beside the sticking one
-  if (resolved) EXPECT_GT(apart, 100);
+  if (resolved) {
+    EXPECT_GT(apart, 100);
+  }
 }
 
 TEST(ContactKernel, SimdMatchesScalarReference) { check_simd_against_scalar(Collision::verlet); }
