@@ -26,14 +26,14 @@ struct CoefficientArrays {
 };
 
 // shear histories aligned with a neighbour list: entry k belongs to candidate pair k, seen
-// from its first grain (the lower slot)
+// from its first grain (the row's)
 struct ShearArrays {
   AlignedVector<double> x, y, z;
   void assign(std::size_t n) { x.assign(n, 0.0); y.assign(n, 0.0); z.assign(n, 0.0); }
 };
 
 struct ContactList {
-  // inputs: slots i < j, candidate index k, coefficient index m; padded to the SIMD width
+  // inputs: slots i (the row's grain) and j, candidate index k, coefficient index m; padded to the SIMD width
   AlignedVector<std::int64_t> i, j, k, m;
   // outputs per contact: force on i, and n x F_t (torque on grain g is -R_g n x F_t); the
   // overlap (m); the power F . g (W) of the contact force on the relative motion at the

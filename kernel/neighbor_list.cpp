@@ -60,8 +60,12 @@ void NeighborList::bin(const GrainState& g, double skin_m) {
   }
   std::partial_sum(cell_start_.begin(), cell_start_.end(), cell_start_.begin());
   cell_grains_.resize(n);
+  order_of_.resize(n);
   std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) cell_grains_[fill[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+  for (std::size_t i = 0; i < n; ++i) {
+    order_of_[i] = fill[cell_of_[i]]++;
+    cell_grains_[order_of_[i]] = static_cast<std::uint32_t>(i);
+  }
 }
 
 std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g, double skin_m) {
@@ -108,20 +112,32 @@ void NeighborList::rows(const GrainState& g, double skin_m, const SlotRanges& ra
       const std::uint32_t c = cell_of_[i];
       const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
       const double xi = g.x[i], yi = g.y[i], zi = g.z[i], ri = g.radius_m[i] + skin_m;
-      for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, dims_[2] - 1); ++z) {
-        for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y) {
-          // the three cells of a row are contiguous: one range of grains
-          const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
-          const std::size_t lo = row + std::max(cx - 1, 0), hi = row + std::min(cx + 1, dims_[0] - 1);
-          for (std::uint32_t k = cell_start_[lo]; k < cell_start_[hi + 1]; ++k) {
-            const std::uint32_t j = cell_grains_[k];
-            if (j <= i) continue;
-            const double dx = xi - g.x[j], dy = yi - g.y[j], dz = zi - g.z[j];
-            const double cut = ri + g.radius_m[j];
-            if (dx * dx + dy * dy + dz * dz < cut * cut) out.j.push_back(j);
-          }
+      const auto scan = [&](std::uint32_t k0, std::uint32_t k1) {
+        for (std::uint32_t k = k0; k < k1; ++k) {
+          const std::uint32_t j = cell_grains_[k];
+          const double dx = xi - g.x[j], dy = yi - g.y[j], dz = zi - g.z[j];
+          const double cut = ri + g.radius_m[j];
+          if (dx * dx + dy * dy + dz * dz < cut * cut) out.j.push_back(j);
         }
+      };
+      // Half stencil: a pair is found from the grain that comes first in cell order, once.
+      // The cells of a row are contiguous in that order, so each stretch is one range: the
+      // rest of i's own cell with the next cell of its row, then the row above (y + 1), then
+      // the three rows of the layer above (z + 1).
+      const auto row_range = [&](int y, int z, int x_lo, int x_hi) {
+        const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
+        return std::pair{cell_start_[row + std::max(x_lo, 0)], cell_start_[row + std::min(x_hi, dims_[0] - 1) + 1]};
+      };
+      scan(order_of_[i] + 1, row_range(cy, cz, cx, cx + 1).second);
+      if (cy + 1 < dims_[1]) {
+        const auto [k0, k1] = row_range(cy + 1, cz, cx - 1, cx + 1);
+        scan(k0, k1);
       }
+      if (cz + 1 < dims_[2])
+        for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y) {
+          const auto [k0, k1] = row_range(y, cz + 1, cx - 1, cx + 1);
+          scan(k0, k1);
+        }
     }
   }
   out.first.push_back(static_cast<std::uint32_t>(out.j.size()));

@@ -27,7 +27,8 @@ struct PairRows {
 
 class NeighborList {
  public:
-  // Half list: each pair within R_i + R_j + skin appears once, under its lower slot.
+  // Half list: each pair within R_i + R_j + skin appears once, under the grain that comes
+  // first in the cell order of the last bin() (cells, then slots within a cell).
   void build(GrainState& grains, double skin_m);
   // The two halves of a build, for building the rows of several ranges in parallel:
   // bin() once, then rows() for each range (const, so concurrent calls are safe).
@@ -56,6 +57,7 @@ class NeighborList {
   std::vector<std::uint32_t> cell_of_;      // per grain
   std::vector<std::uint32_t> cell_start_;   // per cell + 1, counting-sort offsets
   std::vector<std::uint32_t> cell_grains_;  // grains ordered by cell
+  std::vector<std::uint32_t> order_of_;     // per grain: its index in cell_grains_
   // list
   std::vector<std::uint32_t> first_, neighbors_;
 };

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <numeric>
 #include <random>
+#include <set>
 #include <unordered_set>
 
 #include "tests/impact_measurement.hpp"
@@ -493,6 +494,41 @@ std::uint64_t interleave_bit_by_bit(std::uint32_t ix, std::uint32_t iy, std::uin
     code |= static_cast<std::uint64_t>((iz >> k) & 1u) << (3 * k + 2);
   }
   return code;
+}
+
+// The half list holds every pair within R_i + R_j + skin exactly once, against all pairs by
+// brute force, in a bed with empty and crowded cells and mixed sizes, and after a re-sort
+TEST(NeighborList, HalfListHoldsEveryPairOnce) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  GrainState g;
+  for (int k = 0; k < 1200; ++k)
+    g.add(0.05 * u(rng), 0.03 * u(rng) * u(rng), 0.02 * u(rng), 0.002 * (0.8 + 0.4 * u(rng)), 1e-4, 0);
+  const double skin = 0.5e-3;
+  for (int pass = 0; pass < 2; ++pass) {
+    NeighborList list;
+    if (pass == 1) g.permute(list.morton_permutation(g, skin));
+    list.build(g, skin);
+    std::set<std::pair<std::uint32_t, std::uint32_t>> found;
+    for (std::size_t i = 0; i < g.size(); ++i)
+      for (auto k = list.begin(i); k < list.end(i); ++k) {
+        const std::uint32_t j = list.data()[k];
+        EXPECT_NE(j, i);
+        EXPECT_TRUE(found.insert({std::min<std::uint32_t>(i, j), std::max<std::uint32_t>(i, j)}).second) << "twice: " << i << " " << j;
+      }
+    std::size_t expected = 0;
+    for (std::uint32_t i = 0; i < g.size(); ++i)
+      for (std::uint32_t j = i + 1; j < g.size(); ++j) {
+        const double d2 = std::pow(g.x[i] - g.x[j], 2) + std::pow(g.y[i] - g.y[j], 2) + std::pow(g.z[i] - g.z[j], 2);
+        const double cut = g.radius_m[i] + g.radius_m[j] + skin;
+        if (d2 < cut * cut) {
+          ++expected;
+          EXPECT_TRUE(found.count({i, j})) << "missing: " << i << " " << j;
+        }
+      }
+    EXPECT_EQ(found.size(), expected);
+    EXPECT_GT(expected, 2000u);
+  }
 }
 
 TEST(MortonCode, InterleavesTheBitsOfTheThreeIndices) {
