@@ -152,6 +152,7 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     in.m_eff_kg = g.mass_kg[i];
     in.n = n;
     in.g = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(w_i, n) - v_blade;
+    in.xi_ddot_last = -dot(Vec3{g.ax[i], g.ay[i], g.az[i]}, n);  // the blade's own is small: slow, heavy
     const ContactCoefficients& cc = coefficients_[g.material[i]];
     const auto out = step.scheme == Collision::resolved
         ? hertz_mindlin<Collision::resolved>(in, c.shear, dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu)

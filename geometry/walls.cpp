@@ -48,6 +48,10 @@ int wall_contacts(const WallShape& wall, const Vec3& p, SurfaceContact out[2]) {
 double Vibration::offset_z(double t_s) const {
   return amplitude_m * std::sin(2 * std::numbers::pi * frequency_hz * t_s);
 }
+double Vibration::acceleration_z(double t_s) const {
+  const double omega = 2 * std::numbers::pi * frequency_hz;
+  return -amplitude_m * omega * omega * std::sin(omega * t_s);
+}
 double Vibration::velocity_z(double t_s) const {
   const double omega = 2 * std::numbers::pi * frequency_hz;
   return amplitude_m * omega * std::cos(omega * t_s);
@@ -136,6 +140,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
   const double dt_s = step.dt_s;
   const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
   const double vz_mid = motion_.velocity_z(t_s - 0.5 * dt_s);
+  const double az_last = motion_.acceleration_z(t_s - dt_s);  // the walls' at the last evaluation
   std::uint64_t contacts = 0;
   Part& P = parts_[part];
   double work = 0, wall_work = 0, elastic = 0, deepest = 0;
@@ -168,6 +173,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
       in.m_eff_kg = g.mass_kg[i];
       in.n = n;
       in.g = Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c} - radius * cross(w_i, n);
+      in.xi_ddot_last = -dot(Vec3{g.ax[i], g.ay[i], g.az[i] - az_last}, n);
       const ContactCoefficients& cc = coefficients_[g.material[i]];
       const auto out = step.scheme == Collision::resolved
           ? hertz_mindlin<Collision::resolved>(in, c.shear[m], dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu)

@@ -62,6 +62,7 @@ struct Vibration {
   double frequency_hz = 0;
   double offset_z(double t_s) const;
   double velocity_z(double t_s) const;
+  double acceleration_z(double t_s) const;
 };
 
 // The walls of a scene. At each neighbour-list rebuild a partition lists the grains that

@@ -34,6 +34,10 @@ void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double
                          ri * at(g.wz, i) + rj * at(g.wz, j)};
     const Vec3T<B> v_rel{at(g.vx, i) - at(g.vx, j), at(g.vy, i) - at(g.vy, j), at(g.vz, i) - at(g.vz, j)};
     in.g = v_rel - cross(w_sum, n);
+    if constexpr (scheme == Collision::resolved) {
+      const Vec3T<B> a_rel{at(g.ax, i) - at(g.ax, j), at(g.ay, i) - at(g.ay, j), at(g.az, i) - at(g.az, j)};
+      in.xi_ddot_last = B(-1) * dot(a_rel, n);
+    }
     Vec3T<B> shear{at(s.x, k), at(s.y, k), at(s.z, k)};
     const auto out = hertz_mindlin<scheme>(in, shear, dt, at(c.kn, m), at(c.kt, m), at(c.gamma_n, m),
                                    at(c.gamma_t, m), at(c.mu, m));

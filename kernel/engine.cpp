@@ -319,6 +319,15 @@ void Engine::kick_drift(int p, std::uint64_t step) {
   const double* __restrict zb = g.z_built.data();
   const double* __restrict inv_m = g.inv_mass.data();
   const double* __restrict inv_i = g.inv_inertia.data();
+  if (settings_.collision == Collision::resolved) {
+    double* __restrict ax = g.ax.data(); double* __restrict ay = g.ay.data(); double* __restrict az = g.az.data();
+    for (const auto& [i0, i1] : P.owned) {
+#pragma omp simd
+      for (std::size_t i = i0; i < i1; ++i) {
+        ax[i] = fx[i] * inv_m[i]; ay[i] = fy[i] * inv_m[i]; az[i] = fz[i] * inv_m[i];
+      }
+    }
+  }
   double moved2 = 0;  // displacement is measured from x_built: the current maximum is the one since the build
   double sum = 0;     // of every position and velocity: not finite as soon as one is not
   for (const auto& [i0, i1] : P.owned) {

@@ -44,6 +44,9 @@ struct ContactLawInput {
   T m_eff_kg;         // m_i m_j / (m_i + m_j); m_i for a wall
   Vec3T<T> n;         // unit normal, from j (or the wall) towards i
   Vec3T<T> g;         // relative velocity of i against j at the contact point
+  // resolved scheme: d2 xi/dt2 at the last evaluation from all forces on both bodies,
+  // -(a_i - a_j) . n (m/s^2)
+  T xi_ddot_last{};
 };
 
 template <class T>
@@ -71,27 +74,34 @@ inline T hertz_normal_force(const T& xi, const T& xi_dot, const T& r_eff, const 
 
 // The mean normal force over [t - dt/2, t + dt/2] of the pair's one-dimensional normal
 // motion through the overlap xi at t: integrated forwards to t + dt/2 and backwards to
-// t - dt/2 by kResolvedSubsteps velocity-Verlet sub-steps each. The overlap rate at t is
-// Verlet's own estimate from the half-step rate the force sees, xi_dot_half at t - dt/2.
+// t - dt/2 by kResolvedSubsteps velocity-Verlet sub-steps each. The motion feels the pair's
+// own force and, held constant over the step, what the other forces did to the overlap at
+// the last evaluation: a_other = xi_ddot_last + F_own(xi_last)/m, with xi_last = xi - dt
+// xi_dot_half the overlap one step back (the pair's own part there taken at that overlap).
+// The overlap rate at t is then xi_dot_half + (dt/2)(a_other - F_own(xi)/m). A binary
+// impact has a_other ~ 0; a grain resting under a load has F_own/m = a_other, and its
+// overlap stays the static one.
 template <class T>
-inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& r_eff, const T& m_eff,
-                               const T& kn, const T& gamma_n, const T& dt_s) {
+inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& xi_ddot_last, const T& r_eff,
+                               const T& m_eff, const T& kn, const T& gamma_n, const T& dt_s) {
   const T inv_m = T(1) / m_eff;
-  const T rate = xi_dot_half - T(0.5) * dt_s * inv_m *
-                                   hertz_normal_force(xi, xi_dot_half, r_eff, m_eff, kn, gamma_n);
+  const T f_sample = hertz_normal_force(xi, xi_dot_half, r_eff, m_eff, kn, gamma_n);
+  const T f_last = hertz_normal_force(xi - dt_s * xi_dot_half, xi_dot_half, r_eff, m_eff, kn, gamma_n);
+  const T a_other = xi_ddot_last + inv_m * f_last;
+  const T rate = xi_dot_half + T(0.5) * dt_s * (a_other - inv_m * f_sample);
   const T f_start = hertz_normal_force(xi, rate, r_eff, m_eff, kn, gamma_n);
   const T h = dt_s * T(0.5 / kResolvedSubsteps);
-  const T half_h_over_m = T(0.5) * h * inv_m;
+  const T half_h(T(0.5) * h);
   T impulse(0);
   for (int direction = 1; direction >= -1; direction -= 2) {
-    // s runs with time forwards, against it backwards; d xi/ds = v, d2 xi/ds2 = -F/m
+    // s runs with time forwards, against it backwards; d xi/ds = v, d2 xi/ds2 = a_other - F/m
     const T sign(direction);
     T x = xi, v = sign * rate, f = f_start;
     for (int k = 0; k < kResolvedSubsteps; ++k) {
-      const T v_half = v - half_h_over_m * f;
+      const T v_half = v + half_h * (a_other - inv_m * f);
       x = x + h * v_half;
       const T f_next = hertz_normal_force(x, sign * v_half, r_eff, m_eff, kn, gamma_n);
-      v = v_half - half_h_over_m * f_next;
+      v = v_half + half_h * (a_other - inv_m * f_next);
       impulse = impulse + T(0.5) * h * (f + f_next);
       f = f_next;
     }
@@ -126,7 +136,8 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
   } else {
     const auto touching = in.overlap_m > T(0);
     poly_hertz = sqrt(in.r_eff_m * select(touching, in.overlap_m, T(0)));
-    fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, in.r_eff_m, in.m_eff_kg, kn, gamma_n, dt_s);
+    fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, in.xi_ddot_last, in.r_eff_m, in.m_eff_kg, kn, gamma_n,
+                               dt_s);
   }
 
   // history: integrate, then rotate back into the tangent plane (a pair out of contact

@@ -98,15 +98,13 @@ TEST(ResolvedCollision, SlidingImpactKeepsTheCoulombImpulseRatio) {
   }
 }
 
-// A resting contact is where the scheme's neglect of the other forces shows. The overlap
-// rate at the sample is estimated as if the contact force alone moved the pair: at rest on
-// the floor, -g dt/2 instead of 0, so the damping adds -m gamma_n sqrt(R xi) g dt/2 to the
-// mean force, a relative bias b = gamma_n sqrt(R xi) dt/2 whatever the load (9e-3 for the
-// grain-wall damping, 1e-5 for grain-grain). And the pair's own motion within the step,
-// away from the sample by (F/m) t^2/2, lowers the mean force by 1.5 g dt^2 / (24 xi). The
-// grain sinks until the mean force carries it: a static overlap deeper than Hertz's by
-// (2/3)(b + 1.5 g dt^2 / (24 xi)) (Verlet's fixed point is exact). Checked to 5 % of it.
-TEST(ResolvedCollision, RestingGrainSinksByTheSecondOrderOffset) {
+// A resting contact is where neglecting the other forces would show: the contact force
+// alone would move the pair apart within the step and lower the mean force, and make the
+// damping see a rate of -g dt/2 (a static overlap 0.6 % deeper than Hertz's on the damped
+// floor, measured before the other forces were kept). With the others' part of the overlap
+// acceleration held over the step, the pair at rest stays at rest: Hertz's static overlap
+// (m g / (k_n sqrt(R)))^(2/3), to 1e-6 as Verlet's fixed point (test_two_body).
+TEST(ResolvedCollision, RestingGrainHasHertzOverlap) {
   GrainState g;
   g.add(0, 0, kDiameter / 2, kDiameter / 2, grain_mass(), 0);
   EngineSettings s = free_space(kDt);
@@ -118,11 +116,10 @@ TEST(ResolvedCollision, RestingGrainSinksByTheSecondOrderOffset) {
   e.run(static_cast<int>(0.1 / kDt));
   const double R = kDiameter / 2;
   const double hertz = std::pow(grain_mass() * 9.81 / (61.1e6 * std::sqrt(R)), 2.0 / 3.0);
-  const double bias = 3e7 * std::sqrt(R * hertz) * kDt / 2;
-  const double offset = (2.0 / 3.0) * (bias + 1.5 * 9.81 * kDt * kDt / (24 * hertz));
   const double measured = (R - e.grains().z[0]) / hertz - 1;
-  std::printf("resting grain: overlap %+.3e relative to Hertz, expected %+.3e\n", measured, offset);
-  EXPECT_NEAR(measured, offset, 0.05 * offset);
+  std::printf("resting grain: overlap %+.3e relative to Hertz\n", measured);
+  EXPECT_NEAR(measured, 0.0, 1e-6);
+  EXPECT_LT(std::abs(e.grains().vz[0]), 1e-9);
 }
 
 }  // namespace

@@ -54,6 +54,8 @@ RandomContacts random_contacts(int pairs, std::uint64_t seed, double gap_fractio
     for (auto s : {i, j}) {
       r.grains.vx[s] = u(rng); r.grains.vy[s] = u(rng); r.grains.vz[s] = u(rng);
       r.grains.wx[s] = 300 * u(rng); r.grains.wy[s] = 300 * u(rng); r.grains.wz[s] = 300 * u(rng);
+      // the last step's accelerations (the resolved scheme reads them): up to a strong impact's
+      r.grains.ax[s] = 500 * u(rng); r.grains.ay[s] = 500 * u(rng); r.grains.az[s] = 500 * u(rng);
     }
     const double scale = std::pow(10.0, -8 + 4 * (0.5 + 0.5 * u(rng)));  // 1e-8 .. 1e-4 m
     r.shear.x[q] = scale * u(rng); r.shear.y[q] = scale * u(rng); r.shear.z[q] = scale * u(rng);
