@@ -1,6 +1,7 @@
 // Scene files: the shipped scenes load with the values SPEC.md gives, every class of bad
 // input stops with a message naming file, key and allowed range, a filled bed can be saved
 // and reused, and the runner writes its output only when the run is complete.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -167,6 +168,31 @@ TEST_F(SceneFiles, ExplicitGrainsAreChecked) {
   ASSERT_EQ(g.size(), 2u);
   EXPECT_EQ(g.vx[0], 0.1);
   EXPECT_EQ(g.vz[1], -0.1);
+}
+
+// A file of the engine's own (a run's end state) may hold colliding grains deeper than a
+// hand-made one may: 3 % of a radius is refused from a CSV, taken from a state; beyond the
+// engine's stability guard (25 %) neither loads.
+TEST_F(SceneFiles, EngineStatesMayHoldCollidingGrains) {
+  const double r = 0.002;
+  for (const double overlap_fraction : {0.03, 0.3}) {
+    const double gap = 2 * r - overlap_fraction * r;
+    write("pair.csv", fmt::format("x_m,y_m,z_m\n0,0,0.02\n{},0,0.02\n", gap));
+    expect_error(variant("count = 60", "initial_csv = \"pair.csv\""), {"grains 1 and 2 overlap", "0.01 of the smaller radius"});
+    GrainState g;
+    g.add(0, 0, 0.02, r, 2.7e-4, 0);
+    g.add(gap, 0, 0.02, r, 2.7e-4, 0);
+    {
+      h5::Handle f = h5::create_file((dir_ / "pair.h5").string());
+      write_state(f.id(), g, 0.0, 0);
+    }
+    const Scene from_state = load_scene(variant("count = 60", "initial_state = \"pair.h5\""));
+    if (overlap_fraction < 0.25) {
+      EXPECT_EQ(explicit_grains(from_state).size(), 2u);
+    } else {
+      EXPECT_THROW(explicit_grains(from_state), SceneError);
+    }
+  }
 }
 
 TEST_F(SceneFiles, FilledBedIsSavedAndReused) {

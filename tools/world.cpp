@@ -81,6 +81,12 @@ GrainState explicit_grains(const Scene& s) {
   }
   const std::string source = fmt::format("{}: [grains] {}", s.file,
       s.grains.initial_csv.empty() ? "initial_state = \"" + s.grains.initial_state + "\"" : "initial_csv = \"" + s.grains.initial_csv + "\"");
+  // A state vibrodem wrote (fill, or the end of a run) may hold colliding pairs: in the
+  // vibrated N = 2600 bed, 2.0e-5 m = 1.01 % of a radius at t = 0.5 s, and a 1 m/s wall
+  // impact reaches 5.5 %. Such a file is held only to the engine's own stability guard.
+  const bool engine_state = !s.grains.initial_state.empty();
+  const double max_overlap = engine_state ? EngineSettings{}.max_overlap_fraction : kMaxInitialOverlap;
+  const double max_blade_overlap = std::max(max_overlap, kMaxInitialBladeOverlap);
   // overlaps, through the neighbour list with no skin
   NeighborList list;
   GrainState copy = g;
@@ -90,10 +96,10 @@ GrainState explicit_grains(const Scene& s) {
       const auto j = list.data()[k];
       const double dist = std::sqrt(std::pow(copy.x[i] - copy.x[j], 2) + std::pow(copy.y[i] - copy.y[j], 2) + std::pow(copy.z[i] - copy.z[j], 2));
       const double overlap = copy.radius_m[i] + copy.radius_m[j] - dist;
-      if (overlap > kMaxInitialOverlap * std::min(copy.radius_m[i], copy.radius_m[j]))
+      if (overlap > max_overlap * std::min(copy.radius_m[i], copy.radius_m[j]))
         throw SceneError(fmt::format("{}: grains {} and {} overlap by {:.4g} m (allowed: {} of the smaller radius)",
                                      source, std::min(copy.id[i], copy.id[j]) + 1, std::max(copy.id[i], copy.id[j]) + 1,
-                                     overlap, kMaxInitialOverlap));
+                                     overlap, max_overlap));
     }
   }
   if (s.container) {
@@ -105,7 +111,7 @@ GrainState explicit_grains(const Scene& s) {
         SurfaceContact sc[2];
         const int n = wall_contacts(walls[w], p, sc);
         for (int m = 0; m < n; ++m)
-          if (sc[m].distance_m < g.radius_m[i] * (1 - kMaxInitialOverlap))
+          if (sc[m].distance_m < g.radius_m[i] * (1 - max_overlap))
             throw SceneError(fmt::format("{}: grain {} at ({:.4g}, {:.4g}, {:.4g}) m lies outside the container: its centre is "
                                          "{:.4g} m from the {} (radius {:.4g} m; the container frame has the funnel's apex at z = 0)",
                                          source, i + 1, g.x[i], g.y[i], g.z[i], sc[m].distance_m, wall_name(w), g.radius_m[i]));
@@ -117,12 +123,12 @@ GrainState explicit_grains(const Scene& s) {
     const BladeShape shape = blade_shape(*s.blade);
     for (std::size_t i = 0; i < g.size(); ++i) {
       const BladeContact bc = blade_contact(shape, s.blade->initial_theta_rad, {g.x[i], g.y[i], g.z[i]});
-      if (bc.distance_m < g.radius_m[i] * (1 - kMaxInitialBladeOverlap))
+      if (bc.distance_m < g.radius_m[i] * (1 - max_blade_overlap))
         throw SceneError(fmt::format("{}: grain {} at ({:.4g}, {:.4g}, {:.4g}) m overlaps the blade: its centre is {:.4g} m from "
                                      "the blade's surface (radius {:.4g} m, allowed overlap {} of it; negative: inside; the "
                                      "blade at theta = {} rad)",
                                      source, i + 1, g.x[i], g.y[i], g.z[i], bc.distance_m, g.radius_m[i],
-                                     kMaxInitialBladeOverlap, s.blade->initial_theta_rad));
+                                     max_blade_overlap, s.blade->initial_theta_rad));
     }
   }
   return g;
