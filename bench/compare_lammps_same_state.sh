@@ -4,8 +4,10 @@
 # vibrodem fills the paper scene and vibrates it for 0.5 s (a whole number of periods); that
 # state is run on by vibrodem (1 and 2 threads, observers off) and, converted by
 # bench/state_to_lammps.py, by LAMMPS (bench/in.container_from_state: one core, two MPI
-# ranks), STEPS steps each. Prints grain-steps/s and the ratios. Needs `lmp` (Debian
-# lammps), mpirun, and an otherwise idle machine.
+# ranks), STEPS steps each. Prints grain-steps/s and the ratios, and, from the one-core and
+# one-thread runs, the bed's mean height and kinetic energy per grain over the STEPS (the
+# same state, the same physics but for LAMMPS's apex disk: they must agree to within the
+# bed's fluctuations). Needs `lmp` (Debian lammps), mpirun, and an otherwise idle machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 N=${1:-2600}; G=${2:-39.8}; STEPS=${3:-20000}
@@ -20,7 +22,7 @@ DURATION=$(/usr/bin/python3 -c "print($STEPS * 1.35e-5)")
 import re, sys
 text = open(sys.argv[1]).read()
 text = re.sub(r"^count = .*$", f'initial_state = "{sys.argv[2]}"', text, count=1, flags=re.M)
-text += '\n[observers]\nrun = []\nsnapshot_every_s = 0\n\n[checkpoint]\nevery_s = 0\n'
+text += '\n[observers]\nrun = ["bed"]\nsample_every_steps = 100\nsnapshot_every_s = 0\n\n[checkpoint]\nevery_s = 0\n'
 open(sys.argv[3], "w").write(text)
 PY
 vibro() {
@@ -36,10 +38,15 @@ lammps() {
   awk '/^Loop time of/{print $12 * $9 / $4}' "$log" | tail -1
 }
 l1=$(lammps 1); l2=$(lammps 2); v1=$(vibro 1); v2=$(vibro 2)
-/usr/bin/python3 - "$N" "$G" "$STEPS" "$l1" "$l2" "$v1" "$v2" <<'PY'
+lammps_means=$(awk '/^MEANS/{print $3, $5}' "$WORK/lammps_1.log" | tail -1)
+vibro_means=$(/usr/bin/python3 -c "
+import h5py
+o = h5py.File('$WORK/vibro1.h5')['observables']
+print(o['mean_height/value'][()].mean(), o['kinetic_energy/value'][()][:, 0].mean())")
+/usr/bin/python3 - "$N" "$G" "$STEPS" "$l1" "$l2" "$v1" "$v2" $lammps_means $vibro_means <<'PY'
 import sys
 n, g, steps = sys.argv[1:4]
-l1, l2, v1, v2 = map(float, sys.argv[4:8])
+l1, l2, v1, v2, lh, lk, vh, vk = map(float, sys.argv[4:12])
 cpu = next((x.split(':', 1)[1].strip() for x in open('/proc/cpuinfo') if x.startswith('model name')), '?')
 print(f"machine: {cpu}; N = {n}, Gamma = {g}; both from one vibrodem bed after 0.5 s of vibration, {steps} steps each")
 print("| | 1 core | 2 cores |")
@@ -47,4 +54,6 @@ print("|---|---|---|")
 print(f"| LAMMPS grain-steps/s | {l1:.3g} | {l2:.3g} (MPI) |")
 print(f"| vibrodem grain-steps/s | {v1:.3g} | {v2:.3g} (OpenMP) |")
 print(f"| ratio | {v1/l1:.2f} | {v2/l2:.2f} |")
+print(f"bed over the run: mean height above the apex LAMMPS {lh*1e3:.3f} mm, vibrodem {vh*1e3:.3f} mm; "
+      f"kinetic energy per grain (translational) LAMMPS {lk:.4g} J, vibrodem {vk:.4g} J")
 PY
