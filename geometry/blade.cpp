@@ -132,9 +132,9 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     const std::size_t i = c.slot;
     const double radius = g.radius_m[i];
     const BladeContact bc = closest_point(shape_, cos_t, sin_t, {g.x[i], g.y[i], g.z[i]});
-    const double gap = bc.distance_m - radius;
-    const double v_rel2 = g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i];  // blade surface <= 0.2 m/s: in reach's margin
-    if (gap >= 0 && (gap >= step.reach_m || gap * gap >= v_rel2 * dt_s * dt_s)) {  // not touching, nor within the step: the history ends
+    // the blade's surface moves at <= 0.2 m/s: within the reach's margin
+    const auto speed2 = [&] { return g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]; };
+    if (!step.takes_part(bc.distance_m - radius, speed2)) {  // out of this step's contacts: the history ends
       c.touching = 0;
       c.shear = {0, 0, 0};
       continue;

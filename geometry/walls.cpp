@@ -154,11 +154,9 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     SurfaceContact sc[2];
     const int k = wall_contacts(shapes_[c.wall], p, sc);
     for (int m = 0; m < 2; ++m) {
-      // not touching, nor (resolved) able to close the gap within the step at the grain's
-      // speed against the wall's: the history ends
-      const double gap = m < k ? sc[m].distance_m - radius : 0;
-      const double v_rel2 = g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + (g.vz[i] - vz_c) * (g.vz[i] - vz_c);
-      if (m >= k || (gap >= 0 && (gap >= step.reach_m || gap * gap >= v_rel2 * dt_s * dt_s))) {
+      // out of this step's contacts (the grain's speed against the wall's): the history ends
+      const auto speed2 = [&] { return g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + (g.vz[i] - vz_c) * (g.vz[i] - vz_c); };
+      if (m >= k || !step.takes_part(sc[m].distance_m - radius, speed2)) {
         c.touching[m] = 0;
         c.shear[m] = {0, 0, 0};
         c.force[m] = {0, 0, 0};

@@ -175,7 +175,6 @@ void Engine::partition_forces(int p, double t_s) {
   std::int64_t* __restrict ck = c.k.data(); std::int64_t* __restrict cm = c.m.data();
   std::size_t n = 0;
   const double reach = contact_step_.reach_m;  // 0 for Verlet: touching pairs only
-  const double dt_s = settings_.dt_s;
   const double* __restrict vx = g.vx.data(); const double* __restrict vy = g.vy.data();
   const double* __restrict vz = g.vz.data();
   // candidate test; a pair that stopped touching loses its history (LAMMPS: history dies
@@ -187,12 +186,12 @@ void Engine::partition_forces(int p, double t_s) {
     const double r_sum = radius[i] + radius[j];
     const double d2 = dx * dx + dy * dy + dz * dz;
     bool touch = d2 < r_sum * r_sum;
-    if (!touch && d2 < (r_sum + reach) * (r_sum + reach)) {
-      // resolved, apart at the sample: in if the pair can close the gap within the step
-      // (half a step at its relative speed, twice that for its acceleration)
-      const double gap = std::sqrt(d2) - r_sum;
-      const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
-      touch = gap * gap < (dvx * dvx + dvy * dvy + dvz * dvz) * dt_s * dt_s;
+    if (!touch && d2 < (r_sum + reach) * (r_sum + reach)) {  // resolved, apart at the sample
+      const auto speed2 = [&] {
+        const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
+        return dvx * dvx + dvy * dvy + dvz * dvz;
+      };
+      touch = contact_step_.takes_part(std::sqrt(d2) - r_sum, speed2);
     }
     if (touch) {
       ci[n] = i; cj[n] = j; ck[n] = static_cast<std::int64_t>(k); cm[n] = material[i] * m + material[j];

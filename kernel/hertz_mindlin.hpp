@@ -116,6 +116,15 @@ struct ContactStep {
   double dt_s = 0;
   Collision scheme = Collision::verlet;
   double reach_m = 0;
+
+  // Whether a pair whose surfaces are gap_m apart (negative: overlapping) takes part in this
+  // step's contact evaluation: touching, or (resolved) within reach and able to close the
+  // gap within the step at its relative speed, squared by speed2() only when needed (half a
+  // step at that speed, twice that for its acceleration).
+  template <class Speed2>
+  bool takes_part(double gap_m, Speed2&& speed2) const {
+    return gap_m < 0 || (gap_m < reach_m && gap_m * gap_m < speed2() * dt_s * dt_s);
+  }
 };
 
 // Advances the shear history `shear` (m) by one step dt_s and returns the force on i.
