@@ -209,12 +209,13 @@ void Engine::partition_forces(int p, double t_s) {
   P.cross.clear();
   const double dt = settings_.dt_s;
   double contact_work = 0, elastic = 0, deepest = 0;
-  std::size_t deepest_q = 0;
+  std::size_t deepest_q = 0, overlapping = 0;
   for (std::size_t q = 0; q < c.count; ++q) {
     const auto i = c.i[q], j = c.j[q];
     const double ri = radius[i];
     {  // energy ledger and stability guard
       const double rj = radius[j], xi = std::max(c.overlap[q], 0.0), r_eff = ri * rj / (ri + rj);
+      overlapping += c.overlap[q] > 0;  // the resolved scheme lists pairs about to touch too
       const auto k = c.k[q], mq = c.m[q];
       const double s2 = sx[k] * sx[k] + sy[k] * sy[k] + sz[k] * sz[k];
       contact_work += 0.5 * dt * c.power[q];  // this end's half, see EnergyLedger
@@ -234,6 +235,7 @@ void Engine::partition_forces(int p, double t_s) {
   }
   P.energy.contact_work_j += contact_work;
   P.energy.elastic_j = elastic;
+  P.touching_contacts = overlapping;
   if (!(deepest <= settings_.max_overlap_fraction) && P.fault.empty()) {
     const auto i = c.i[deepest_q], j = c.j[deepest_q];
     P.fault = "grains " + std::to_string(g.id[i] + 1) + " and " + std::to_string(g.id[j] + 1) + " overlap by " +
@@ -363,7 +365,7 @@ void Engine::compute_forces() {
   }
   for (int p = 0; p < kPartitions; ++p) add_shares_and_kick(p, false);
   for (auto& b : boundaries_) b->finish_step(0.0);
-  counters_.pair_contacts_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
+  counters_.pair_contacts_last_step = parts_[0].touching_contacts + parts_[1].touching_contacts;
   forces_ready_ = true;
   throw_if_faulted();
 }
@@ -408,7 +410,7 @@ void Engine::run(std::uint64_t steps) {
     }
   }
   step_ = step0 + steps;
-  counters_.pair_contacts_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
+  counters_.pair_contacts_last_step = parts_[0].touching_contacts + parts_[1].touching_contacts;
   throw_if_faulted();
 }
 

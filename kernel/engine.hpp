@@ -203,6 +203,7 @@ class Engine {
     ShearArrays shear;
     std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
     ContactList contacts;
+    std::size_t touching_contacts = 0;  // of those, overlapping at the last evaluation
     std::vector<std::uint32_t> cross;  // contacts whose j lies in a later partition
     EnergyLedger energy;
     // the guard: what went wrong (empty: nothing) and at which step
