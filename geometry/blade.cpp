@@ -154,9 +154,7 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     in.g = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(w_i, n) - v_blade;
     in.xi_ddot_last = -dot(Vec3{g.ax[i], g.ay[i], g.az[i]}, n);  // the blade's own is small: slow, heavy
     const ContactCoefficients& cc = coefficients_[g.material[i]];
-    const auto out = step.scheme == Collision::resolved
-        ? hertz_mindlin<Collision::resolved>(in, c.shear, dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu)
-        : hertz_mindlin(in, c.shear, dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu);
+    const auto out = hertz_mindlin(step, in, c.shear, cc);
     if (in.overlap_m > 0) ++contacts;
     const Vec3 t_unit = cross(n, out.tangential);
     f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
@@ -167,8 +165,8 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     // kinetic energy is part of the system's)
     work += 0.5 * dt_s * dot(out.force, in.g);  // this end's half (EnergyLedger)
     c.force = out.force;
-    const double xi = std::max(in.overlap_m, 0.0);
-    elastic += std::sqrt(radius * xi) * (0.4 * cc.kn_pa * xi * xi + 0.5 * cc.kt_pa * dot(c.shear, c.shear));
+    elastic += stored_elastic_energy_j(radius, in.overlap_m, cc.kn_pa, cc.kt_pa, dot(c.shear, c.shear));
+    const double xi = in.overlap_m;
     if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
   }
   parts_[part].torque = torque;

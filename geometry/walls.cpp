@@ -173,9 +173,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
       in.g = Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c} - radius * cross(w_i, n);
       in.xi_ddot_last = -dot(Vec3{g.ax[i], g.ay[i], g.az[i] - az_last}, n);
       const ContactCoefficients& cc = coefficients_[g.material[i]];
-      const auto out = step.scheme == Collision::resolved
-          ? hertz_mindlin<Collision::resolved>(in, c.shear[m], dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu)
-          : hertz_mindlin(in, c.shear[m], dt_s, cc.kn_pa, cc.kt_pa, cc.gamma_n, cc.gamma_t, cc.mu);
+      const auto out = hertz_mindlin(step, in, c.shear[m], cc);
       if (in.overlap_m > 0) ++contacts;
       const Vec3 t_unit = cross(n, out.tangential);
       f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
@@ -186,8 +184,8 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
       const Vec3 v_point = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(w_i, n);
       work += 0.5 * dt_s * (dot(out.force, v_point) - out.force.z * vz_mid);
       wall_work += 0.5 * dt_s * out.force.z * vz_mid;  // the walls move along z only
-      const double xi = std::max(in.overlap_m, 0.0);
-      elastic += std::sqrt(radius * xi) * (0.4 * cc.kn_pa * xi * xi + 0.5 * cc.kt_pa * dot(c.shear[m], c.shear[m]));
+      elastic += stored_elastic_energy_j(radius, in.overlap_m, cc.kn_pa, cc.kt_pa, dot(c.shear[m], c.shear[m]));
+      const double xi = in.overlap_m;
       if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
     }
   }

@@ -214,12 +214,12 @@ void Engine::partition_forces(int p, double t_s) {
     const auto i = c.i[q], j = c.j[q];
     const double ri = radius[i];
     {  // energy ledger and stability guard
-      const double rj = radius[j], xi = std::max(c.overlap[q], 0.0), r_eff = ri * rj / (ri + rj);
-      overlapping += c.overlap[q] > 0;  // the resolved scheme lists pairs about to touch too
+      const double rj = radius[j], xi = c.overlap[q], r_eff = ri * rj / (ri + rj);
+      overlapping += xi > 0;  // the resolved scheme lists pairs about to touch too
       const auto k = c.k[q], mq = c.m[q];
       const double s2 = sx[k] * sx[k] + sy[k] * sy[k] + sz[k] * sz[k];
       contact_work += 0.5 * dt * c.power[q];  // this end's half, see EnergyLedger
-      elastic += std::sqrt(r_eff * xi) * (0.4 * coefficients_.kn[mq] * xi * xi + 0.5 * coefficients_.kt[mq] * s2);
+      elastic += stored_elastic_energy_j(r_eff, xi, coefficients_.kn[mq], coefficients_.kt[mq], s2);
       const double depth = xi / std::min(ri, rj);
       if (!(depth <= deepest)) { deepest = depth; deepest_q = q; }  // NaN counts as deepest
     }

@@ -171,8 +171,6 @@ class Engine {
   // a state restored from a file continues its clock
   void set_step_index(std::uint64_t s) { step_ = s; forces_ready_ = false; }
   const EngineSettings& settings() const { return settings_; }
-  // this step's contact evaluation (for Collision::resolved, the reach of the last rebuild)
-  const ContactStep& contact_step() const { return contact_step_; }
   void set_threads(int threads);
   GrainState& grains() { return grains_; }
   const GrainState& grains() const { return grains_; }

@@ -174,4 +174,19 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
   return {fn * in.n + ft, ft, fn};
 }
 
+// The law for a boundary's scalar loop (walls, blade), with the scheme of this step.
+inline ContactLawOutput<double> hertz_mindlin(const ContactStep& step, const ContactLawInput<double>& in,
+                                              Vec3& shear, const ContactCoefficients& c) {
+  if (step.scheme == Collision::resolved)
+    return hertz_mindlin<Collision::resolved>(in, shear, step.dt_s, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
+  return hertz_mindlin(in, shear, step.dt_s, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
+}
+
+// Energy (J) stored in a contact of overlap xi (none apart) and squared shear history s2:
+// the normal spring's (2/5) k_n sqrt(R) xi^(5/2) and the tangential (1/2) k_t sqrt(R xi) s^2.
+inline double stored_elastic_energy_j(double r_eff_m, double overlap_m, double kn, double kt, double shear2) {
+  const double xi = overlap_m > 0 ? overlap_m : 0.0;
+  return std::sqrt(r_eff_m * xi) * (0.4 * kn * xi * xi + 0.5 * kt * shear2);
+}
+
 }  // namespace vd
