@@ -79,7 +79,7 @@ void BM_MortonSort(benchmark::State& state) {
   GrainState g = w.engine->grains();
   NeighborList list;
   for (auto _ : state) {
-    const auto perm = list.morton_permutation(g, 0.5e-3);
+    const auto perm = list.morton_permutation(g, 0.5e-3, 20);
     g.permute(perm);
   }
   state.counters["ns_per_grain"] = benchmark::Counter(static_cast<double>(g.size()) * state.iterations(), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);

@@ -80,7 +80,13 @@ void Engine::prepare_rebuild() {
   const bool sort = force_sort_ || (settings_.sort_every_builds > 0 && counters_.list_builds % settings_.sort_every_builds == 0);
   force_sort_ = false;
   if (sort) {
-    const auto perm = list_.morton_permutation(g, settings_.skin_m);
+    // The halves cut at the grid's middle left one thread 16 % more work at N = 2600 (the
+    // other waited 17 % of the step at the barrier). A grain costs about as much as 20 scanned neighbours:
+    // ~18 ns a step for its integration, walls and gravity, against ~0.85 ns a scanned
+    // neighbour (a quarter become candidates, ~3 ns a step each, and rows() tests each once
+    // a rebuild, every ~50 steps, at ~6 ns); one thread, N = 2600, bench_engine.
+    constexpr double kGrainWork = 20;
+    const auto perm = list_.morton_permutation(g, settings_.skin_m, kGrainWork);
     g.permute(perm);
     split_partitions(list_.left_half());  // the partitions meet where the halves do
     for (auto& b : boundaries_) b->on_permute(perm);

@@ -7,8 +7,8 @@
 //
 // Threads. The grains are split into kPartitions ranges of slots: at each Morton sort, the
 // left and the right half of the bed (NeighborList::morton_permutation), which meet on a
-// vertical plane and hold mirror-equal work (a cut by slot count along the plain Morton
-// curve, i.e. bottom against top, left the bottom partition with 1.6x the work).
+// vertical plane placed to give both the same work (a cut by slot count along the plain
+// Morton curve, i.e. bottom against top, left the bottom partition with 1.6x the work).
 // A partition owns the half-list rows of its grains, their shear
 // histories and their forces, and writes nothing else: no two threads ever write the same
 // memory. A pair (i, j) of the half list has i in the partition; when j belongs to another,

@@ -23,7 +23,7 @@ std::uint64_t morton_code(std::uint32_t ix, std::uint32_t iy, std::uint32_t iz) 
   return spread3(ix) | spread3(iy) << 1 | spread3(iz) << 2;
 }
 
-void NeighborList::bin(const GrainState& g, double skin_m) {
+void NeighborList::bin(const GrainState& g, double skin_m, double x_boundary_m) {
   const std::size_t n = g.size();
   double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   double r_max = 0;
@@ -42,6 +42,8 @@ void NeighborList::bin(const GrainState& g, double skin_m) {
     if (cells <= max_cells) break;
     cell_m_ *= 1.25;
   }
+  if (std::isfinite(x_boundary_m) && x_boundary_m > lo[0] && x_boundary_m <= hi[0])
+    lo[0] = x_boundary_m - std::ceil((x_boundary_m - lo[0]) / cell_m_) * cell_m_;
   std::size_t total = 1;
   for (int d = 0; d < 3; ++d) {
     origin_[d] = lo[d];
@@ -68,21 +70,39 @@ void NeighborList::bin(const GrainState& g, double skin_m) {
   }
 }
 
-std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g, double skin_m) {
+std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g, double skin_m, double grain_work) {
+  // The two halves across x first, then Morton order within each: the two threads'
+  // partitions meet on a vertical plane, the smallest cut through a wide, shallow bed. The
+  // plane is the median in x of the work (a grain weighing grain_work plus the neighbours
+  // it scans), and the grid is laid so that a column boundary falls on it: the bounding
+  // box's middle is not the bed's, nor is the work's (the half list puts the pairs across
+  // the plane under the left grains), and whole columns are 7 % of the work at N = 2600.
+  // The right half starts with its column of cells next to the plane: the half list makes
+  // the left partition read those grains' positions every step, and packed together they
+  // fill few cache lines (scattered, they made every step pull ~400 lines across cores).
   bin(g, skin_m);
   const std::size_t n = g.size();
+  double x_cut = NAN;
+  if (n > 1) {
+    const std::vector<double> scanned = scans_per_grain();
+    std::vector<std::uint32_t> by_x(n);
+    std::iota(by_x.begin(), by_x.end(), 0u);
+    std::sort(by_x.begin(), by_x.end(), [&](auto a, auto b) { return g.x[a] != g.x[b] ? g.x[a] < g.x[b] : g.id[a] < g.id[b]; });
+    double total = 0;
+    for (double s : scanned) total += grain_work + s;
+    double left = 0;
+    std::size_t k = 0;
+    while (k + 1 < n && left + grain_work + scanned[by_x[k]] < 0.5 * total) left += grain_work + scanned[by_x[k++]];
+    x_cut = 0.5 * (g.x[by_x[k]] + g.x[by_x[std::min(k + 1, n - 1)]]);
+  }
+  bin(g, skin_m, x_cut);
+  const auto mid = std::isfinite(x_cut) ? static_cast<std::uint32_t>(std::lround((x_cut - origin_[0]) / cell_m_))
+                                        : static_cast<std::uint32_t>(dims_[0] / 2);
   std::vector<std::uint64_t> code(n);
   std::size_t left = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t c = cell_of_[i];
     const std::uint32_t ix = c % dims_[0], iy = (c / dims_[0]) % dims_[1], iz = c / (dims_[0] * dims_[1]);
-    // The two halves of the grid across x first, then Morton order within each: the two
-    // threads' partitions meet on a vertical plane through the middle, the smallest cut
-    // through a wide, shallow bed, with mirror-equal shares of floor, wall and bulk. The
-    // right half starts with its column of cells next to the plane: the half list makes the
-    // left partition read those grains' positions every step, and packed together they
-    // fill few cache lines (scattered, they made every step pull ~400 lines across cores).
-    const std::uint32_t mid = static_cast<std::uint32_t>(dims_[0]) / 2;
     const std::uint64_t right = ix >= mid, inner = ix > mid;
     code[i] = right << 63 | inner << 62 | morton_code(ix, iy, iz);
     left += !right;
@@ -99,6 +119,41 @@ std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g,
   return perm;
 }
 
+// Half stencil: a pair is found from the grain that comes first in cell order, once. The
+// cells of a row are contiguous in that order, so each stretch is one range of cell_grains_:
+// the rest of i's own cell with the next cell of its row, then the row above (y + 1), then
+// the three rows of the layer above (z + 1).
+template <class Scan>
+void NeighborList::half_stencil(std::size_t i, Scan&& scan) const {
+  const std::uint32_t c = cell_of_[i];
+  const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
+  const auto row_range = [&](int y, int z, int x_lo, int x_hi) {
+    const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
+    return std::pair{cell_start_[row + std::max(x_lo, 0)], cell_start_[row + std::min(x_hi, dims_[0] - 1) + 1]};
+  };
+  scan(order_of_[i] + 1, row_range(cy, cz, cx, cx + 1).second);
+  if (cy + 1 < dims_[1]) {
+    const auto [k0, k1] = row_range(cy + 1, cz, cx - 1, cx + 1);
+    scan(k0, k1);
+  }
+  if (cz + 1 < dims_[2])
+    for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y) {
+      const auto [k0, k1] = row_range(y, cz + 1, cx - 1, cx + 1);
+      scan(k0, k1);
+    }
+}
+
+std::vector<double> NeighborList::scans_per_grain() const {
+  std::vector<double> out(cell_of_.size());
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    half_stencil(i, [&](std::uint32_t k0, std::uint32_t k1) { out[i] += k1 - k0; });
+    const std::uint32_t c = cell_of_[i];
+    const double in_cell = cell_start_[c + 1] - cell_start_[c] - 1.0;
+    out[i] += 0.5 * in_cell - (cell_start_[c + 1] - order_of_[i] - 1.0);  // own cell: shared evenly
+  }
+  return out;
+}
+
 void NeighborList::rows(const GrainState& g, double skin_m, const SlotRanges& ranges,
                         PairRows& out) const {
   out.slots.clear();
@@ -109,8 +164,6 @@ void NeighborList::rows(const GrainState& g, double skin_m, const SlotRanges& ra
     for (std::size_t i = i0; i < i1; ++i) {
       out.slots.push_back(static_cast<std::uint32_t>(i));
       out.first.push_back(static_cast<std::uint32_t>(out.j.size()));
-      const std::uint32_t c = cell_of_[i];
-      const int cx = c % dims_[0], cy = (c / dims_[0]) % dims_[1], cz = c / (dims_[0] * dims_[1]);
       const double xi = g.x[i], yi = g.y[i], zi = g.z[i], ri = g.radius_m[i] + skin_m;
       const auto scan = [&](std::uint32_t k0, std::uint32_t k1) {
         for (std::uint32_t k = k0; k < k1; ++k) {
@@ -120,24 +173,7 @@ void NeighborList::rows(const GrainState& g, double skin_m, const SlotRanges& ra
           if (dx * dx + dy * dy + dz * dz < cut * cut) out.j.push_back(j);
         }
       };
-      // Half stencil: a pair is found from the grain that comes first in cell order, once.
-      // The cells of a row are contiguous in that order, so each stretch is one range: the
-      // rest of i's own cell with the next cell of its row, then the row above (y + 1), then
-      // the three rows of the layer above (z + 1).
-      const auto row_range = [&](int y, int z, int x_lo, int x_hi) {
-        const std::size_t row = (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0];
-        return std::pair{cell_start_[row + std::max(x_lo, 0)], cell_start_[row + std::min(x_hi, dims_[0] - 1) + 1]};
-      };
-      scan(order_of_[i] + 1, row_range(cy, cz, cx, cx + 1).second);
-      if (cy + 1 < dims_[1]) {
-        const auto [k0, k1] = row_range(cy + 1, cz, cx - 1, cx + 1);
-        scan(k0, k1);
-      }
-      if (cz + 1 < dims_[2])
-        for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, dims_[1] - 1); ++y) {
-          const auto [k0, k1] = row_range(y, cz + 1, cx - 1, cx + 1);
-          scan(k0, k1);
-        }
+      half_stencil(i, scan);
     }
   }
   out.first.push_back(static_cast<std::uint32_t>(out.j.size()));

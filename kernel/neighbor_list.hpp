@@ -7,6 +7,7 @@
 // cell, and cells close in space, next to each other in memory.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -32,13 +33,21 @@ class NeighborList {
   void build(GrainState& grains, double skin_m);
   // The two halves of a build, for building the rows of several ranges in parallel:
   // bin() once, then rows() for each range (const, so concurrent calls are safe).
-  void bin(const GrainState& grains, double skin_m);
+  // With x_boundary_m inside the grains' span, the grid is shifted in x so that a boundary
+  // between columns of cells lies there.
+  void bin(const GrainState& grains, double skin_m, double x_boundary_m = NAN);
   void rows(const GrainState& grains, double skin_m, const SlotRanges& ranges, PairRows& out) const;
   // Permutation (new slot -> old slot) sorting the grains by the Morton code of their cell,
-  // within the left and then the right half of the grid (see the .cpp)
-  std::vector<std::uint32_t> morton_permutation(const GrainState& grains, double skin_m);
+  // within the left and then the right half of the grid, cut where the halves' work is
+  // closest to equal, a grain weighing grain_work scanned neighbours plus its own (see the
+  // .cpp)
+  std::vector<std::uint32_t> morton_permutation(const GrainState& grains, double skin_m, double grain_work);
   // grains in the left half at the last morton_permutation(): they come first
   std::size_t left_half() const { return left_half_; }
+  // per slot, how many grains rows() scans for it at the last bin(), the pairs within its
+  // own cell shared evenly between the two (which of them scans the other depends on their
+  // slots; this count does not): the candidate test's work before the distance cut
+  std::vector<double> scans_per_grain() const;
   // True when some grain moved more than half the skin since the last build.
   static bool needs_rebuild(const GrainState& grains, double skin_m);
 
@@ -49,6 +58,9 @@ class NeighborList {
   const std::uint32_t* data() const { return neighbors_.data(); }
 
  private:
+  // calls scan(k0, k1) for the ranges of cell_grains_ that hold i's half-list candidates
+  template <class Scan>
+  void half_stencil(std::size_t i, Scan&& scan) const;
   // grid
   double origin_[3] = {0, 0, 0};
   double cell_m_ = 0;

@@ -416,10 +416,13 @@ TEST(HistoryAcrossRebuilds, SortedSettlingBedMatchesUnsortedById) {
 
 // (c) The stored history of one pair across a forced Morton sort. Grains A (id 0) and B
 // (id 1) collide head-on along x (0.2 m/s) while sliding past each other in y (A at -0.05,
-// B at +0.05 m/s), the pair drifting at -0.5 m/s; a grain S (id 2) at rest at the origin
-// pins the grid (cell side 2 R + skin = 4.5 mm). At the first build both A and B lie in
-// cell 1, so the sort keeps A before B; by step 8 B has crossed into cell 0 with S, so a
-// sort puts B first and the pair is evaluated from the higher id. The list is rebuilt every
+// B at +0.05 m/s), the pair drifting at -0.5 m/s; three grains at rest far to the right
+// (ids 2-4, at x = 26, 28, 33 mm, apart in y) pin the grid: the sort cuts the halves between 26 and
+// 28 mm, whose middle, 27 mm, it makes a boundary between columns of cells (side
+// 2 R + skin = 4.5 mm), so that the columns of the pair's half have boundaries at 4.5 mm
+// and 0. At the first build both A and B lie in the column above 4.5 mm, so the sort keeps
+// A before B; by step 8 B has crossed below 4.5 mm, so a sort puts B first and the pair is
+// evaluated from the higher id. The list is rebuilt every
 // step in two engines: one sorts at builds 0 and 8, the other only at build 0. After step 8
 // the stored shear must be the same: with one pair every expression is merely negated when
 // i and j exchange, exact in IEEE arithmetic but for FMA operand order (a few ulps).
@@ -429,7 +432,7 @@ Engine sliding_pair(int sort_every_builds) {
   const double xb = 4.5e-3 + 2e-5;
   g.add(xb + kDiameter - overlap, 0, 0, kR, grain_mass(), 0);  // A
   g.add(xb, 0, 0, kR, grain_mass(), 0);                        // B
-  g.add(0, 0, 0, kR, grain_mass(), 0);                         // S
+  for (double x : {26e-3, 28e-3, 33e-3}) g.add(x, 5 * (x - 26e-3), 0, kR, grain_mass(), 0);  // 10 mm apart at least
   g.vx[0] = drift - approach / 2;
   g.vx[1] = drift + approach / 2;
   g.vy[0] = -slide;
@@ -453,7 +456,7 @@ TEST(HistoryAcrossRebuilds, StoredShearIsUnchangedByAForcedSort) {
   const Vec3 before = *twice.pair_history().find(pair_key(0, 1));
   // the history is seen from the lower id, A: it integrates g_t = (v_A - v_B)_t, along -y
   EXPECT_LT(before.y, 0.0);
-  EXPECT_LT(twice.grains().x[twice.grains().slot_of_id[1]], kDiameter + twice.settings().skin_m);  // B is in cell 0
+  EXPECT_LT(twice.grains().x[twice.grains().slot_of_id[1]], kDiameter + twice.settings().skin_m);  // B is below 4.5 mm
   once.step();
   twice.step();
   EXPECT_EQ(once.counters().sorts, 1u);
@@ -507,7 +510,7 @@ TEST(NeighborList, HalfListHoldsEveryPairOnce) {
   const double skin = 0.5e-3;
   for (int pass = 0; pass < 2; ++pass) {
     NeighborList list;
-    if (pass == 1) g.permute(list.morton_permutation(g, skin));
+    if (pass == 1) g.permute(list.morton_permutation(g, skin, 20));
     list.build(g, skin);
     std::set<std::pair<std::uint32_t, std::uint32_t>> found;
     for (std::size_t i = 0; i < g.size(); ++i)
@@ -556,8 +559,9 @@ TEST(MortonCode, InterleavesTheBitsOfTheThreeIndices) {
 }
 
 // morton_permutation on 2000 random grains: a permutation of the slots, by halves and in non-decreasing
-// Morton order of the grains' cells (side 2 r_max + skin from the bounding box's corner:
-// 20 mm / 4.5 mm gives 5^3 cells, fewer than the 8 per grain at which the grid would coarsen),
+// Morton order of the grains' cells (side 2 r_max + skin from the bounding box's corner,
+// shifted in x so that a column boundary lies on the cut: 20 mm / 4.5 mm gives 5 or 6 x 5 x 5
+// cells, fewer than the 8 per grain at which the grid would coarsen),
 // and GrainState::permute carries every per-grain array and the id map along.
 TEST(MortonCode, PermutationSortsGrainsByCell) {
   const int n = 2000;
@@ -571,7 +575,8 @@ TEST(MortonCode, PermutationSortsGrainsByCell) {
     g.wz[s] = -i;
   }
   NeighborList list;
-  const auto perm = list.morton_permutation(g, skin);
+  // a grain outweighing any neighbour count: the cut halves the grains
+  const auto perm = list.morton_permutation(g, skin, 1e12);
   ASSERT_EQ(perm.size(), static_cast<std::size_t>(n));
   std::vector<std::uint32_t> sorted_perm(perm);
   std::sort(sorted_perm.begin(), sorted_perm.end());
@@ -585,12 +590,16 @@ TEST(MortonCode, PermutationSortsGrainsByCell) {
     lo[1] = std::min(lo[1], g.y[i]);
     lo[2] = std::min(lo[2], g.z[i]);
   }
-  // the order: the left half of the grid in x, then the right half's column of cells next to
-  // the middle, then the rest of the right half; Morton order within each of the three
-  const double cell = kDiameter + skin;
-  double hi_x = -INFINITY;
-  for (int i = 0; i < n; ++i) hi_x = std::max(hi_x, g.x[i]);
-  const auto mid = static_cast<std::uint32_t>((std::floor((hi_x - lo[0]) / cell) + 1)) / 2;
+  // the order: the grid's columns left of the cut in x, then the column right of the cut,
+  // then the rest; Morton order within each of the three. The cut: between the 1000th and
+  // the 1001st grain in x (a grain outweighs its scans: the median grain), on a column
+  // boundary.
+  std::vector<double> xs(g.x.begin(), g.x.begin() + n);
+  std::sort(xs.begin(), xs.end());
+  const double cell = kDiameter + skin, x_cut = 0.5 * (xs[n / 2 - 1] + xs[n / 2]);
+  const auto mid = static_cast<std::uint32_t>(std::ceil((x_cut - lo[0]) / cell));
+  lo[0] = x_cut - mid * cell;
+  EXPECT_EQ(list.left_half(), static_cast<std::size_t>(n / 2));
   const auto cell_x = [&](std::uint32_t i) { return static_cast<std::uint32_t>((g.x[i] - lo[0]) / cell); };
   const auto group_of = [&](std::uint32_t i) { return cell_x(i) < mid ? 0 : cell_x(i) == mid ? 1 : 2; };
   const auto code_of = [&](std::uint32_t i) {
@@ -621,6 +630,65 @@ TEST(MortonCode, PermutationSortsGrainsByCell) {
     ASSERT_EQ(p.inv_inertia[s], g.inv_inertia[old]);
     ASSERT_EQ(p.material[s], g.material[old]);
   }
+}
+
+// A bed crowded on one side: the cut between the partitions follows the work (a grain
+// weighing 20 scanned neighbours plus its own), not the grid's middle. The scan counts are
+// checked first: each pair of grains in neighbouring cells is scanned once, from one of the
+// two.
+TEST(MortonCode, HalvesCarryEqualWork) {
+  const double skin = 0.5e-3, cell = kDiameter + skin, grain_work = 20;
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(0, 1);
+  GrainState g;
+  for (int k = 0; k < 2000; ++k) {
+    const double x = k < 1500 ? 0.012 * u(rng) : 0.012 + 0.028 * u(rng);
+    g.add(x, 0.02 * u(rng), 0.02 * u(rng), kR, grain_mass(), 0);
+  }
+  NeighborList list;
+  list.bin(g, skin);
+  {
+    double lo[3] = {INFINITY, INFINITY, INFINITY};
+    for (std::size_t i = 0; i < g.size(); ++i) {
+      lo[0] = std::min(lo[0], g.x[i]);
+      lo[1] = std::min(lo[1], g.y[i]);
+      lo[2] = std::min(lo[2], g.z[i]);
+    }
+    const auto cell_of = [&](std::size_t i, int d) {
+      const double c[3] = {g.x[i], g.y[i], g.z[i]};
+      return static_cast<int>((c[d] - lo[d]) / cell);
+    };
+    double neighbouring = 0;
+    for (std::size_t i = 0; i < g.size(); ++i)
+      for (std::size_t j = i + 1; j < g.size(); ++j) {
+        bool near = true;
+        for (int d = 0; d < 3; ++d) near = near && std::abs(cell_of(i, d) - cell_of(j, d)) <= 1;
+        neighbouring += near;
+      }
+    const std::vector<double> scans = list.scans_per_grain();
+    EXPECT_EQ(std::accumulate(scans.begin(), scans.end(), 0.0), neighbouring);
+  }
+
+  const auto perm = list.morton_permutation(g, skin, grain_work);
+  const std::size_t left = list.left_half();
+  ASSERT_GT(left, 0u);
+  ASSERT_LT(left, g.size());
+  double left_x_max = -INFINITY, right_x_min = INFINITY;
+  for (std::size_t s = 0; s < g.size(); ++s)
+    (s < left ? left_x_max : right_x_min) = s < left ? std::max(left_x_max, g.x[perm[s]]) : std::min(right_x_min, g.x[perm[s]]);
+  EXPECT_LT(left_x_max, right_x_min);  // a plane between the halves
+  // the halves' work, counted on the grid the sort used (shifted so that a column boundary
+  // lies on the cut): the cut is the median of the work counted on the plain grid, so the
+  // two differ by the grains whose counts the shift changed. The grid's middle (x = 20 mm)
+  // would give the left ~80 % of the work, a cut between whole columns of the plain grid
+  // up to 4 %.
+  const std::vector<double> scans = list.scans_per_grain();
+  double left_work = 0, total = 0;
+  for (std::size_t s = 0; s < g.size(); ++s) {
+    total += grain_work + scans[perm[s]];
+    if (s < left) left_work += grain_work + scans[perm[s]];
+  }
+  EXPECT_NEAR(left_work / total, 0.5, 0.01);
 }
 
 }  // namespace
