@@ -102,16 +102,45 @@ void Engine::prepare_rebuild() {
 void Engine::collect_pair_histories(ContactHistory& out, std::uint64_t step) const {
   const GrainState& g = grains_;
   out.clear();
-  for (const Partition& P : parts_) {
-    for (std::size_t a = 0; a < P.rows.slots.size(); ++a) {
-      const std::size_t i = P.rows.slots[a];
-      for (std::uint32_t k = P.rows.first[a]; k < P.rows.first[a + 1]; ++k) {
-        if (!P.touching[k]) continue;
-        const std::uint32_t j = P.rows.j[k];
-        const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
-        out.touch(pair_key(g.id[i], g.id[j]), step) = sign * Vec3{P.shear.x[k], P.shear.y[k], P.shear.z[k]};
-      }
+  for (const Partition& P : parts_)
+    for (std::size_t k = 0; k < P.cand_i.size(); ++k) {
+      if (!P.touching[k]) continue;
+      const std::uint32_t i = P.cand_i[k], j = P.cand_j[k];
+      const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
+      out.touch(pair_key(g.id[i], g.id[j]), step) = sign * Vec3{P.shear.x[k], P.shear.y[k], P.shear.z[k]};
     }
+}
+
+// The candidates in the order of their gap at the build, in kGapBuckets buckets of width
+// w = skin / (kGapBuckets - 1): bucket 0 holds the pairs overlapping at the build, bucket
+// b >= 1 those with gaps in ((b - 1) w, b w]; within a bucket, the rows' order. A gap closes
+// by at most the two grains' displacements since the build, so partition_forces tests only
+// the buckets a pair could have crossed (most of a fluidized bed's candidates are a skin
+// apart and stay so for most of the list's life).
+void Engine::order_by_gap(Partition& P) {
+  const GrainState& g = grains_;
+  const std::size_t nk = P.rows.j.size();
+  const double width = settings_.skin_m / (kGapBuckets - 1);
+  P.bucket.resize(nk);
+  std::uint32_t start[kGapBuckets + 1] = {};
+  for (std::size_t k = 0; k < nk; ++k) {
+    const std::uint32_t i = P.rows.i[k], j = P.rows.j[k];
+    const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j], dz = g.z[i] - g.z[j];
+    const double d2 = dx * dx + dy * dy + dz * dz, r_sum = g.radius_m[i] + g.radius_m[j];
+    const int b = d2 < r_sum * r_sum ? 0 : std::min(kGapBuckets - 1, 1 + static_cast<int>((std::sqrt(d2) - r_sum) / width));
+    P.bucket[k] = static_cast<std::uint8_t>(b);
+    ++start[b + 1];
+  }
+  for (int b = 0; b < kGapBuckets; ++b) {
+    start[b + 1] += start[b];
+    P.gap_bucket_end[b] = start[b + 1];
+  }
+  P.cand_i.resize(nk);
+  P.cand_j.resize(nk);
+  for (std::size_t k = 0; k < nk; ++k) {
+    const std::uint32_t at = start[P.bucket[k]]++;
+    P.cand_i[at] = P.rows.i[k];
+    P.cand_j[at] = P.rows.j[k];
   }
 }
 
@@ -121,24 +150,19 @@ void Engine::build_partition(int p, double t_s) {
   list_.rows(g, settings_.skin_m, P.owned, P.rows);
   const std::size_t nk = P.rows.j.size();
   counters_.candidates[p] = nk;
+  order_by_gap(P);
   P.shear.assign(nk);
   P.touching.assign(nk, 0);
   if (saved_.size() > 0) {
-    for (std::size_t a = 0; a < P.rows.slots.size(); ++a) {
-      const std::size_t i = P.rows.slots[a];
-      for (std::uint32_t k = P.rows.first[a]; k < P.rows.first[a + 1]; ++k) {
-        const std::uint32_t j = P.rows.j[k];
-        const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j], dz = g.z[i] - g.z[j];
-        const double r_sum = g.radius_m[i] + g.radius_m[j];
-        if (dx * dx + dy * dy + dz * dz >= r_sum * r_sum) continue;  // not touching: no history
-        const Vec3* s = saved_.find(pair_key(g.id[i], g.id[j]));
-        if (!s) continue;
-        const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
-        P.shear.x[k] = sign * s->x;
-        P.shear.y[k] = sign * s->y;
-        P.shear.z[k] = sign * s->z;
-        P.touching[k] = 1;
-      }
+    for (std::size_t k = 0; k < P.gap_bucket_end[0]; ++k) {  // touching at the build
+      const std::uint32_t i = P.cand_i[k], j = P.cand_j[k];
+      const Vec3* s = saved_.find(pair_key(g.id[i], g.id[j]));
+      if (!s) continue;
+      const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
+      P.shear.x[k] = sign * s->x;
+      P.shear.y[k] = sign * s->y;
+      P.shear.z[k] = sign * s->z;
+      P.touching[k] = 1;
     }
   }
   for (const auto& [i0, i1] : P.owned)
@@ -149,7 +173,7 @@ void Engine::build_partition(int p, double t_s) {
   for (auto& b : boundaries_) b->rebuild(g, t_s, settings_.skin_m, p, P.owned);
 }
 
-void Engine::partition_forces(int p, double t_s) {
+void Engine::partition_forces(int p, double t_s, double moved_m) {
   GrainState& g = grains_;
   Partition& P = parts_[p];
   const ForceView f{g.fx.data(), g.fy.data(), g.fz.data(), g.tx.data(), g.ty.data(), g.tz.data()};
@@ -167,13 +191,17 @@ void Engine::partition_forces(int p, double t_s) {
     }
   }
   ContactList& c = P.contacts;
-  const std::size_t nk = P.rows.j.size();
-  c.reserve(nk + simd_width());
+  // the buckets whose pairs may have closed their gap by moved_m (see order_by_gap), up to
+  // reach for the resolved scheme
+  const double closable = (moved_m + contact_step_.reach_m) / (settings_.skin_m / (kGapBuckets - 1));
+  const std::size_t nk = closable + 1 < kGapBuckets - 1 ? P.gap_bucket_end[1 + static_cast<int>(closable)] : P.cand_i.size();
+  counters_.candidate_tests[p] += nk;
+  c.reserve(P.cand_i.size() + simd_width());
   const int m = coefficients_.materials;
   const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
   const double* __restrict z = g.z.data(); const double* __restrict radius = g.radius_m.data();
   const std::int32_t* __restrict material = g.material.data();
-  const std::uint32_t* __restrict rows_j = P.rows.j.data();
+  const std::uint32_t* __restrict rows_j = P.cand_j.data();
   std::uint8_t* __restrict touching = P.touching.data();
   double* __restrict sx = P.shear.x.data(); double* __restrict sy = P.shear.y.data();
   double* __restrict sz = P.shear.z.data();
@@ -185,7 +213,7 @@ void Engine::partition_forces(int p, double t_s) {
   const double* __restrict vz = g.vz.data();
   // candidate test; a pair that stopped touching loses its history (LAMMPS: history dies
   // at separation)
-  const std::uint32_t* __restrict rows_i = P.rows.i.data();
+  const std::uint32_t* __restrict rows_i = P.cand_i.data();
   for (std::size_t k = 0; k < nk; ++k) {
     const std::uint32_t i = rows_i[k], j = rows_j[k];
     const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
@@ -335,7 +363,7 @@ void Engine::kick_drift(int p, std::uint64_t step) {
       }
     }
   }
-  double moved2 = 0;  // displacement is measured from x_built: the current maximum is the one since the build
+  double moved2 = 0;  // from x_built; the partition keeps the largest since the build
   double sum = 0;     // of every position and velocity: not finite as soon as one is not
   for (const auto& [i0, i1] : P.owned) {
 #pragma omp simd reduction(max : moved2) reduction(+ : sum)
@@ -349,7 +377,7 @@ void Engine::kick_drift(int p, std::uint64_t step) {
     sum += x[i] + y[i] + z[i] + vx[i] + vy[i] + vz[i] + wx[i] + wy[i] + wz[i];
   }
   }
-  P.max_moved2 = moved2;
+  P.max_moved2 = std::max(P.max_moved2, moved2);
   if (!std::isfinite(sum) && P.fault.empty()) {
     for (const auto& [i0, i1] : P.owned)
       for (std::size_t i = i0; i < i1 && P.fault.empty(); ++i)
@@ -366,7 +394,7 @@ void Engine::compute_forces() {
     for (int p = 0; p < kPartitions; ++p) build_partition(p, t);
   }
   for (int p = 0; p < kPartitions; ++p) {
-    partition_forces(p, t);
+    partition_forces(p, t, moved_since_build());
     check_overlaps(p, step_);
   }
   for (int p = 0; p < kPartitions; ++p) add_shares_and_kick(p, false);
@@ -395,6 +423,7 @@ void Engine::run(std::uint64_t steps) {
       // every thread reaches the same decision from the partitions' displacements
       bool rebuild = settings_.rebuild_every_step;
       for (const Partition& P : parts_) rebuild = rebuild || P.max_moved2 > rebuild_limit2_;
+      const double moved_m = rebuild ? 0.0 : moved_since_build();
       if (rebuild) {
 #pragma omp barrier
 #pragma omp single
@@ -402,7 +431,7 @@ void Engine::run(std::uint64_t steps) {
         for (int p = tid; p < kPartitions; p += stride) build_partition(p, t);
       }
       for (int p = tid; p < kPartitions; p += stride) {
-        partition_forces(p, t);
+        partition_forces(p, t, moved_m);
         check_overlaps(p, step0 + s);
       }
 #pragma omp barrier

@@ -25,6 +25,8 @@
 // survive the new list and the Morton re-sort.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -41,6 +43,9 @@
 namespace vd {
 
 inline constexpr int kPartitions = 2;
+// buckets of the candidates' gaps at the build (Engine::order_by_gap): 16 make a bucket
+// 1/15 of the skin, finer than the grains move in a few steps
+inline constexpr int kGapBuckets = 16;
 
 // where a partition's forces go: the grains' own force and torque arrays
 struct ForceView {
@@ -150,6 +155,7 @@ struct EngineCounters {
   std::uint64_t list_builds = 0, sorts = 0;
   std::uint64_t pair_contacts_last_step = 0;
   std::uint64_t candidates[kPartitions] = {};  // neighbour-list pairs per partition, last build
+  std::uint64_t candidate_tests[kPartitions] = {};  // distance tests per partition, cumulative
   std::uint64_t grains[kPartitions] = {};
 };
 
@@ -197,7 +203,12 @@ class Engine {
  private:
   struct Partition {
     SlotRanges owned;
-    PairRows rows;
+    PairRows rows;  // of the last build, in the rows' order
+    // the candidates (i, j) in the order of their gap at the build, and where each gap
+    // bucket ends (order_by_gap)
+    std::vector<std::uint32_t> cand_i, cand_j;
+    std::uint32_t gap_bucket_end[kGapBuckets] = {};
+    std::vector<std::uint8_t> bucket;  // scratch
     ShearArrays shear;
     std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
     ContactList contacts;
@@ -207,7 +218,7 @@ class Engine {
     // the guard: what went wrong (empty: nothing) and at which step
     std::string fault;
     std::uint64_t fault_step = 0;
-    double max_moved2 = 0;  // largest squared displacement since the last build
+    double max_moved2 = 0;  // largest squared displacement of a grain since the last build
   };
 
   void split_partitions(std::size_t split);
@@ -215,7 +226,14 @@ class Engine {
   void prepare_rebuild();                 // serial: save histories, maybe sort, bin
   void collect_pair_histories(ContactHistory& out, std::uint64_t step) const;
   void build_partition(int p, double t_s);
-  void partition_forces(int p, double t_s);
+  void order_by_gap(Partition& P);
+  void partition_forces(int p, double t_s, double moved_m);
+  // bound on the sum of two grains' displacements since the last build
+  double moved_since_build() const {
+    double m2 = 0;
+    for (const Partition& P : parts_) m2 = std::max(m2, P.max_moved2);
+    return 2 * std::sqrt(m2);
+  }
   void kick_drift(int p, std::uint64_t step);
   void check_overlaps(int p, std::uint64_t step);
   void account_previous(int p, double t_mid_s);

@@ -229,6 +229,48 @@ RunDifference compare_by_id(const Engine& a, const Engine& b) {
 
 double norm(const Vec3& v) { return std::sqrt(dot(v, v)); }
 
+// The step tests only candidates whose gap at the build the grains' displacements since can
+// have closed (Engine::order_by_gap). The hardest case for that bound: two grains a little
+// under a skin apart at the build (0.45 mm of 0.5) that close it head-on at 0.5 m/s each.
+// Each moves 0.225 mm before they touch, below the half skin that triggers a rebuild, so the
+// list that must find the contact is the one of the build; the gap closes by the sum of the
+// two displacements (a bound of one displacement would miss the contact altogether). The
+// contact must begin at the step the analytic approach gives (gap / 1 m/s = 33.3 steps, the
+// first overlapping sample at step 34), and the whole collision must be the same as with
+// the list rebuilt every step (one pair, the same terms in the same order: equal to the bit).
+TEST(NeighborList, FarCandidatesAreTestedOnceTheirGapCanHaveClosed) {
+  const double gap = 0.45e-3, v = 0.5;
+  const auto pair = [&](bool rebuild_every_step) {
+    GrainState g;
+    g.add(0, 0, 0, kR, grain_mass(), 0);
+    g.add(kDiameter + gap, 0, 0, kR, grain_mass(), 0);
+    g.vx[0] = v;
+    g.vx[1] = -v;
+    EngineSettings s = free_space(kDt);
+    s.rebuild_every_step = rebuild_every_step;
+    CoefficientTable table(1);
+    table.set(0, 0, grain_grain());
+    return Engine(std::move(g), table, s);
+  };
+  Engine skin = pair(false), every = pair(true);
+  std::uint64_t first_contact = 0, builds_then = 0;
+  for (std::uint64_t step = 1; step <= 120; ++step) {
+    skin.step();
+    every.step();
+    if (first_contact == 0 && skin.counters().pair_contacts_last_step > 0) {
+      first_contact = step;
+      builds_then = skin.counters().list_builds;
+    }
+  }
+  EXPECT_EQ(first_contact, 34u);
+  EXPECT_EQ(builds_then, 1u);  // no rebuild came to the rescue
+  const RunDifference d = compare_by_id(skin, every);
+  EXPECT_EQ(d.position, 0.0);
+  EXPECT_EQ(d.velocity, 0.0);
+  EXPECT_LT(skin.grains().vx[skin.grains().slot_of_id[0]], -0.4);  // they bounced
+}
+
+
 // (a) A long pressed contact that travels. A grain L (id 0) is squeezed 10 um per side
 // between two frictional walls y = +-(R - 10 um) and pushed along x at 0.1 m/s by a piston
 // grain H (id 1: radius 1.5 mm, 1000 kg, so its motion is fixed by its inertia), offset
