@@ -100,8 +100,8 @@ void Walls::rebuild(const GrainState& g, double t_s, double skin_m, int part,
       for (int m = 1; m < k; ++m) nearest = std::min(nearest, sc[m].distance_m);
       const bool slides_along = std::holds_alternative<CylinderSideWall>(shapes_[w]);
       if (nearest >= g.radius_m[i] + (slides_along ? side_margin : margin)) continue;
-      Candidate c{static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(w), g.id[i], {0, 0}, {{0, 0, 0}, {0, 0, 0}}};
-      for (int m = 0; m < 2; ++m) {
+      Candidate c{static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(w), g.id[i], nearest - g.radius_m[i], {0, 0}, {{0, 0, 0}, {0, 0, 0}}};
+      for (int m = 0; c.gap_m < 0 && m < 2; ++m) {  // apart at the build: the history has ended
         if (const Vec3* s = saved_.find(key(w, m, g.id[i]))) {
           c.shear[m] = *s;
           c.touching[m] = 1;
@@ -110,6 +110,27 @@ void Walls::rebuild(const GrainState& g, double t_s, double skin_m, int part,
       list.push_back(c);
     }
   }
+  // Ordered by gap, as the pair candidates (Engine::order_by_gap): a gap closes by at most the
+  // grain's displacement and the walls' travel since the build, so add_forces evaluates only
+  // the buckets that can have closed; the others never touched since the build and hold no
+  // history. Bucket 0: touching at the build, b >= 1: gaps in [(b - 1) w, b w).
+  Part& P = parts_[part];
+  P.z_built_m = z_c;
+  P.wall_travel_m = 0;
+  P.tested = 0;
+  P.gap_bucket_m = margin / (kGapBuckets - 1);
+  const auto bucket_of = [&](const Candidate& c) {
+    return c.gap_m < 0 ? 0 : std::min(kGapBuckets - 1, 1 + static_cast<int>(c.gap_m / P.gap_bucket_m));
+  };
+  std::uint32_t start[kGapBuckets + 1] = {};
+  for (const Candidate& c : list) ++start[bucket_of(c) + 1];
+  for (int b = 0; b < kGapBuckets; ++b) {
+    start[b + 1] += start[b];
+    P.gap_bucket_end[b] = start[b + 1];
+  }
+  std::vector<Candidate> ordered(list.size());
+  for (const Candidate& c : list) ordered[start[bucket_of(c)]++] = c;
+  list = std::move(ordered);
 }
 
 // The funnel's two apex contacts are labelled near and far from the grain's own radial
@@ -145,7 +166,14 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
   Part& P = parts_[part];
   double work = 0, wall_work = 0, elastic = 0, deepest = 0;
   std::uint32_t deepest_slot = 0;
-  for (Candidate& c : P.list) {
+  // the buckets whose gaps can have closed (rebuild()); the side wall does not move with
+  // z, the others by the travel
+  P.wall_travel_m = std::max(P.wall_travel_m, std::abs(z_c - P.z_built_m));
+  const double closable = (step.grain_moved_m + P.wall_travel_m + step.reach_m) / P.gap_bucket_m;
+  const std::size_t tested = closable + 1 < kGapBuckets - 1 ? P.gap_bucket_end[1 + static_cast<int>(closable)] : P.list.size();
+  P.tested = tested;
+  for (std::size_t q = 0; q < tested; ++q) {
+    Candidate& c = P.list[q];
     const std::size_t i = c.slot;
     const double radius = g.radius_m[i];
     const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
@@ -229,7 +257,8 @@ void Walls::account_previous(const GrainState& g, double t_mid_s, double dt_s, i
   const double vz_mid = motion_.velocity_z(t_mid_s);
   Part& P = parts_[part];
   double work = 0, wall_work = 0;
-  for (const Candidate& c : P.list) {
+  for (std::size_t q = 0; q < P.tested; ++q) {  // the others touch nothing
+    const Candidate& c = P.list[q];
     const std::size_t i = c.slot;
     const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
     for (int m = 0; m < 2; ++m) {

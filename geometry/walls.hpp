@@ -100,12 +100,18 @@ class Walls : public Boundary {
   struct Candidate {
     std::uint32_t slot, wall;
     GrainId id;
+    double gap_m;  // at the build, to the nearest contact point
     std::uint8_t touching[2];
     Vec3 shear[2];  // near and far point of the funnel's apex ring; [0] for the other walls
     Vec3 force[2]{}, normal[2]{};  // of the last evaluation, for the energy budget
   };
   struct Part {
-    std::vector<Candidate> list;
+    std::vector<Candidate> list;  // in order of gap at the build (see rebuild())
+    std::uint32_t gap_bucket_end[kGapBuckets] = {};
+    double gap_bucket_m = 0;   // width of a bucket
+    double z_built_m = 0;      // the container's offset at the build
+    double wall_travel_m = 0;  // largest |offset - z_built| since
+    std::size_t tested = 0;    // candidates evaluated at the last step: list[0, tested)
     std::uint64_t contacts = 0;
     EnergyLedger energy;
     std::pair<double, std::uint32_t> deepest{0.0, 0};

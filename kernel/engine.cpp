@@ -275,7 +275,9 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
     P.fault = "grains " + std::to_string(g.id[i] + 1) + " and " + std::to_string(g.id[j] + 1) + " overlap by " +
               std::to_string(100 * deepest) + " % of a radius";
   }
-  for (auto& b : boundaries_) b->add_forces(g, f, t_s, contact_step_, p);
+  ContactStep step = contact_step_;
+  step.grain_moved_m = 0.5 * moved_m;
+  for (auto& b : boundaries_) b->add_forces(g, f, t_s, step, p);
 }
 
 // the other half of the last step's contact forces in the budget: against the half-step

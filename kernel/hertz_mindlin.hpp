@@ -116,6 +116,7 @@ struct ContactStep {
   double dt_s = 0;
   Collision scheme = Collision::verlet;
   double reach_m = 0;
+  double grain_moved_m = 0;  // bound on any grain's displacement since the lists were built
 
   // Whether a pair whose surfaces are gap_m apart (negative: overlapping) takes part in this
   // step's contact evaluation: touching, or (resolved) within reach and able to close the

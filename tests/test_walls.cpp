@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 #include "tests/impact_measurement.hpp"
 #include "tests/scenes_for_tests.hpp"
@@ -389,6 +390,53 @@ TEST(VibratingFloor, AboveOneGTheGrainLeavesAtTheFreeFlightPhase) {
               "v %.5f m/s, floor %.5f, |diff| %.2e <= %.2e; converged v %.5f (tol %.1e)\n",
               phase, phase_rigid, kOmega * t_c / 2, kOmega * ref.t_s, kOmega * kDt, lift.vz, v_wall,
               std::abs(lift.vz - v_wall), v_eq + pull, ref.vz, (1 + gamma) * kG * kDt);
+}
+
+// A step evaluates only the wall candidates whose gap at the build the grain's displacement
+// and the walls' travel since can have closed (Walls::rebuild). Two cases the bound must
+// catch with the list of the build, neither triggering a rebuild before the contact: a grain
+// at rest 0.2 mm above a floor that vibrates with A = 0.25 mm at 200 Hz (the grain does not
+// move; the floor reaches it when A sin(w t) = 0.2 mm, at w t = 0.927, step 54.6), and a
+// grain flying at 0.15 m/s at a still floor 0.2 mm below it (it moves 0.2 mm, less than the
+// half skin, and touches at step 98.8). Each must touch at the step that gives and follow
+// the run that rebuilds its list every step to the bit (one contact, the same terms).
+TEST(WallCandidates, EvaluatedOnceTheirGapCanHaveClosed) {
+  const double gap = 0.2e-3;
+  const auto run = [&](const Vibration& vib, double vz, bool rebuild_every_step) {
+    GrainState g;
+    g.add(0, 0, kR + gap, kR, grain_mass(), 0);
+    g.vz[0] = vz;
+    EngineSettings s = free_space(kDt);
+    s.rebuild_every_step = rebuild_every_step;
+    Engine e(std::move(g), CoefficientTable(1), s);
+    auto walls = std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{{0, 0, 0}, {0, 0, 1}}}, vib,
+                                         std::vector<ContactCoefficients>{grain_wall()});
+    e.add_boundary(walls);
+    std::uint64_t first = 0, builds = 0;
+    for (std::uint64_t step = 1; step <= 160; ++step) {
+      e.step();
+      if (first == 0 && walls->contacts_last_step() > 0) {
+        first = step;
+        builds = e.counters().list_builds;
+      }
+    }
+    return std::tuple{first, builds, e.grains().z[0], e.grains().vz[0]};
+  };
+  const Vibration shaken{0.25e-3, 200.0}, still{};
+  const double w = 2 * M_PI * shaken.frequency_hz;
+  const auto expected_step = [](double t_s) { return static_cast<std::uint64_t>(std::ceil(t_s / kDt)); };
+  struct Case { Vibration vib; double vz; std::uint64_t step; };
+  for (const Case& c : {Case{shaken, 0.0, expected_step(std::asin(gap / shaken.amplitude_m) / w)},
+                        Case{still, -0.15, expected_step(gap / 0.15)}}) {
+    const auto [first, builds, z, vz] = run(c.vib, c.vz, false);
+    const auto [first_ref, builds_ref, z_ref, vz_ref] = run(c.vib, c.vz, true);
+    EXPECT_EQ(first, c.step);
+    EXPECT_EQ(first_ref, c.step);
+    EXPECT_EQ(builds, 1u);  // no rebuild came to the rescue
+    EXPECT_EQ(z, z_ref);
+    EXPECT_EQ(vz, vz_ref);
+    EXPECT_GT(vz, 0.0);  // it was sent back up
+  }
 }
 
 }  // namespace
