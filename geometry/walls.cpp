@@ -110,26 +110,19 @@ void Walls::rebuild(const GrainState& g, double t_s, double skin_m, int part,
       list.push_back(c);
     }
   }
-  // Ordered by gap, as the pair candidates (Engine::order_by_gap): a gap closes by at most the
-  // grain's displacement and the walls' travel since the build, so add_forces evaluates only
-  // the buckets that can have closed; the others never touched since the build and hold no
-  // history. Bucket 0: touching at the build, b >= 1: gaps in [(b - 1) w, b w).
+  // Ordered by gap (GapBuckets, up to the margin): a gap closes by at most the grain's
+  // displacement and the walls' travel since the build, so add_forces evaluates only the
+  // candidates that can have closed theirs; the others never touched since the build.
   Part& P = parts_[part];
   P.z_built_m = z_c;
   P.wall_travel_m = 0;
   P.tested = 0;
-  P.gap_bucket_m = margin / (kGapBuckets - 1);
-  const auto bucket_of = [&](const Candidate& c) {
-    return c.gap_m < 0 ? 0 : std::min(kGapBuckets - 1, 1 + static_cast<int>(c.gap_m / P.gap_bucket_m));
-  };
-  std::uint32_t start[kGapBuckets + 1] = {};
-  for (const Candidate& c : list) ++start[bucket_of(c) + 1];
-  for (int b = 0; b < kGapBuckets; ++b) {
-    start[b + 1] += start[b];
-    P.gap_bucket_end[b] = start[b + 1];
-  }
+  P.gaps.set_range(margin);
+  std::vector<std::uint8_t> bucket(list.size());
+  for (std::size_t q = 0; q < list.size(); ++q) bucket[q] = static_cast<std::uint8_t>(P.gaps.bucket(list[q].gap_m < 0, list[q].gap_m));
+  const std::vector<std::uint32_t> perm = P.gaps.order(bucket);
   std::vector<Candidate> ordered(list.size());
-  for (const Candidate& c : list) ordered[start[bucket_of(c)]++] = c;
+  for (std::size_t q = 0; q < list.size(); ++q) ordered[q] = list[perm[q]];
   list = std::move(ordered);
 }
 
@@ -169,8 +162,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
   // the buckets whose gaps can have closed (rebuild()); the side wall does not move with
   // z, the others by the travel
   P.wall_travel_m = std::max(P.wall_travel_m, std::abs(z_c - P.z_built_m));
-  const double closable = (step.grain_moved_m + P.wall_travel_m + step.reach_m) / P.gap_bucket_m;
-  const std::size_t tested = closable + 1 < kGapBuckets - 1 ? P.gap_bucket_end[1 + static_cast<int>(closable)] : P.list.size();
+  const std::size_t tested = P.gaps.tested(step.grain_moved_m + P.wall_travel_m + step.reach_m);
   P.tested = tested;
   for (std::size_t q = 0; q < tested; ++q) {
     Candidate& c = P.list[q];

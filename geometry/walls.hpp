@@ -19,6 +19,7 @@
 
 #include "kernel/contact_history.hpp"
 #include "kernel/engine.hpp"
+#include "kernel/gap_buckets.hpp"
 #include "kernel/hertz_mindlin.hpp"
 
 namespace vd {
@@ -107,8 +108,7 @@ class Walls : public Boundary {
   };
   struct Part {
     std::vector<Candidate> list;  // in order of gap at the build (see rebuild())
-    std::uint32_t gap_bucket_end[kGapBuckets] = {};
-    double gap_bucket_m = 0;   // width of a bucket
+    GapBuckets gaps;
     double z_built_m = 0;      // the container's offset at the build
     double wall_travel_m = 0;  // largest |offset - z_built| since
     std::size_t tested = 0;    // candidates evaluated at the last step: list[0, tested)

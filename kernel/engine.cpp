@@ -111,36 +111,26 @@ void Engine::collect_pair_histories(ContactHistory& out, std::uint64_t step) con
     }
 }
 
-// The candidates in the order of their gap at the build, in kGapBuckets buckets of width
-// w = skin / (kGapBuckets - 1): bucket 0 holds the pairs overlapping at the build, bucket
-// b >= 1 those with gaps in ((b - 1) w, b w]; within a bucket, the rows' order. A gap closes
-// by at most the two grains' displacements since the build, so partition_forces tests only
-// the buckets a pair could have crossed (most of a fluidized bed's candidates are a skin
-// apart and stay so for most of the list's life).
+// The candidates in the order of their gap at the build (GapBuckets, up to the skin), within
+// a bucket in the rows' order: most of a fluidized bed's candidates are a skin apart and stay
+// so for most of the list's life.
 void Engine::order_by_gap(Partition& P) {
   const GrainState& g = grains_;
   const std::size_t nk = P.rows.j.size();
-  const double width = settings_.skin_m / (kGapBuckets - 1);
+  P.gaps.set_range(settings_.skin_m);
   P.bucket.resize(nk);
-  std::uint32_t start[kGapBuckets + 1] = {};
   for (std::size_t k = 0; k < nk; ++k) {
     const std::uint32_t i = P.rows.i[k], j = P.rows.j[k];
     const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j], dz = g.z[i] - g.z[j];
     const double d2 = dx * dx + dy * dy + dz * dz, r_sum = g.radius_m[i] + g.radius_m[j];
-    const int b = d2 < r_sum * r_sum ? 0 : std::min(kGapBuckets - 1, 1 + static_cast<int>((std::sqrt(d2) - r_sum) / width));
-    P.bucket[k] = static_cast<std::uint8_t>(b);
-    ++start[b + 1];
+    P.bucket[k] = static_cast<std::uint8_t>(P.gaps.bucket(d2 < r_sum * r_sum, std::sqrt(d2) - r_sum));
   }
-  for (int b = 0; b < kGapBuckets; ++b) {
-    start[b + 1] += start[b];
-    P.gap_bucket_end[b] = start[b + 1];
-  }
+  const std::vector<std::uint32_t> perm = P.gaps.order(P.bucket);
   P.cand_i.resize(nk);
   P.cand_j.resize(nk);
-  for (std::size_t k = 0; k < nk; ++k) {
-    const std::uint32_t at = start[P.bucket[k]]++;
-    P.cand_i[at] = P.rows.i[k];
-    P.cand_j[at] = P.rows.j[k];
+  for (std::size_t a = 0; a < nk; ++a) {
+    P.cand_i[a] = P.rows.i[perm[a]];
+    P.cand_j[a] = P.rows.j[perm[a]];
   }
 }
 
@@ -154,7 +144,7 @@ void Engine::build_partition(int p, double t_s) {
   P.shear.assign(nk);
   P.touching.assign(nk, 0);
   if (saved_.size() > 0) {
-    for (std::size_t k = 0; k < P.gap_bucket_end[0]; ++k) {  // touching at the build
+    for (std::size_t k = 0; k < P.gaps.touching(); ++k) {
       const std::uint32_t i = P.cand_i[k], j = P.cand_j[k];
       const Vec3* s = saved_.find(pair_key(g.id[i], g.id[j]));
       if (!s) continue;
@@ -191,10 +181,8 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
     }
   }
   ContactList& c = P.contacts;
-  // the buckets whose pairs may have closed their gap by moved_m (see order_by_gap), up to
-  // reach for the resolved scheme
-  const double closable = (moved_m + contact_step_.reach_m) / (settings_.skin_m / (kGapBuckets - 1));
-  const std::size_t nk = closable + 1 < kGapBuckets - 1 ? P.gap_bucket_end[1 + static_cast<int>(closable)] : P.cand_i.size();
+  // the pairs that may have closed their gap by moved_m, up to reach for the resolved scheme
+  const std::size_t nk = P.gaps.tested(moved_m + contact_step_.reach_m);
   counters_.candidate_tests[p] += nk;
   c.reserve(P.cand_i.size() + simd_width());
   const int m = coefficients_.materials;

@@ -36,6 +36,7 @@
 
 #include "kernel/contact_history.hpp"
 #include "kernel/contact_kernel.hpp"
+#include "kernel/gap_buckets.hpp"
 #include "kernel/grains.hpp"
 #include "kernel/hertz_mindlin.hpp"
 #include "kernel/neighbor_list.hpp"
@@ -43,9 +44,6 @@
 namespace vd {
 
 inline constexpr int kPartitions = 2;
-// buckets of the candidates' gaps at the build (Engine::order_by_gap): 16 make a bucket
-// 1/15 of the skin, finer than the grains move in a few steps
-inline constexpr int kGapBuckets = 16;
 
 // where a partition's forces go: the grains' own force and torque arrays
 struct ForceView {
@@ -204,10 +202,9 @@ class Engine {
   struct Partition {
     SlotRanges owned;
     PairRows rows;  // of the last build, in the rows' order
-    // the candidates (i, j) in the order of their gap at the build, and where each gap
-    // bucket ends (order_by_gap)
+    // the candidates (i, j) in the order of their gap at the build (order_by_gap)
     std::vector<std::uint32_t> cand_i, cand_j;
-    std::uint32_t gap_bucket_end[kGapBuckets] = {};
+    GapBuckets gaps;
     std::vector<std::uint8_t> bucket;  // scratch
     ShearArrays shear;
     std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
