@@ -47,7 +47,7 @@ void BM_EndToEnd(benchmark::State& state) {
   w.engine->set_threads(threads);
   // 100 steps an iteration: one OpenMP region per run() call, as in the runner
   constexpr int kSteps = 100;
-  const auto tests = [&] { return w.engine->counters().candidate_tests[0] + w.engine->counters().candidate_tests[1]; };
+  const auto tests = [&] { return w.engine->candidate_tests(); };
   const std::uint64_t tests_before = tests();
   for (auto _ : state) w.engine->run(kSteps);
   state.counters["tests_per_grain_step"] = static_cast<double>(tests() - tests_before) / (static_cast<double>(n) * kSteps * state.iterations());

@@ -81,10 +81,10 @@ void Engine::prepare_rebuild() {
   force_sort_ = false;
   if (sort) {
     // The halves cut at the grid's middle left one thread 16 % more work at N = 2600 (the
-    // other waited 17 % of the step at the barrier). A grain costs about as much as 20 scanned neighbours:
-    // ~18 ns a step for its integration, walls and gravity, against ~0.85 ns a scanned
-    // neighbour (a quarter become candidates, ~3 ns a step each, and rows() tests each once
-    // a rebuild, every ~50 steps, at ~6 ns); one thread, N = 2600, bench_engine.
+    // other waited 17 % of the step at the barrier). A grain costs about as much as 20
+    // scanned neighbours: ~18 ns a step for its integration, walls and gravity, against
+    // ~0.85 ns a scanned neighbour (a quarter become candidates, ~3 ns a step each, and
+    // rows() tests each once a rebuild, every ~50 steps, at ~6 ns); one thread, N = 2600.
     constexpr double kGrainWork = 20;
     const auto perm = list_.morton_permutation(g, settings_.skin_m, kGrainWork);
     g.permute(perm);
@@ -183,7 +183,7 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
   ContactList& c = P.contacts;
   // the pairs that may have closed their gap by moved_m, up to reach for the resolved scheme
   const std::size_t nk = P.gaps.tested(moved_m + contact_step_.reach_m);
-  counters_.candidate_tests[p] += nk;
+  P.candidate_tests += nk;
   c.reserve(P.cand_i.size() + simd_width());
   const int m = coefficients_.materials;
   const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();

@@ -153,7 +153,6 @@ struct EngineCounters {
   std::uint64_t list_builds = 0, sorts = 0;
   std::uint64_t pair_contacts_last_step = 0;
   std::uint64_t candidates[kPartitions] = {};  // neighbour-list pairs per partition, last build
-  std::uint64_t candidate_tests[kPartitions] = {};  // distance tests per partition, cumulative
   std::uint64_t grains[kPartitions] = {};
 };
 
@@ -179,6 +178,8 @@ class Engine {
   GrainState& grains() { return grains_; }
   const GrainState& grains() const { return grains_; }
   const EngineCounters& counters() const { return counters_; }
+  // pair distance tests since the engine was made (a candidate tested in a step counts once)
+  std::uint64_t candidate_tests() const { return parts_[0].candidate_tests + parts_[1].candidate_tests; }
   // forces at the current positions and velocities (done lazily before the first step)
   void compute_forces();
   // the touching pairs' shear histories, keyed by id pair and seen from the lower id,
@@ -199,7 +200,9 @@ class Engine {
   void restore(const std::vector<double>& state);
 
  private:
-  struct Partition {
+  // aligned to a cache line: each thread writes its partition every step, and a line shared
+  // by the two would cross between the cores (~220 ns a trip, MACHINE.md)
+  struct alignas(64) Partition {
     SlotRanges owned;
     PairRows rows;  // of the last build, in the rows' order
     // the candidates (i, j) in the order of their gap at the build (order_by_gap)
@@ -216,6 +219,7 @@ class Engine {
     std::string fault;
     std::uint64_t fault_step = 0;
     double max_moved2 = 0;  // largest squared displacement of a grain since the last build
+    std::uint64_t candidate_tests = 0;
   };
 
   void split_partitions(std::size_t split);

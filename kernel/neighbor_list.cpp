@@ -84,15 +84,16 @@ std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g,
   const std::size_t n = g.size();
   double x_cut = NAN;
   if (n > 1) {
-    const std::vector<double> scanned = scans_per_grain();
+    const std::vector<double> scans = scans_per_grain();
     std::vector<std::uint32_t> by_x(n);
     std::iota(by_x.begin(), by_x.end(), 0u);
     std::sort(by_x.begin(), by_x.end(), [&](auto a, auto b) { return g.x[a] != g.x[b] ? g.x[a] < g.x[b] : g.id[a] < g.id[b]; });
     double total = 0;
-    for (double s : scanned) total += grain_work + s;
-    double left = 0;
+    for (double s : scans) total += grain_work + s;
+    // the cut goes after the grain that takes the work on its left past half
+    double left_work = 0;
     std::size_t k = 0;
-    while (k + 1 < n && left + grain_work + scanned[by_x[k]] < 0.5 * total) left += grain_work + scanned[by_x[k++]];
+    while (k + 1 < n && left_work + grain_work + scans[by_x[k]] < 0.5 * total) left_work += grain_work + scans[by_x[k++]];
     x_cut = 0.5 * (g.x[by_x[k]] + g.x[by_x[std::min(k + 1, n - 1)]]);
   }
   bin(g, skin_m, x_cut);
