@@ -94,7 +94,8 @@ class Blade : public Boundary {
     Vec3 shear;
     Vec3 force{}, normal{}, point{};  // of the last evaluation, for the energy budget
   };
-  struct Part {
+  // aligned to a cache line: each thread writes its part every step (see Engine::Partition)
+  struct alignas(64) Part {
     std::vector<Candidate> list;
     double torque = 0;  // this partition's reaction on the blade, summed in list order
     std::uint64_t contacts = 0;

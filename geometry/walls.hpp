@@ -106,7 +106,8 @@ class Walls : public Boundary {
     Vec3 shear[2];  // near and far point of the funnel's apex ring; [0] for the other walls
     Vec3 force[2]{}, normal[2]{};  // of the last evaluation, for the energy budget
   };
-  struct Part {
+  // aligned to a cache line: each thread writes its part every step (see Engine::Partition)
+  struct alignas(64) Part {
     std::vector<Candidate> list;  // in order of gap at the build (see rebuild())
     GapBuckets gaps;
     double z_built_m = 0;      // the container's offset at the build
