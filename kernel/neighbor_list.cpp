@@ -157,13 +157,11 @@ std::vector<double> NeighborList::scans_per_grain() const {
 
 void NeighborList::rows(const GrainState& g, double skin_m, const SlotRanges& ranges,
                         PairRows& out) const {
-  out.slots.clear();
   out.first.clear();
   out.i.clear();
   out.j.clear();
   for (const auto& [i0, i1] : ranges) {
     for (std::size_t i = i0; i < i1; ++i) {
-      out.slots.push_back(static_cast<std::uint32_t>(i));
       out.first.push_back(static_cast<std::uint32_t>(out.j.size()));
       const double xi = g.x[i], yi = g.y[i], zi = g.z[i], ri = g.radius_m[i] + skin_m;
       const auto scan = [&](std::uint32_t k0, std::uint32_t k1) {
@@ -175,12 +173,10 @@ void NeighborList::rows(const GrainState& g, double skin_m, const SlotRanges& ra
         }
       };
       half_stencil(i, scan);
+      out.i.resize(out.j.size(), static_cast<std::uint32_t>(i));
     }
   }
   out.first.push_back(static_cast<std::uint32_t>(out.j.size()));
-  out.i.resize(out.j.size());
-  for (std::size_t a = 0; a + 1 < out.first.size(); ++a)
-    std::fill(out.i.begin() + out.first[a], out.i.begin() + out.first[a + 1], out.slots[a]);
 }
 
 void NeighborList::build(GrainState& g, double skin_m) {

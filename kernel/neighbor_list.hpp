@@ -18,12 +18,12 @@ namespace vd {
 // ranges [begin, end) of grain slots
 using SlotRanges = std::vector<std::pair<std::size_t, std::size_t>>;
 
-// candidates of a set of grains, in compressed rows: grain slots[a] has the candidates
-// j[first[a]] .. j[first[a + 1] - 1]; i[k] repeats the row's grain for each candidate k, so
-// that the per-step test runs as one flat loop (short rows of 0-10 candidates cost a
-// mispredicted loop exit each)
+// candidates of a set of grains, in compressed rows: the a-th grain of the ranges has the
+// candidates j[first[a]] .. j[first[a + 1] - 1]; i[k] repeats the row's grain for each
+// candidate k, so that the per-step test runs as one flat loop (short rows of 0-10
+// candidates cost a mispredicted loop exit each)
 struct PairRows {
-  std::vector<std::uint32_t> slots, first, i, j;
+  std::vector<std::uint32_t> first, i, j;
 };
 
 class NeighborList {
