@@ -77,9 +77,11 @@ std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g,
   // it scans), and the grid is laid so that a column boundary falls on it: the bounding
   // box's middle is not the bed's, nor is the work's (the half list puts the pairs across
   // the plane under the left grains), and whole columns are 7 % of the work at N = 2600.
-  // The right half starts with its column of cells next to the plane: the half list makes
-  // the left partition read those grains' positions every step, and packed together they
-  // fill few cache lines (scattered, they made every step pull ~400 lines across cores).
+  // The two columns of cells next to the plane come last in the left half and first in the
+  // right: the half stencil makes each partition read the other's column next to the plane
+  // every step (the row above and the layer above reach one column back), and packed
+  // together those grains fill few cache lines (scattered, they made every step pull ~400
+  // lines across cores).
   bin(g, skin_m);
   const std::size_t n = g.size();
   double x_cut = NAN;
@@ -104,8 +106,9 @@ std::vector<std::uint32_t> NeighborList::morton_permutation(const GrainState& g,
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t c = cell_of_[i];
     const std::uint32_t ix = c % dims_[0], iy = (c / dims_[0]) % dims_[1], iz = c / (dims_[0] * dims_[1]);
-    const std::uint64_t right = ix >= mid, inner = ix > mid;
-    code[i] = right << 63 | inner << 62 | morton_code(ix, iy, iz);
+    // left: its last column goes last; right: its first column first (beyond = 1 sorts later)
+    const std::uint64_t right = ix >= mid, beyond = right ? ix > mid : ix + 1 == mid;
+    code[i] = right << 63 | beyond << 62 | morton_code(ix, iy, iz);
     left += !right;
   }
   std::vector<std::uint32_t> perm(n);

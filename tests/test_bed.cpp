@@ -632,8 +632,8 @@ TEST(MortonCode, PermutationSortsGrainsByCell) {
     lo[1] = std::min(lo[1], g.y[i]);
     lo[2] = std::min(lo[2], g.z[i]);
   }
-  // the order: the grid's columns left of the cut in x, then the column right of the cut,
-  // then the rest; Morton order within each of the three. The cut: between the 1000th and
+  // the order: the grid's columns left of the cut in x but the last, then the two columns on
+  // either side of the cut, then the rest; Morton order within each of the four. The cut: between the 1000th and
   // the 1001st grain in x (a grain outweighs its scans: the median grain), on a column
   // boundary.
   std::vector<double> xs(g.x.begin(), g.x.begin() + n);
@@ -643,13 +643,16 @@ TEST(MortonCode, PermutationSortsGrainsByCell) {
   lo[0] = x_cut - mid * cell;
   EXPECT_EQ(list.left_half(), static_cast<std::size_t>(n / 2));
   const auto cell_x = [&](std::uint32_t i) { return static_cast<std::uint32_t>((g.x[i] - lo[0]) / cell); };
-  const auto group_of = [&](std::uint32_t i) { return cell_x(i) < mid ? 0 : cell_x(i) == mid ? 1 : 2; };
+  const auto group_of = [&](std::uint32_t i) {
+    const std::uint32_t ix = cell_x(i);
+    return ix + 1 < mid ? 0 : ix + 1 == mid ? 1 : ix == mid ? 2 : 3;
+  };
   const auto code_of = [&](std::uint32_t i) {
     return morton_code(cell_x(i), static_cast<std::uint32_t>((g.y[i] - lo[1]) / cell),
                        static_cast<std::uint32_t>((g.z[i] - lo[2]) / cell));
   };
   std::size_t left = 0;
-  for (int s = 0; s < n; ++s) left += group_of(perm[s]) == 0;
+  for (int s = 0; s < n; ++s) left += group_of(perm[s]) <= 1;
   EXPECT_EQ(list.left_half(), left);
   for (int s = 1; s < n; ++s) {
     const int a = group_of(perm[s - 1]), b = group_of(perm[s]);
