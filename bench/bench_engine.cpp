@@ -163,7 +163,8 @@ void BM_WallContacts(benchmark::State& state) {
   const SlotRanges all{{0, g.size()}};
   walls.rebuild(g, w.engine->time_s(), 0.5e-3, 0, all);
   GrainState copy = g;
-  const ForceView f{copy.fx.data(), copy.fy.data(), copy.fz.data(), copy.tx.data(), copy.ty.data(), copy.tz.data()};
+  const ForceView f{copy.fx.data(), copy.fy.data(), copy.fz.data(), copy.tx.data(), copy.ty.data(), copy.tz.data(),
+                    copy.excess_fx.data(), copy.excess_fy.data(), copy.excess_fz.data()};
   for (auto _ : state) walls.add_forces(copy, f, w.engine->time_s(), vd::ContactStep{1.35e-5}, 0);
   state.counters["ns_per_grain"] = benchmark::Counter(static_cast<double>(g.size()) * state.iterations(), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["wall_contacts"] = static_cast<double>(walls.contacts_last_step());

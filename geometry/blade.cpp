@@ -159,6 +159,7 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     const Vec3 t_unit = cross(n, out.tangential);
     f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
     f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
+    if (step.scheme == Collision::resolved) f.add_excess(i, out.excess_n, n);
     // the reaction -F acts on the blade at c: torque (c x -F)_z about the axis
     torque -= bc.point.x * out.force.y - bc.point.y * out.force.x;
     // grain and blade together: the contact's power on their relative motion (the blade's

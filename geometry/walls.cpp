@@ -198,6 +198,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
       const Vec3 t_unit = cross(n, out.tangential);
       f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
       f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
+      if (step.scheme == Collision::resolved) f.add_excess(i, out.excess_n, n);
       c.force[m] = out.force;
       c.normal[m] = n;
       // this end's half of the budget (EnergyLedger), the wall's velocity at mid-step

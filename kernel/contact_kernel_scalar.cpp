@@ -18,7 +18,7 @@ struct ScalarOps {
 void ContactList::reserve(std::size_t n) {
   if (i.size() >= n) return;
   for (auto* a : {&i, &j, &k, &m}) a->resize(n);
-  for (auto* a : {&fx, &fy, &fz, &ux, &uy, &uz, &overlap, &power, &nx, &ny, &nz}) a->resize(n);
+  for (auto* a : {&fx, &fy, &fz, &ux, &uy, &uz, &overlap, &power, &nx, &ny, &nz, &excess}) a->resize(n);
 }
 
 void ContactList::pad(std::size_t width) {

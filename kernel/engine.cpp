@@ -166,7 +166,9 @@ void Engine::build_partition(int p, double t_s) {
 void Engine::partition_forces(int p, double t_s, double moved_m) {
   GrainState& g = grains_;
   Partition& P = parts_[p];
-  const ForceView f{g.fx.data(), g.fy.data(), g.fz.data(), g.tx.data(), g.ty.data(), g.tz.data()};
+  const ForceView f{g.fx.data(),        g.fy.data(),        g.fz.data(),       g.tx.data(), g.ty.data(),
+                    g.tz.data(),        g.excess_fx.data(), g.excess_fy.data(), g.excess_fz.data()};
+  const bool resolved = settings_.collision == Collision::resolved;
   {
     const Vec3 grav = settings_.gravity_m_s2;
     const double* __restrict mass = g.mass_kg.data();
@@ -178,6 +180,8 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
         fx[i] = mass[i] * grav.x; fy[i] = mass[i] * grav.y; fz[i] = mass[i] * grav.z;
         tx[i] = 0; ty[i] = 0; tz[i] = 0;
       }
+      if (resolved)
+        for (std::size_t i = i0; i < i1; ++i) f.excess_fx[i] = f.excess_fy[i] = f.excess_fz[i] = 0;
     }
   }
   ContactList& c = P.contacts;
@@ -247,6 +251,8 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
     }
     f.fx[i] += c.fx[q]; f.fy[i] += c.fy[q]; f.fz[i] += c.fz[q];
     f.tx[i] -= ri * c.ux[q]; f.ty[i] -= ri * c.uy[q]; f.tz[i] -= ri * c.uz[q];
+    const Vec3 n{c.nx[q], c.ny[q], c.nz[q]};
+    if (resolved) f.add_excess(i, c.excess[q], n);
     if (owner(static_cast<std::size_t>(j)) != p) {  // j belongs to another partition: its share waits
       P.cross.push_back(static_cast<std::uint32_t>(q));
       continue;
@@ -254,6 +260,7 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
     const double rj = radius[j];
     f.fx[j] -= c.fx[q]; f.fy[j] -= c.fy[q]; f.fz[j] -= c.fz[q];
     f.tx[j] -= rj * c.ux[q]; f.ty[j] -= rj * c.uy[q]; f.tz[j] -= rj * c.uz[q];
+    if (resolved) f.add_excess(j, -c.excess[q], n);
   }
   P.energy.contact_work_j += contact_work;
   P.energy.elastic_j = elastic;
@@ -310,6 +317,10 @@ void Engine::add_shares_and_kick(int p, bool kick) {
       const double rj = g.radius_m[j];
       g.fx[j] -= c.fx[q]; g.fy[j] -= c.fy[q]; g.fz[j] -= c.fz[q];
       g.tx[j] -= rj * c.ux[q]; g.ty[j] -= rj * c.uy[q]; g.tz[j] -= rj * c.uz[q];
+      if (settings_.collision == Collision::resolved) {
+        g.excess_fx[j] -= c.excess[q] * c.nx[q]; g.excess_fy[j] -= c.excess[q] * c.ny[q];
+        g.excess_fz[j] -= c.excess[q] * c.nz[q];
+      }
     }
   }
   if (!kick) return;
@@ -346,10 +357,12 @@ void Engine::kick_drift(int p, std::uint64_t step) {
   const double* __restrict inv_i = g.inv_inertia.data();
   if (settings_.collision == Collision::resolved) {
     double* __restrict ax = g.ax.data(); double* __restrict ay = g.ay.data(); double* __restrict az = g.az.data();
+    const double* __restrict ex = g.excess_fx.data(); const double* __restrict ey = g.excess_fy.data();
+    const double* __restrict ez = g.excess_fz.data();
     for (const auto& [i0, i1] : P.owned) {
 #pragma omp simd
       for (std::size_t i = i0; i < i1; ++i) {
-        ax[i] = fx[i] * inv_m[i]; ay[i] = fy[i] * inv_m[i]; az[i] = fz[i] * inv_m[i];
+        ax[i] = (fx[i] - ex[i]) * inv_m[i]; ay[i] = (fy[i] - ey[i]) * inv_m[i]; az[i] = (fz[i] - ez[i]) * inv_m[i];
       }
     }
   }
@@ -476,7 +489,7 @@ void Engine::rebuild_now() {
 
 namespace {
 // checkpoint layout: a tag and version, then sections in a fixed order
-constexpr double kCheckpointTag = 7.0440e6;  // "vd" checkpoint, version 1
+constexpr double kCheckpointTag = 7.0440e6 + 2;  // "vd" checkpoint, version 2 (with the resolved scheme's excess)
 void put_key(std::vector<double>& out, PairKey k) {
   out.push_back(static_cast<double>(k >> 32));
   out.push_back(static_cast<double>(k & 0xffffffffu));
@@ -515,7 +528,8 @@ std::vector<double> Engine::checkpoint() {
   for (std::size_t id = 0; id < g.size(); ++id) {
     const std::size_t i = g.slot_of_id[id];
     out.insert(out.end(), {g.x[i], g.y[i], g.z[i], g.vx[i], g.vy[i], g.vz[i], g.wx[i], g.wy[i], g.wz[i],
-                           g.fx[i], g.fy[i], g.fz[i], g.tx[i], g.ty[i], g.tz[i]});
+                           g.fx[i], g.fy[i], g.fz[i], g.tx[i], g.ty[i], g.tz[i], g.excess_fx[i], g.excess_fy[i],
+                           g.excess_fz[i]});
   }
   save_history(pair_history(), out);
   for (const auto& b : boundaries_) b->save_state(g, out);
@@ -541,7 +555,8 @@ void Engine::restore(const std::vector<double>& state) {
   in += 5;
   for (std::size_t id = 0; id < g.size(); ++id) {
     const std::size_t i = g.slot_of_id[id];
-    for (auto* a : {&g.x, &g.y, &g.z, &g.vx, &g.vy, &g.vz, &g.wx, &g.wy, &g.wz, &g.fx, &g.fy, &g.fz, &g.tx, &g.ty, &g.tz})
+    for (auto* a : {&g.x, &g.y, &g.z, &g.vx, &g.vy, &g.vz, &g.wx, &g.wy, &g.wz, &g.fx, &g.fy, &g.fz, &g.tx, &g.ty, &g.tz,
+                    &g.excess_fx, &g.excess_fy, &g.excess_fz})
       (*a)[i] = *in++;
   }
   load_history(saved_, in);

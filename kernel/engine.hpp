@@ -45,9 +45,15 @@ namespace vd {
 
 inline constexpr int kPartitions = 2;
 
-// where a partition's forces go: the grains' own force and torque arrays
+// where a partition's forces go: the grains' own force and torque arrays, and for the
+// resolved scheme the excess of its normal forces over their elastic parts (GrainState)
 struct ForceView {
   double *fx, *fy, *fz, *tx, *ty, *tz;
+  double *excess_fx, *excess_fy, *excess_fz;
+  // adds a resolved contact's excess along n to grain i (sign -1 for the other body)
+  void add_excess(std::size_t i, double excess_n, const Vec3& n) const {
+    excess_fx[i] += excess_n * n.x; excess_fy[i] += excess_n * n.y; excess_fz[i] += excess_n * n.z;
+  }
 };
 
 // Energy bookkeeping of the contacts, kept by each partition and boundary and summed in a

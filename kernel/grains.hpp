@@ -20,9 +20,11 @@ struct GrainState {
   AlignedVector<double> x, y, z, vx, vy, vz, wx, wy, wz;
   // force (N) and torque (N m) of the current step
   AlignedVector<double> fx, fy, fz, tx, ty, tz;
-  // acceleration (m/s^2) F/m of the last step, kept through the next force evaluation for
-  // the resolved collision scheme (written only when a scene uses it)
-  AlignedVector<double> ax, ay, az;
+  // resolved collision scheme only: the excess (N) of the resolved normal forces on a grain
+  // over their elastic parts at the sample (ContactLawOutput::excess_n), and the
+  // acceleration (m/s^2) (F - excess)/m of the last step, kept through the next force
+  // evaluation (resolved_normal_force)
+  AlignedVector<double> excess_fx, excess_fy, excess_fz, ax, ay, az;
   AlignedVector<double> radius_m, mass_kg, inv_mass, inv_inertia;
   // position at the last neighbour-list build, for the skin criterion
   AlignedVector<double> x_built, y_built, z_built;
@@ -36,7 +38,7 @@ struct GrainState {
   template <class F>
   void for_each_array(F&& f) {
     f(x); f(y); f(z); f(vx); f(vy); f(vz); f(wx); f(wy); f(wz);
-    f(fx); f(fy); f(fz); f(tx); f(ty); f(tz); f(ax); f(ay); f(az);
+    f(fx); f(fy); f(fz); f(tx); f(ty); f(tz); f(excess_fx); f(excess_fy); f(excess_fz); f(ax); f(ay); f(az);
     f(radius_m); f(mass_kg); f(inv_mass); f(inv_inertia);
     f(x_built); f(y_built); f(z_built);
     f(material); f(id);

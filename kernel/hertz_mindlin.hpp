@@ -15,12 +15,13 @@
 // force is not smooth at first touch (its third derivative in the overlap is singular
 // there), so each impact's restitution carries an error of the size of its physical loss
 // (SPEC.md section 2) whose sign depends on where in a step the contact began. `resolved`
-// applies instead the normal force averaged over the step's interval [t - dt/2, t + dt/2],
-// integrated along the pair's own normal motion through the sampled overlap: the exact
-// impulse of a binary collision whatever its phase, to the neglect of the other forces on
-// the two grains during one step (bench/results/speed_error_*.md has the numbers). Pairs
-// just before or after contact (overlap > -reach) take part: the step's interval may hold
-// part of their contact.
+// applies instead the normal force averaged over [t - dt, t + dt] with a triangle weight,
+// integrated along the pair's own normal motion through the sampled overlap: the force with
+// which Verlet's next positions are those of the exact binary collision whatever its phase
+// (its impulse and its duration), to the neglect of the change of the other forces on the
+// two grains during the step (bench/results/speed_error_*.md has the numbers). Pairs just
+// before or after contact (overlap > -reach) take part: the interval may hold part of their
+// contact.
 #pragma once
 
 #include <cmath>
@@ -31,6 +32,7 @@ namespace vd {
 
 inline double select(bool c, double a, double b) { return c ? a : b; }
 inline float select(bool c, float a, float b) { return c ? a : b; }
+inline bool all(bool c) { return c; }
 
 // Coefficients of one pair of materials (SI: k in Pa, gamma in 1/(s m), mu dimensionless).
 struct ContactCoefficients {
@@ -44,8 +46,8 @@ struct ContactLawInput {
   T m_eff_kg;         // m_i m_j / (m_i + m_j); m_i for a wall
   Vec3T<T> n;         // unit normal, from j (or the wall) towards i
   Vec3T<T> g;         // relative velocity of i against j at the contact point
-  // resolved scheme: d2 xi/dt2 at the last evaluation from all forces on both bodies,
-  // -(a_i - a_j) . n (m/s^2)
+  // resolved scheme: d2 xi/dt2 at the last evaluation, -(a_i - a_j) . n (m/s^2), from the
+  // kept accelerations (resolved_normal_force)
   T xi_ddot_last{};
 };
 
@@ -54,13 +56,16 @@ struct ContactLawOutput {
   Vec3T<T> force;         // on i (j receives the opposite)
   Vec3T<T> tangential;    // tangential part of force, for the torques -R n x F_t
   T normal_force_n;       // signed magnitude along n (positive = repulsive)
+  // resolved: normal_force_n minus the elastic force k_n sqrt(R xi) xi at the sample, which
+  // the engine takes out of the accelerations it keeps for the next step; 0 for verlet
+  T excess_n{};
 };
 
 enum class Collision { verlet, resolved };
 
-// sub-steps per half step of the resolved normal force: 2 bring the restitution error at
-// the paper's dt from ~3e-4 to ~1e-5 (4 to ~5e-7, for twice the cost)
-inline constexpr int kResolvedSubsteps = 2;
+// velocity-Verlet sub-steps per step and direction of the resolved normal force (below):
+// 4 keep the two-body errors at 3 dt under Verlet's at dt (bench/results/speed_error_*.md)
+inline constexpr int kResolvedSubsteps = 4;
 
 // Hertz normal force (positive = repulsive) at overlap xi and overlap rate xi_dot = -g.n;
 // zero out of contact
@@ -72,41 +77,65 @@ inline T hertz_normal_force(const T& xi, const T& xi_dot, const T& r_eff, const 
   return sqrt(r_eff * pos) * (kn * pos + m_eff * gamma_n * xi_dot);
 }
 
-// The mean normal force over [t - dt/2, t + dt/2] of the pair's one-dimensional normal
-// motion through the overlap xi at t: integrated forwards to t + dt/2 and backwards to
-// t - dt/2 by kResolvedSubsteps velocity-Verlet sub-steps each. The motion feels the pair's
-// own force and, held constant over the step, what the other forces did to the overlap at
-// the last evaluation: a_other = xi_ddot_last + F_own(xi_last)/m, with xi_last = xi - dt
-// xi_dot_half the overlap one step back (the pair's own part there taken at that overlap).
-// The overlap rate at t is then xi_dot_half + (dt/2)(a_other - F_own(xi)/m). A binary
-// impact has a_other ~ 0; a grain resting under a load has F_own/m = a_other, and its
-// overlap stays the static one.
+// The normal force that makes velocity Verlet step the pair's one-dimensional normal motion
+// exactly: m (xi(t + dt) - 2 xi(t) + xi(t - dt)) / dt^2 is the force averaged over
+// [t - dt, t + dt] with a triangle weight, and with it Verlet's next overlap is the exact
+// one. (The plain mean over one step, [t - dt/2, t + dt/2], gives the exact impulse but not
+// the exact positions: its contact times were 4.4e-4 short at dt, 1.8e-3 at 2 dt.) The
+// motion is integrated by kResolvedSubsteps velocity-Verlet sub-steps over dt each way from
+// the sampled overlap xi at t, through the overlap xi - dt xi_dot_half that the last step
+// left: the rate at t is first Verlet's estimate, then corrected by a secant step until the
+// motion backwards meets that overlap (damping makes the result depend on the rate; the
+// correction took the grain-grain restitution bias at 3 dt from 2e-4 to 4e-6). The motion
+// feels the pair's own force and, held constant, what the other forces did to the overlap
+// at the last evaluation: a_other = xi_ddot_last + E(xi - dt xi_dot_half)/m, where the
+// engine keeps the accelerations with each resolved contact's elastic part E = k_n sqrt(R
+// xi) xi at its sample in place of the force it applied (ContactLawOutput::excess_n), so
+// that a binary impact has a_other = 0 exactly and a grain resting under a load keeps its
+// static overlap.
 template <class T>
 inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& xi_ddot_last, const T& r_eff,
                                const T& m_eff, const T& kn, const T& gamma_n, const T& dt_s) {
+  using std::abs;
   const T inv_m = T(1) / m_eff;
   const T f_sample = hertz_normal_force(xi, xi_dot_half, r_eff, m_eff, kn, gamma_n);
-  const T f_last = hertz_normal_force(xi - dt_s * xi_dot_half, xi_dot_half, r_eff, m_eff, kn, gamma_n);
-  const T a_other = xi_ddot_last + inv_m * f_last;
+  const T a_other = xi_ddot_last + inv_m * hertz_normal_force(xi - dt_s * xi_dot_half, T(0), r_eff, m_eff, kn, gamma_n);
   const T rate = xi_dot_half + T(0.5) * dt_s * (a_other - inv_m * f_sample);
-  const T f_start = hertz_normal_force(xi, rate, r_eff, m_eff, kn, gamma_n);
-  const T h = dt_s * T(0.5 / kResolvedSubsteps);
+  const auto f_sample_at = [&](const T& u) { return hertz_normal_force(xi, u, r_eff, m_eff, kn, gamma_n); };
+  // free flight bounds the overlap until a first touch: a pair that cannot touch within
+  // [t - dt, t + dt] feels nothing (most of the lanes the reach lets in)
+  const T dt2 = dt_s * dt_s;
+  if (all(xi + abs(rate) * dt_s + abs(a_other) * dt2 < T(0))) return T(0);
+  const T h = dt_s * T(1.0 / kResolvedSubsteps);
   const T half_h(T(0.5) * h);
-  T impulse(0);
-  for (int direction = 1; direction >= -1; direction -= 2) {
-    // s runs with time forwards, against it backwards; d xi/ds = v, d2 xi/ds2 = a_other - F/m
-    const T sign(direction);
-    T x = xi, v = sign * rate, f = f_start;
-    for (int k = 0; k < kResolvedSubsteps; ++k) {
-      const T v_half = v + half_h * (a_other - inv_m * f);
-      x = x + h * v_half;
-      const T f_next = hertz_normal_force(x, sign * v_half, r_eff, m_eff, kn, gamma_n);
-      v = v_half + half_h * (a_other - inv_m * f_next);
-      impulse = impulse + T(0.5) * h * (f + f_next);
-      f = f_next;
-    }
-  }
-  return impulse / dt_s;
+  T touched = select(f_sample != T(0), T(1), T(0));
+  // one velocity-Verlet sub-step of the motion from xi + d at rate v along s (time forwards,
+  // sign 1, or backwards, -1): d xi/ds = v, d2 xi/ds2 = a_other - F/m
+  const auto substep = [&](T& d, T& v, T& f, const T& sign) {
+    const T v_half = v + half_h * (a_other - inv_m * f);
+    d = d + h * v_half;
+    const T f_next = hertz_normal_force(xi + d, sign * v_half, r_eff, m_eff, kn, gamma_n);
+    v = v_half + half_h * (a_other - inv_m * f_next);
+    touched = select(f_next != T(0), T(1), touched);
+    f = f_next;
+  };
+  const T back = T(-1) * dt_s * xi_dot_half;  // xi(t - dt) - xi(t)
+  const T forwards(1), backwards(-1);
+  // the rate at t: Verlet's estimate, then a free-flight Newton step and a secant step on
+  // the motion backwards, which must meet the last step's overlap
+  const auto flow = [&](const T& u, const T& sign) {
+    T d(0), v = sign * u, f = f_sample_at(u);
+    for (int k = 0; k < kResolvedSubsteps; ++k) substep(d, v, f, sign);
+    return d;
+  };
+  const T d0 = flow(rate, backwards);
+  const T u1 = rate + (d0 - back) / dt_s;  // free flight: d(back flow)/du = -dt
+  const T d1 = flow(u1, backwards);
+  const T raw_slope = (d1 - d0) / select(u1 != rate, u1 - rate, T(1));
+  const T slope = select(abs(raw_slope + dt_s) < T(0.5) * dt_s, raw_slope, T(-1) * dt_s);
+  const T u2 = u1 - (d1 - back) / slope;
+  const T second_difference = flow(u2, forwards) + back;
+  return select(touched > T(0), m_eff * (a_other - second_difference / dt2), T(0));
 }
 
 // How a step evaluates its contacts: the scheme, and for `resolved` the gap (m) below which a
@@ -172,7 +201,9 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
                      select(touching, shear.z, T(0))};
   }
 
-  return {fn * in.n + ft, ft, fn};
+  T excess(0);
+  if constexpr (scheme == Collision::resolved) excess = fn - poly_hertz * kn * select(in.overlap_m > T(0), in.overlap_m, T(0));
+  return {fn * in.n + ft, ft, fn, excess};
 }
 
 // The law for a boundary's scalar loop (walls, blade), with the scheme of this step.

@@ -25,9 +25,8 @@ PhaseErrors wall_errors(double v, double dt, Collision scheme) {
 
 // Verlet's grain-grain error has almost no mean over the phases (its energy error is that
 // of the shadow energy, odd in the onset phase) but each impact is off by up to ~1.3x its
-// physical loss 1 - e. The resolved force is the impulse of the pair's own motion over the
-// step, integrated with steps of dt/4: what is left is Verlet's error at dt/4, 1/16 of it
-// (plus the rate estimate's O(dt^2) on the small damping term). Required: at dt, every
+// physical loss 1 - e. The resolved force steps the pair's own motion as its sub-steps of
+// dt/4 do: what is left is Verlet's error at dt/4, 1/16 of it. Required: at dt, every
 // impact within a tenth of its physical loss (nine tenths of the gap closed); at 2 dt, four
 // times closer than Verlet at 2 dt (there the main steps' own error, at 6-10 steps per
 // contact, is no longer small: comparable with Verlet's at dt above 0.5 m/s).
@@ -47,7 +46,48 @@ TEST(ResolvedCollision, GrainPairRestitutionOverOnsetPhases) {
     // (a factor 4 allowed for the phase sampling)
     const auto fine = pair_errors(v, kDt / 4, Collision::resolved);
     EXPECT_LT(fine.max_abs, resolved.max_abs / 4) << "v=" << v;
+    // and no bias even at 3 dt (5-7 steps per contact), which needs the pair's own applied
+    // force out of the accelerations the next step holds for the other forces (with the
+    // Hertz force at the last sample taken out instead, the mean was +0.7 of the loss at
+    // 0.1 m/s)
+    const auto resolved3 = pair_errors(v, 3 * kDt, Collision::resolved);
+    std::printf("pair v=%.2f resolved 3dt: mean %+.2e max %.2e\n", v, resolved3.mean, resolved3.max_abs);
+    EXPECT_LT(std::abs(resolved3.mean), 0.1 * loss) << "v=" << v;
   }
+}
+
+// The contact time, which the plain mean force over a step got 4.4e-4 short at dt (its
+// positions lag the exact motion's by Verlet's midpoint error): with the triangle-weighted
+// force the samples follow the pair's motion as its sub-steps integrate it, so the contact
+// time is that of Verlet at dt / kResolvedSubsteps (1/16 of Verlet's error at dt). Required
+// over the onset phases: within 1.5x Verlet's at the sub-step (the main step's own
+// contribution, measured 1.06-1.12x at dt and 1.2-1.33x at 2 dt), and at most 1/8 of
+// Verlet's at dt (the plain mean force was at 0.42).
+TEST(ResolvedCollision, ContactTimeIsThatOfItsSubsteps) {
+  const auto worst_error = [](double v, double dt, Collision scheme) {
+    const double tc = reference_head_on(v, kDiameter / 4, grain_mass() / 2, 153e6, 3e4).contact_time_s;
+    double worst = 0;
+    for (int k = 0; k < kOnsetPhases; ++k) {
+      Engine e = pair_at_phase(v, dt, scheme, (k + 0.5) / kOnsetPhases);
+      const auto overlap = [&] {
+        const GrainState& g = e.grains();
+        return g.radius_m[0] + g.radius_m[1] - std::abs(g.x[1] - g.x[0]);
+      };
+      const auto r = run_impact(e, overlap, static_cast<int>(0.01 / dt));
+      worst = std::max(worst, std::abs(r.contact_time_s / tc - 1));
+    }
+    return worst;
+  };
+  for (double v : {0.1, 0.5, 1.0})
+    for (double dt : {kDt, 2 * kDt}) {
+      const double resolved = worst_error(v, dt, Collision::resolved);
+      const double verlet = worst_error(v, dt, Collision::verlet);
+      const double verlet_substep = worst_error(v, dt / kResolvedSubsteps, Collision::verlet);
+      std::printf("contact time v=%.1f dt=%.3g: resolved %.2e, verlet %.2e, verlet at dt/%d %.2e\n", v, dt, resolved,
+                  verlet, kResolvedSubsteps, verlet_substep);
+      EXPECT_LT(resolved, 1.5 * verlet_substep) << "v=" << v << " dt=" << dt;
+      EXPECT_LT(resolved, verlet / 8) << "v=" << v << " dt=" << dt;
+    }
 }
 
 // A grain-wall impact is strongly damped (e ~ 0.3-0.4): Verlet's error there is the damping
