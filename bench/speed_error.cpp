@@ -7,8 +7,13 @@
 //       work| over the wall work (see EnergyLedger), and the drift of the dissipation rate
 //       against the dt/4 reference;
 //   (c) the drift of the bed's time-averaged observables (kinetic energy per grain, mean
-//       height, packing fraction) against a dt/4 reference run from the same state, with
-//       the reference's own statistical error (batch means) to read them against.
+//       height, packing fraction) against a dt/4 reference run from the same state. The bed
+//       is chaotic: a run at another dt, or with another order of summation, is another
+//       trajectory, and a few seconds of averaging leave percent-level differences that are
+//       not time-step errors. So the drifts are the mean over --starts independent starting
+//       states (1 s of vibration apart) of each run against the reference from its own
+//       state, with the standard error of that mean from their scatter (with one start, the
+//       reference's batch-means error, which underestimates it).
 // The reference is Verlet at dt/4. All in double precision: single precision is used
 // nowhere in the engine.
 //
@@ -17,10 +22,12 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <vector>
 
 #include "tests/phase_impacts.hpp"
 #include "tools/scene.hpp"
@@ -145,26 +152,53 @@ int main(int argc, char** argv) {
   std::string scene_path = std::string(VD_SOURCE_DIR) + "/scenes/paper/blade-free_N2600_G39.8.toml";
   std::string csv_path = "speed_error.csv";
   double average_s = 1.0;
-  int threads = 2;
+  int threads = 2, starts = 1;
   app.add_option("--scene", scene_path, "scene of the bed")->check(CLI::ExistingFile);
   app.add_option("--average-s", average_s, "simulated time averaged at each dt")->check(CLI::PositiveNumber);
+  app.add_option("--starts", starts, "independent starting states the bed drifts are averaged over")->check(CLI::Range(1, 100));
   app.add_option("--threads", threads, "threads")->check(CLI::Range(1, vd::kPartitions));
   app.add_option("--csv", csv_path, "CSV output");
   CLI11_PARSE(app, argc, argv);
   using namespace vd;
   const Scene s = load_scene(scene_path);
-  // one fluidized state for every run: filled, then 0.5 s of vibration at the paper's dt
+  // fluidized states: filled, then 0.5 s of vibration at the paper's dt, and 1 s more
+  // between one start and the next
+  struct Start {
+    GrainState grains;
+    double t0_s;
+    BedRun ref;
+  };
+  std::vector<Start> start;
   World w = fill(s, nullptr);
   w.engine->set_threads(threads);
-  w.engine->run(std::llround(0.5 / s.dt_s));
-  const GrainState start = w.engine->grains();
-  const double t0 = w.engine->time_s();
   const double base = 1.35e-5;
-  const BedRun ref = run_bed(s, start, t0, base / 4, Collision::verlet, average_s, threads);
-  std::printf("# speed against error, %s, N = %zu, Gamma = %.3g, %d threads, averages over %.3g s (reference dt/4 = %.4g s)\n",
-              s.name.c_str(), start.size(), s.gamma(), threads, average_s, base / 4);
-  std::printf("# reference: KE/grain %.5g +- %.2g J, mean height %.5g +- %.2g mm, packing %.5g +- %.2g, dissipation %.4g W\n",
-              ref.ke, ref.ke_err, ref.height * 1e3, ref.height_err * 1e3, ref.phi, ref.phi_err, ref.dissipation_w);
+  for (int k = 0; k < starts; ++k) {
+    w.engine->run(std::llround((k == 0 ? 0.5 : 1.0) / s.dt_s));
+    start.push_back({w.engine->grains(), w.engine->time_s(), {}});
+    start.back().ref = run_bed(s, start.back().grains, start.back().t0_s, base / 4, Collision::verlet, average_s, threads);
+  }
+  const std::size_t n = start[0].grains.size();
+  const auto mean_sem = [](const std::vector<double>& v) {
+    double m = 0, var = 0;
+    for (double x : v) m += x / v.size();
+    for (double x : v) var += (x - m) * (x - m) / std::max<std::size_t>(1, v.size() - 1);
+    return std::pair{m, std::sqrt(var / v.size())};
+  };
+  std::vector<double> ref_ke, ref_h, ref_phi, ref_diss;
+  for (const Start& st : start) {
+    ref_ke.push_back(st.ref.ke); ref_h.push_back(st.ref.height); ref_phi.push_back(st.ref.phi);
+    ref_diss.push_back(st.ref.dissipation_w);
+  }
+  std::printf("# speed against error, %s, N = %zu, Gamma = %.3g, %d threads, averages over %.3g s from %d starting state%s (reference dt/4 = %.4g s)\n",
+              s.name.c_str(), n, s.gamma(), threads, average_s, starts, starts > 1 ? "s" : "", base / 4);
+  const auto [rke, rke_e] = mean_sem(ref_ke);
+  const auto [rh, rh_e] = mean_sem(ref_h);
+  const auto [rphi, rphi_e] = mean_sem(ref_phi);
+  std::printf("# reference: KE/grain %.5g J, mean height %.5g mm, packing %.5g, dissipation %.4g W (means over the starts", rke,
+              rh * 1e3, rphi, mean_sem(ref_diss).first);
+  if (starts > 1) std::printf("; their spread as standard errors: %.2g J, %.2g mm, %.2g", rke_e, rh_e * 1e3, rphi_e);
+  std::printf("); first start's batch-means errors %.2g J, %.2g mm, %.2g\n", start[0].ref.ke_err, start[0].ref.height_err * 1e3,
+              start[0].ref.phi_err);
   std::printf("| scheme | dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s: mean / max | gg 0.5 m/s: mean / max | gw 0.1 m/s: mean / max | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::ofstream csv(csv_path);
@@ -176,24 +210,42 @@ int main(int argc, char** argv) {
     for (double f : {0.5, 1.0, 2.0, 3.0}) {
       const double dt = base * f;
       const TwoBody tb = two_body_errors(dt, scheme);
-      const BedRun r = run_bed(s, start, t0, dt, scheme, average_s, threads);
-      const double sim_per_hour = r.throughput * dt / start.size() * 3600;
-      const double dke = r.ke / ref.ke - 1, dh = r.height / ref.height - 1, dphi = r.phi / ref.phi - 1;
-      const double ddiss = r.dissipation_w / ref.dissipation_w - 1;
+      // each start against its own reference
+      std::vector<double> throughput, closure, dke, dh, dphi, ddiss;
+      for (const Start& st : start) {
+        const BedRun r = run_bed(s, st.grains, st.t0_s, dt, scheme, average_s, threads);
+        throughput.push_back(r.throughput);
+        closure.push_back(r.closure);
+        dke.push_back(r.ke / st.ref.ke - 1);
+        dh.push_back(r.height / st.ref.height - 1);
+        dphi.push_back(r.phi / st.ref.phi - 1);
+        ddiss.push_back(r.dissipation_w / st.ref.dissipation_w - 1);
+      }
+      const double speed = mean_sem(throughput).first;
+      const double sim_per_hour = speed * dt / n * 3600;
+      const double worst_closure = *std::max_element(closure.begin(), closure.end());
+      // with one start, the reference's own batch-means error
+      const auto drift = [&](const std::vector<double>& d, double batch_err) {
+        const auto [m, e] = mean_sem(d);
+        return std::pair{m, starts > 1 ? e : batch_err};
+      };
+      const auto [ke_m, ke_e] = drift(dke, start[0].ref.ke_err / start[0].ref.ke);
+      const auto [h_m, h_e] = drift(dh, start[0].ref.height_err / start[0].ref.height);
+      const auto [phi_m, phi_e] = drift(dphi, start[0].ref.phi_err / start[0].ref.phi);
+      const double diss_m = mean_sem(ddiss).first;
       // 1 - e errors: e_ref - e
       std::printf("| %s | %.1f | %.3g | %.0f | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.2e | %.2e | %+.2e | %+.2e (+-%.1e) | "
-                  "%+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", name, f, r.throughput, sim_per_hour,
+                  "%+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", name, f, speed, sim_per_hour,
                   -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs, -tb.wall_01.mean,
-                  tb.wall_01.max_abs, tb.pair_tc_err_01, r.closure, ddiss, dke, r.ke_err / ref.ke, dh,
-                  r.height_err / ref.height, dphi, r.phi_err / ref.phi);
+                  tb.wall_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, ke_e, h_m, h_e, phi_m, phi_e);
       std::fflush(stdout);
-      csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", name, f, dt, r.throughput, sim_per_hour,
+      csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", name, f, dt, speed, sim_per_hour,
                          -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs, -tb.wall_01.mean,
-                         tb.wall_01.max_abs, tb.pair_tc_err_01, r.closure, ddiss, dke, dh, dphi, r.ke_err / ref.ke,
-                         r.height_err / ref.height, r.phi_err / ref.phi);
+                         tb.wall_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, h_m, phi_m, ke_e, h_e, phi_e);
     }
   }
-  std::printf("(1-e error: the error of 1 - e, i.e. e_ref - e, mean and largest |.| over 16 onset phases; drifts relative to the dt/4 reference, with the reference's\n"
-              " standard error of the mean beside them; closure relative to the work done by the walls.)\n");
+  std::printf("(1-e error: the error of 1 - e, i.e. e_ref - e, mean and largest |.| over 16 onset phases; drifts relative to the dt/4 reference\n"
+              " from the same state, mean over the starts with its standard error beside it (one start: the reference's batch-means error);\n"
+              " closure relative to the work done by the walls, the worst start's.)\n");
   return 0;
 }

@@ -268,11 +268,30 @@ double kinetic_plus_potential(const Engine& e) {
 // The energy budget of the vibrated bed with the blade: the walls inject energy, contacts
 // dissipate it. d(KE + PE) = contact work + wall work; summed as velocity Verlet moves the
 // grains (EnergyLedger), the identity holds up to the boundary term (dt^2/8m)(F_end^2 -
-// F_start^2), second order in dt, and round-off: the closure must be tiny and shrink as dt^2,
-// while the dissipation it yields converges.
-double closure_fraction(double dt_s, double duration_s, Collision scheme = Collision::verlet) {
-  Engine e = vibrated_bed_with_blade(1, nullptr, dt_s, scheme);
+// F_start^2) (and its torque and blade counterparts), second order in dt, and round-off.
+// The boundary term is set by whatever collisions the last step catches, so its size jumps
+// from one dt to the next (measured at 0.1 s: 3.2e-4, 9.6e-5, 2.0e-5, 4.9e-7, 9.3e-7 of the
+// wall work at 4, 2, 1, 1/2, 1/4 dt): the test is that the closure is exactly that term, to
+// round-off, and that the term is small.
+struct Closure {
+  double fraction;       // |closure| / wall work
+  double rest_fraction;  // |closure - boundary term| / wall work
+};
+
+double boundary_term(const Engine& e, const Blade& blade, double dt_s) {
+  const GrainState& g = e.grains();
+  double sum = dt_s * dt_s / (8 * blade.moment_of_inertia()) * blade.torque() * blade.torque();
+  for (std::size_t i = 0; i < g.size(); ++i)
+    sum += dt_s * dt_s / 8 * (g.inv_mass[i] * (g.fx[i] * g.fx[i] + g.fy[i] * g.fy[i] + g.fz[i] * g.fz[i]) +
+                              g.inv_inertia[i] * (g.tx[i] * g.tx[i] + g.ty[i] * g.ty[i] + g.tz[i] * g.tz[i]));
+  return sum;
+}
+
+Closure closure_of(double dt_s, double duration_s, Collision scheme = Collision::verlet) {
+  std::shared_ptr<Blade> blade;
+  Engine e = vibrated_bed_with_blade(1, &blade, dt_s, scheme);
   e.compute_forces();
+  const double b0 = boundary_term(e, *blade, dt_s);
   const double e0 = kinetic_plus_potential(e);
   const EnergyLedger l0 = e.energy();
   e.run(static_cast<std::uint64_t>(std::llround(duration_s / dt_s)));
@@ -281,29 +300,39 @@ double closure_fraction(double dt_s, double duration_s, Collision scheme = Colli
   const double flowed = l.wall_work_j - l0.wall_work_j;
   const double closure = change - (l.contact_work_j - l0.contact_work_j) - flowed;
   const double dissipated = -(l.contact_work_j - l0.contact_work_j) - (l.elastic_j - l0.elastic_j);
-  std::printf("%s dt %.3g s: energy change %.4g J, wall work %.4g J, dissipated %.4g J, closure %.3g J (%.2e of the wall work)\n",
-              scheme == Collision::resolved ? "resolved" : "verlet", dt_s, change, flowed, dissipated, closure, closure / flowed);
+  const double boundary = boundary_term(e, *blade, dt_s) - b0;
+  std::printf("%s dt %.3g s: energy change %.4g J, wall work %.4g J, dissipated %.4g J, closure %.3g J (%.2e of the wall work), "
+              "boundary term %.3g J, closure - boundary term %.2g J\n",
+              scheme == Collision::resolved ? "resolved" : "verlet", dt_s, change, flowed, dissipated, closure, closure / flowed,
+              boundary, closure - boundary);
   EXPECT_GT(flowed, 0.0);       // the walls feed the bed
   EXPECT_GT(dissipated, 0.0);   // the contacts dissipate
-  return std::abs(closure / flowed);
+  return {std::abs(closure / flowed), std::abs((closure - boundary) / flowed)};
 }
 
-TEST(EnergyBudget, ClosureErrorIsSmallAndShrinksWithTheTimeStep) {
+// Round-off: ~1e4 steps of ~1e3 grains' terms, each ~1e-9 J, against 1.6e-2 J of wall work:
+// measured at most 3e-15 J, i.e. 2e-13 of it; required below 1e-12.
+constexpr double kRoundOff = 1e-12;
+
+TEST(EnergyBudget, ClosureIsTheBoundaryTermAndSmall) {
   // 0.1 s of a lattice collapsing into the vibrated funnel: violent, the hardest case.
   // The boundary term: a grain in a 1 N collision at the end carries (dt^2/8m) F^2 ~ 1e-7 J
   // at 2 dt against 1.6e-2 J of wall work, so 1e-3 of it bounds a few such grains
-  const double coarse = closure_fraction(2 * kDt, 0.1), fine = closure_fraction(kDt / 2, 0.1);
-  EXPECT_LT(coarse, 1e-3);
-  EXPECT_LT(fine, coarse / 8);  // second order: a factor 16 between 2 dt and dt / 2
+  for (double dt : {2 * kDt, kDt / 2}) {
+    const Closure c = closure_of(dt, 0.1);
+    EXPECT_LT(c.fraction, 1e-3) << "dt=" << dt;
+    EXPECT_LT(c.rest_fraction, kRoundOff) << "dt=" << dt;
+  }
 }
 
 // The resolved force is not the gradient of the stored elastic energy at the sample, but the
-// ledger sums the work of the forces applied, whatever they are: the same closure holds.
+// ledger sums the work of the forces applied, whatever they are: the same identity holds.
 TEST(EnergyBudget, ClosureHoldsWithTheResolvedScheme) {
-  const double coarse = closure_fraction(2 * kDt, 0.1, Collision::resolved);
-  const double fine = closure_fraction(kDt / 2, 0.1, Collision::resolved);
-  EXPECT_LT(coarse, 1e-3);
-  EXPECT_LT(fine, coarse / 8);
+  for (double dt : {2 * kDt, kDt / 2}) {
+    const Closure c = closure_of(dt, 0.1, Collision::resolved);
+    EXPECT_LT(c.fraction, 1e-3) << "dt=" << dt;
+    EXPECT_LT(c.rest_fraction, kRoundOff) << "dt=" << dt;
+  }
 }
 
 // the stability guard: a grain fired into the floor at 50 m/s with a coarse step overlaps it
