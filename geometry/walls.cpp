@@ -164,6 +164,11 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
   P.wall_travel_m = std::max(P.wall_travel_m, std::abs(z_c - P.z_built_m));
   const std::size_t tested = P.gaps.tested(step.grain_moved_m + P.wall_travel_m + step.reach_m);
   P.tested = tested;
+  // the contacts to evaluate, then the law over all of them (SIMD lanes), then their forces
+  // and ledgers in the same order
+  FlatContacts& batch = P.batch;
+  batch.clear();
+  P.pending.clear();
   for (std::size_t q = 0; q < tested; ++q) {
     Candidate& c = P.list[q];
     const std::size_t i = c.slot;
@@ -184,31 +189,39 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
       }
       c.touching[m] = 1;  // evaluated; with no overlap (resolved) the history stays zero
       const Vec3& n = sc[m].normal;
-      const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
       ContactLawInput<double> in;
       in.overlap_m = radius - sc[m].distance_m;
       in.r_eff_m = radius;
       in.m_eff_kg = g.mass_kg[i];
       in.n = n;
-      in.g = Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c} - radius * cross(w_i, n);
+      in.g = Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c} - radius * cross(Vec3{g.wx[i], g.wy[i], g.wz[i]}, n);
       in.xi_ddot_last = -dot(Vec3{g.ax[i], g.ay[i], g.az[i] - az_last}, n);
-      const ContactCoefficients& cc = coefficients_[g.material[i]];
-      const auto out = hertz_mindlin(step, in, c.shear[m], cc);
-      if (in.overlap_m > 0) ++contacts;
-      const Vec3 t_unit = cross(n, out.tangential);
-      f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
-      f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
-      if (step.scheme == Collision::resolved) f.add_excess(i, out.excess_n, n);
-      c.force[m] = out.force;
-      c.normal[m] = n;
-      // this end's half of the budget (EnergyLedger), the wall's velocity at mid-step
-      const Vec3 v_point = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(w_i, n);
-      work += 0.5 * dt_s * (dot(out.force, v_point) - out.force.z * vz_mid);
-      wall_work += 0.5 * dt_s * out.force.z * vz_mid;  // the walls move along z only
-      elastic += stored_elastic_energy_j(radius, in.overlap_m, cc.kn_pa, cc.kt_pa, dot(c.shear[m], c.shear[m]));
-      const double xi = in.overlap_m;
-      if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
+      batch.push(in, c.shear[m], coefficients_[g.material[i]]);
+      P.pending.push_back({static_cast<std::uint32_t>(q), static_cast<std::uint32_t>(m)});
     }
+  }
+  flat_contact_forces_simd(batch, dt_s, step.scheme);
+  for (std::size_t b = 0; b < batch.count; ++b) {
+    Candidate& c = P.list[P.pending[b].candidate];
+    const int m = static_cast<int>(P.pending[b].point);
+    const std::size_t i = c.slot;
+    const double radius = g.radius_m[i], xi = batch.overlap[b];
+    const Vec3 n{batch.nx[b], batch.ny[b], batch.nz[b]}, force = batch.force(b);
+    c.shear[m] = batch.shear(b);
+    if (xi > 0) ++contacts;
+    const Vec3 t_unit = cross(n, batch.tangential(b));
+    f.fx[i] += force.x; f.fy[i] += force.y; f.fz[i] += force.z;
+    f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
+    if (step.scheme == Collision::resolved) f.add_excess(i, batch.excess[b], n);
+    c.force[m] = force;
+    c.normal[m] = n;
+    // this end's half of the budget (EnergyLedger), the wall's velocity at mid-step
+    const Vec3 v_point = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(Vec3{g.wx[i], g.wy[i], g.wz[i]}, n);
+    work += 0.5 * dt_s * (dot(force, v_point) - force.z * vz_mid);
+    wall_work += 0.5 * dt_s * force.z * vz_mid;  // the walls move along z only
+    const ContactCoefficients& cc = coefficients_[g.material[i]];
+    elastic += stored_elastic_energy_j(radius, xi, cc.kn_pa, cc.kt_pa, dot(c.shear[m], c.shear[m]));
+    if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
   }
   P.contacts = contacts;
   P.energy.contact_work_j += work;

@@ -116,6 +116,12 @@ class Walls : public Boundary {
     std::uint64_t contacts = 0;
     EnergyLedger energy;
     std::pair<double, std::uint32_t> deepest{0.0, 0};
+    // the step's evaluations: the law's batch, and which candidate and point each one is
+    FlatContacts batch;
+    struct Pending {
+      std::uint32_t candidate, point;
+    };
+    std::vector<Pending> pending;
   };
   static std::uint64_t key(std::size_t wall, int point, GrainId id) {
     return (static_cast<std::uint64_t>(2 * wall + point) << 32) | id;

@@ -52,6 +52,28 @@ struct ContactList {
   std::size_t padded_ = 0;
 };
 
+// Contacts of grains with bodies flat at the contact (a wall, the blade: R_j = inf), which a
+// boundary collects in its own order so that the law runs over them in SIMD lanes too: the
+// resolved law is bound by the latency of its sub-steps, which lanes side by side hide (one
+// contact at a time it cost 174 ns, against 32 in the pairs' kernel).
+struct FlatContacts {
+  // per contact: the law's input, its coefficients, and the shear history (in and out)
+  AlignedVector<double> overlap, r_eff, m_eff, nx, ny, nz, gx, gy, gz, xi_ddot_last;
+  AlignedVector<double> kn, kt, gamma_n, gamma_t, mu, sx, sy, sz;
+  // out: the force on the grain, its tangential part, the normal force's excess (resolved)
+  AlignedVector<double> fx, fy, fz, ftx, fty, ftz, excess;
+  std::size_t count = 0;
+
+  void clear() { count = 0; }
+  void push(const ContactLawInput<double>& in, const Vec3& shear, const ContactCoefficients& c);
+  Vec3 shear(std::size_t k) const { return {sx[k], sy[k], sz[k]}; }
+  Vec3 force(std::size_t k) const { return {fx[k], fy[k], fz[k]}; }
+  Vec3 tangential(std::size_t k) const { return {ftx[k], fty[k], ftz[k]}; }
+};
+
+// the law over contacts [0, count) of `c`, with xsimd (padded internally to the width)
+void flat_contact_forces_simd(FlatContacts& c, double dt_s, Collision scheme);
+
 // the SIMD lane count of the build (1 if xsimd has no vector unit for this machine)
 std::size_t simd_width();
 

@@ -29,6 +29,44 @@ struct SimdOps {
 
 std::size_t simd_width() { return SimdOps::width; }
 
+namespace {
+template <Collision scheme>
+void flat_contacts_impl(FlatContacts& c, double dt_s) {
+  using B = SimdOps::Real;
+  constexpr std::size_t w = SimdOps::width;
+  // pad to the width with copies of the last contact: the lanes compute, nothing reads them
+  const std::size_t padded = (c.count + w - 1) / w * w;
+  for (auto* a : {&c.overlap, &c.r_eff, &c.m_eff, &c.nx, &c.ny, &c.nz, &c.gx, &c.gy, &c.gz, &c.xi_ddot_last, &c.kn, &c.kt,
+                  &c.gamma_n, &c.gamma_t, &c.mu, &c.sx, &c.sy, &c.sz})
+    for (std::size_t k = c.count; k < padded; ++k) (*a)[k] = (*a)[c.count - 1];
+  const auto load = [](const AlignedVector<double>& a, std::size_t k) { return B::load_aligned(&a[k]); };
+  const B dt(dt_s);
+  for (std::size_t k = 0; k < padded; k += w) {
+    ContactLawInput<B> in;
+    in.overlap_m = load(c.overlap, k);
+    in.r_eff_m = load(c.r_eff, k);
+    in.m_eff_kg = load(c.m_eff, k);
+    in.n = {load(c.nx, k), load(c.ny, k), load(c.nz, k)};
+    in.g = {load(c.gx, k), load(c.gy, k), load(c.gz, k)};
+    in.xi_ddot_last = load(c.xi_ddot_last, k);
+    Vec3T<B> shear{load(c.sx, k), load(c.sy, k), load(c.sz, k)};
+    const auto out = hertz_mindlin<scheme>(in, shear, dt, load(c.kn, k), load(c.kt, k), load(c.gamma_n, k),
+                                           load(c.gamma_t, k), load(c.mu, k));
+    shear.x.store_aligned(&c.sx[k]); shear.y.store_aligned(&c.sy[k]); shear.z.store_aligned(&c.sz[k]);
+    out.force.x.store_aligned(&c.fx[k]); out.force.y.store_aligned(&c.fy[k]); out.force.z.store_aligned(&c.fz[k]);
+    out.tangential.x.store_aligned(&c.ftx[k]); out.tangential.y.store_aligned(&c.fty[k]);
+    out.tangential.z.store_aligned(&c.ftz[k]);
+    out.excess_n.store_aligned(&c.excess[k]);
+  }
+}
+}  // namespace
+
+void flat_contact_forces_simd(FlatContacts& c, double dt_s, Collision scheme) {
+  if (c.count == 0) return;
+  if (scheme == Collision::resolved) flat_contacts_impl<Collision::resolved>(c, dt_s);
+  else flat_contacts_impl<Collision::verlet>(c, dt_s);
+}
+
 void contact_forces_simd(const GrainState& g, const CoefficientArrays& c, double dt_s,
                          ContactList& list, ShearArrays& shear, Collision scheme) {
   if (scheme == Collision::resolved) contact_forces_impl<SimdOps, Collision::resolved>(g, c, dt_s, list, shear);
