@@ -23,16 +23,23 @@
 namespace vd {
 namespace {
 
-// the fluidized bed of a paper scene, prepared once per (N, Gamma, collision scheme)
-World& fluidized(int n, double gamma, Collision scheme = Collision::verlet) {
-  static std::map<std::tuple<int, double, Collision>, World> cache;
-  const auto key = std::make_tuple(n, gamma, scheme);
+// the fluidized bed of a paper scene, prepared once per (N, Gamma, collision scheme, time
+// step as a multiple of the scene's): filled and vibrated for 0.3 s at the scene's step, then
+// continued at the asked one
+World& fluidized(int n, double gamma, Collision scheme = Collision::verlet, int dt_factor = 1) {
+  static std::map<std::tuple<int, double, Collision, int>, World> cache;
+  const auto key = std::make_tuple(n, gamma, scheme, dt_factor);
   auto it = cache.find(key);
   if (it == cache.end()) {
     Scene s = load_scene(fmt::format("{}/scenes/paper/blade-free_N{}_G{}.toml", VD_SOURCE_DIR, n, gamma));
     s.collision = scheme;
     World w = fill(s, nullptr);
     w.engine->run(static_cast<std::uint64_t>(0.3 / s.dt_s));
+    if (dt_factor != 1) {
+      const double t_s = w.engine->time_s();
+      s.dt_s *= dt_factor;
+      w = make_world(s, w.engine->grains(), t_s);
+    }
     it = cache.emplace(key, std::move(w)).first;
   }
   return it->second;
@@ -43,7 +50,8 @@ void BM_EndToEnd(benchmark::State& state) {
   const double gamma = state.range(1) / 10.0;
   const int threads = static_cast<int>(state.range(2));
   const Collision scheme = state.range(3) == 1 ? Collision::resolved : Collision::verlet;
-  World& w = fluidized(n, gamma, scheme);
+  const int dt_factor = static_cast<int>(state.range(4));
+  World& w = fluidized(n, gamma, scheme, dt_factor);
   w.engine->set_threads(threads);
   // 100 steps an iteration: one OpenMP region per run() call, as in the runner
   constexpr int kSteps = 100;
@@ -56,13 +64,16 @@ void BM_EndToEnd(benchmark::State& state) {
   state.counters["candidates_part0"] = static_cast<double>(w.engine->counters().candidates[0]);
   state.counters["candidates_part1"] = static_cast<double>(w.engine->counters().candidates[1]);
   state.counters["gg_contacts_per_grain"] = static_cast<double>(w.engine->counters().pair_contacts_last_step) / n;
-  state.SetLabel(fmt::format("N={} Gamma={} threads={} {}", n, gamma, threads,
-                             scheme == Collision::resolved ? "resolved" : "verlet"));
+  // the paper's simulated time an hour of this would run
+  state.counters["sim_s_per_hour"] = benchmark::Counter(kSteps * state.iterations() * w.engine->settings().dt_s * 3600,
+                                                        benchmark::Counter::kIsRate);
+  state.SetLabel(fmt::format("N={} Gamma={} threads={} {} dt={}x", n, gamma, threads,
+                             scheme == Collision::resolved ? "resolved" : "verlet", dt_factor));
 }
+// arguments: N, 10 Gamma, threads, scheme (0 verlet, 1 resolved), dt / the scene's
 BENCHMARK(BM_EndToEnd)
-    ->ArgsProduct({{300, 1300, 2600}, {195, 398}, {1, 2}, {0}})
-    ->Args({2600, 398, 1, 1})
-    ->Args({2600, 398, 2, 1})
+    ->ArgsProduct({{300, 1300, 2600}, {195, 398}, {1, 2}, {0}, {1}})
+    ->ArgsProduct({{2600}, {398}, {1, 2}, {1}, {1, 2, 3}})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0)
     ->UseRealTime();
@@ -109,13 +120,13 @@ BENCHMARK(BM_ContactHistoryStep)->Unit(benchmark::kMicrosecond);
 // The contact law alone over the touching pairs of the fluidized N = 2600 bed, repeated to
 // 4096 contacts: scalar reference against xsimd, both collision schemes. Per contact, Verlet:
 // ~150 flops (counted from the law: 3 sqrt, 2 div, ~60 mul, ~70 add/sub/fma), 31 gathered
-// doubles, 3 scattered; resolved adds the sub-stepped normal force: 6 force evaluations
-// (1 sqrt, ~7 flops each), 4 sub-step updates (~10 flops), the rate estimate and 2 div,
-// ~100 flops more.
+// doubles, 3 scattered; resolved adds the sub-stepped normal force: four flows of 4
+// sub-steps (each ~18 flops and 1 sqrt) with a force evaluation to start each (1 sqrt, ~7
+// flops), 2 more force evaluations, the rate fit (4 div, ~25 flops): ~400 flops more.
 void BM_ContactKernel(benchmark::State& state) {
   const bool simd = state.range(0) == 1;
   const Collision scheme = state.range(1) == 1 ? Collision::resolved : Collision::verlet;
-  const double flops = scheme == Collision::resolved ? 250.0 : 150.0;
+  const double flops = scheme == Collision::resolved ? 550.0 : 150.0;
   World& w = fluidized(2600, 39.8);
   const GrainState& g = w.engine->grains();
   // touching pairs of the bed, found by brute force over a cell-free O(N^2) scan

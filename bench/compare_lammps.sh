@@ -14,7 +14,7 @@ G10=$(/usr/bin/python3 -c "print(round($G*10))")
 lammps1=$("$LAMMPS_DIR/run_bench.sh" "$N" "$G" "$STEPS" serial | awk '/particle-steps\/s:/{print $2}')
 lammps2=$("$LAMMPS_DIR/run_bench.sh" "$N" "$G" "$STEPS" mpi2 | awk '/particle-steps\/s:/{print $2}')
 vibro() {
-  build/bench/bench_engine --benchmark_filter="BM_EndToEnd/$N/$G10/$1/" --benchmark_format=json 2>/dev/null |
+  build/bench/bench_engine --benchmark_filter="BM_EndToEnd/$N/$G10/$1/0/1/" --benchmark_format=json 2>/dev/null |
     /usr/bin/python3 -c "import json,sys; print(json.load(sys.stdin)['benchmarks'][0]['grain_steps_per_s'])"
 }
 vibro1=$(vibro 1); vibro2=$(vibro 2)
