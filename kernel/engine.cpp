@@ -232,7 +232,7 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
   c.pad(width);
   if (settings_.simd) contact_forces_simd(g, coefficients_, settings_.dt_s, c, P.shear, settings_.collision);
   else contact_forces_scalar(g, coefficients_, settings_.dt_s, c, P.shear, settings_.collision);
-  P.cross.clear();
+  P.shares.clear();
   const double dt = settings_.dt_s;
   double contact_work = 0, elastic = 0, deepest = 0;
   std::size_t deepest_q = 0, overlapping = 0;
@@ -254,7 +254,11 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
     const Vec3 n{c.nx[q], c.ny[q], c.nz[q]};
     if (resolved) f.add_excess(i, c.excess[q], n);
     if (owner(static_cast<std::size_t>(j)) != p) {  // j belongs to another partition: its share waits
-      P.cross.push_back(static_cast<std::uint32_t>(q));
+      const double rj = radius[j], e = resolved ? -c.excess[q] : 0.0;
+      P.shares.push_back({static_cast<std::uint32_t>(j),
+                          {-c.fx[q], -c.fy[q], -c.fz[q]},
+                          {-(rj * c.ux[q]), -(rj * c.uy[q]), -(rj * c.uz[q])},
+                          {e * n.x, e * n.y, e * n.z}});
       continue;
     }
     const double rj = radius[j];
@@ -310,16 +314,13 @@ void Engine::add_shares_and_kick(int p, bool kick) {
   const Partition& P = parts_[p];
   for (int r = 0; r < kPartitions; ++r) {  // the other partitions' shares, in their order
     if (r == p) continue;
-    const ContactList& c = parts_[r].contacts;
-    for (std::uint32_t q : parts_[r].cross) {
-      const auto j = static_cast<std::size_t>(c.j[q]);
-      if (owner(j) != p) continue;
-      const double rj = g.radius_m[j];
-      g.fx[j] -= c.fx[q]; g.fy[j] -= c.fy[q]; g.fz[j] -= c.fz[q];
-      g.tx[j] -= rj * c.ux[q]; g.ty[j] -= rj * c.uy[q]; g.tz[j] -= rj * c.uz[q];
+    for (const Partition::Share& s : parts_[r].shares) {
+      if (owner(s.j) != p) continue;
+      const std::uint32_t j = s.j;
+      g.fx[j] += s.force[0]; g.fy[j] += s.force[1]; g.fz[j] += s.force[2];
+      g.tx[j] += s.torque[0]; g.ty[j] += s.torque[1]; g.tz[j] += s.torque[2];
       if (settings_.collision == Collision::resolved) {
-        g.excess_fx[j] -= c.excess[q] * c.nx[q]; g.excess_fy[j] -= c.excess[q] * c.ny[q];
-        g.excess_fz[j] -= c.excess[q] * c.nz[q];
+        g.excess_fx[j] += s.excess[0]; g.excess_fy[j] += s.excess[1]; g.excess_fz[j] += s.excess[2];
       }
     }
   }

@@ -219,7 +219,13 @@ class Engine {
     std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
     ContactList contacts;
     std::size_t touching_contacts = 0;  // of those, overlapping at the last evaluation
-    std::vector<std::uint32_t> cross;  // contacts whose j lies in a later partition
+    // what the contacts whose j lies in another partition add to j, packed for the thread
+    // that owns j: read from the contact list, they pulled up to 7 lines each across cores
+    struct Share {
+      std::uint32_t j;
+      double force[3], torque[3], excess[3];
+    };
+    std::vector<Share> shares;
     EnergyLedger energy;
     // the guard: what went wrong (empty: nothing) and at which step
     std::string fault;
