@@ -6,6 +6,7 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace vd {
 
@@ -206,27 +207,34 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
   // candidate test; a pair that stopped touching loses its history (LAMMPS: history dies
   // at separation)
   const std::uint32_t* __restrict rows_i = P.cand_i.data();
-  for (std::size_t k = 0; k < nk; ++k) {
-    const std::uint32_t i = rows_i[k], j = rows_j[k];
-    const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-    const double r_sum = radius[i] + radius[j];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    bool touch = d2 < r_sum * r_sum;
-    if (!touch && d2 < (r_sum + reach) * (r_sum + reach)) {  // resolved, apart at the sample
-      const auto speed2 = [&] {
-        const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
-        return dvx * dvx + dvy * dvy + dvz * dvz;
-      };
-      touch = contact_step_.takes_part(std::sqrt(d2) - r_sum, speed2);
+  // Verlet's loop without the reach's second test (~18 % of the loop's samples in perf)
+  const auto test_candidates = [&](auto within_reach) {
+    for (std::size_t k = 0; k < nk; ++k) {
+      const std::uint32_t i = rows_i[k], j = rows_j[k];
+      const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+      const double r_sum = radius[i] + radius[j];
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      bool touch = d2 < r_sum * r_sum;
+      if constexpr (within_reach) {
+        if (!touch && d2 < (r_sum + reach) * (r_sum + reach)) {  // resolved, apart at the sample
+          const auto speed2 = [&] {
+            const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
+            return dvx * dvx + dvy * dvy + dvz * dvz;
+          };
+          touch = contact_step_.takes_part(std::sqrt(d2) - r_sum, speed2);
+        }
+      }
+      if (touch) {
+        ci[n] = i; cj[n] = j; ck[n] = static_cast<std::int64_t>(k); cm[n] = material[i] * m + material[j];
+        ++n;
+      } else if (touching[k]) {
+        sx[k] = sy[k] = sz[k] = 0;
+      }
+      touching[k] = touch;
     }
-    if (touch) {
-      ci[n] = i; cj[n] = j; ck[n] = static_cast<std::int64_t>(k); cm[n] = material[i] * m + material[j];
-      ++n;
-    } else if (touching[k]) {
-      sx[k] = sy[k] = sz[k] = 0;
-    }
-    touching[k] = touch;
-  }
+  };
+  if (reach > 0) test_candidates(std::true_type{});
+  else test_candidates(std::false_type{});
   c.count = n;
   const std::size_t width = settings_.simd ? simd_width() : 1;
   c.pad(width);
