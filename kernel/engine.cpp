@@ -505,7 +505,10 @@ void Engine::rebuild_now() {
 
 namespace {
 // checkpoint layout: a tag and version, then sections in a fixed order
-constexpr double kCheckpointTag = 7.0440e6 + 2;  // "vd" checkpoint, version 2 (with the resolved scheme's excess)
+// "vd" checkpoint, version 2 (version 1 lacked the resolved scheme's excess forces)
+constexpr double kCheckpointBase = 7.0440e6;
+constexpr int kCheckpointVersion = 2;
+constexpr double kCheckpointTag = kCheckpointBase + kCheckpointVersion;
 void put_key(std::vector<double>& out, PairKey k) {
   out.push_back(static_cast<double>(k >> 32));
   out.push_back(static_cast<double>(k & 0xffffffffu));
@@ -563,6 +566,11 @@ std::vector<double> Engine::checkpoint() {
 void Engine::restore(const std::vector<double>& state) {
   GrainState& g = grains_;
   const double* in = state.data();
+  const double version = state.empty() ? 0.0 : in[0] - kCheckpointBase;
+  if (state.size() >= 5 && in[0] != kCheckpointTag && version >= 1 && version < 100 && version == std::floor(version))
+    throw std::invalid_argument("Engine::restore: a checkpoint of format version " + std::to_string(static_cast<int>(version)) +
+                                "; this build reads version " + std::to_string(kCheckpointVersion) +
+                                ": resume it with the build that wrote it, or start the run again");
   if (state.size() < 5 || in[0] != kCheckpointTag || in[1] != static_cast<double>(g.size()))
     throw std::invalid_argument("Engine::restore: not a checkpoint of this engine's " + std::to_string(g.size()) + " grains");
   step_ = static_cast<std::uint64_t>(in[2]);

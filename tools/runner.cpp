@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <memory>
 #include <sstream>
+#include <stdexcept>
 
 #include "observables/bed_summary.hpp"
 #include "observables/h5.hpp"
@@ -276,7 +277,11 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     }
   };
   if (o.resume) {
-    e.restore(resumed.engine);
+    try {
+      e.restore(resumed.engine);
+    } catch (const std::invalid_argument& err) {  // name the file
+      throw std::runtime_error(fmt::format("{}: {}", ckpt, err.what()));
+    }
     observers.load(resumed.observers);
     c = resumed.counters;
     writer = H5mdWriter::reopen(out, meta, e.step_index());
