@@ -27,6 +27,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "tests/phase_impacts.hpp"
@@ -39,12 +41,8 @@ namespace {
 using testing::grain_grain;
 using testing::grain_wall;
 using testing::kDiameter;
+using testing::pair_overlap;
 
-double pair_overlap(const Engine& e) {
-  const auto& g = e.grains();
-  return g.radius_m[0] + g.radius_m[1] -
-         std::sqrt(std::pow(g.x[0] - g.x[1], 2) + std::pow(g.y[0] - g.y[1], 2) + std::pow(g.z[0] - g.z[1], 2));
-}
 
 struct TwoBody {
   testing::PhaseErrors pair_01, pair_05, wall_01;
@@ -85,6 +83,14 @@ double packing_fraction(const GrainState& g, const ContainerDef& c, double mean_
   // below height h: the cone region z in [s r, h] for r < R, s = d / R
   const double vol = h >= d ? M_PI * R * R * (h - 2 * d / 3) : M_PI * std::pow(h * R / d, 2) * h / 3;
   return vg / vol;
+}
+
+// the mean of v and its standard error (from the scatter of the values)
+std::pair<double, double> mean_and_sem(const std::vector<double>& v) {
+  double m = 0, var = 0;
+  for (double x : v) m += x / v.size();
+  for (double x : v) var += (x - m) * (x - m) / std::max<std::size_t>(1, v.size() - 1);
+  return {m, std::sqrt(var / v.size())};
 }
 
 struct BedRun {
@@ -130,17 +136,15 @@ BedRun run_bed(const Scene& s, const GrainState& start, double t0_s, double dt, 
   const double flowed = l.wall_work_j - l0.wall_work_j;
   r.closure = std::abs(kinetic_plus_potential(e) - e0 - (l.contact_work_j - l0.contact_work_j) - flowed) / flowed;
   r.dissipation_w = (-(l.contact_work_j - l0.contact_work_j) - (l.elastic_j - l0.elastic_j)) / average_s;
-  const auto mean_and_error = [&](const std::vector<double>& sums, double& mean, double& err) {
+  // batch means
+  const auto batch_means = [&](const std::vector<double>& sums) {
     std::vector<double> m(kBatches);
-    mean = 0;
-    for (int b = 0; b < kBatches; ++b) { m[b] = sums[b] / count[b]; mean += m[b] / kBatches; }
-    double var = 0;
-    for (int b = 0; b < kBatches; ++b) var += (m[b] - mean) * (m[b] - mean) / (kBatches - 1);
-    err = std::sqrt(var / kBatches);
+    for (int b = 0; b < kBatches; ++b) m[b] = sums[b] / count[b];
+    return mean_and_sem(m);
   };
-  mean_and_error(ke_b, r.ke, r.ke_err);
-  mean_and_error(h_b, r.height, r.height_err);
-  mean_and_error(phi_b, r.phi, r.phi_err);
+  std::tie(r.ke, r.ke_err) = batch_means(ke_b);
+  std::tie(r.height, r.height_err) = batch_means(h_b);
+  std::tie(r.phi, r.phi_err) = batch_means(phi_b);
   return r;
 }
 
@@ -178,12 +182,6 @@ int main(int argc, char** argv) {
     start.back().ref = run_bed(s, start.back().grains, start.back().t0_s, base / 4, Collision::verlet, average_s, threads);
   }
   const std::size_t n = start[0].grains.size();
-  const auto mean_sem = [](const std::vector<double>& v) {
-    double m = 0, var = 0;
-    for (double x : v) m += x / v.size();
-    for (double x : v) var += (x - m) * (x - m) / std::max<std::size_t>(1, v.size() - 1);
-    return std::pair{m, std::sqrt(var / v.size())};
-  };
   std::vector<double> ref_ke, ref_h, ref_phi, ref_diss;
   for (const Start& st : start) {
     ref_ke.push_back(st.ref.ke); ref_h.push_back(st.ref.height); ref_phi.push_back(st.ref.phi);
@@ -191,11 +189,11 @@ int main(int argc, char** argv) {
   }
   std::printf("# speed against error, %s, N = %zu, Gamma = %.3g, %d threads, averages over %.3g s from %d starting state%s (reference dt/4 = %.4g s)\n",
               s.name.c_str(), n, s.gamma(), threads, average_s, starts, starts > 1 ? "s" : "", base / 4);
-  const auto [rke, rke_e] = mean_sem(ref_ke);
-  const auto [rh, rh_e] = mean_sem(ref_h);
-  const auto [rphi, rphi_e] = mean_sem(ref_phi);
+  const auto [rke, rke_e] = mean_and_sem(ref_ke);
+  const auto [rh, rh_e] = mean_and_sem(ref_h);
+  const auto [rphi, rphi_e] = mean_and_sem(ref_phi);
   std::printf("# reference: KE/grain %.5g J, mean height %.5g mm, packing %.5g, dissipation %.4g W (means over the starts", rke,
-              rh * 1e3, rphi, mean_sem(ref_diss).first);
+              rh * 1e3, rphi, mean_and_sem(ref_diss).first);
   if (starts > 1) std::printf("; their spread as standard errors: %.2g J, %.2g mm, %.2g", rke_e, rh_e * 1e3, rphi_e);
   std::printf("); first start's batch-means errors %.2g J, %.2g mm, %.2g\n", start[0].ref.ke_err, start[0].ref.height_err * 1e3,
               start[0].ref.phi_err);
@@ -221,18 +219,18 @@ int main(int argc, char** argv) {
         dphi.push_back(r.phi / st.ref.phi - 1);
         ddiss.push_back(r.dissipation_w / st.ref.dissipation_w - 1);
       }
-      const double speed = mean_sem(throughput).first;
+      const double speed = mean_and_sem(throughput).first;
       const double sim_per_hour = speed * dt / n * 3600;
       const double worst_closure = *std::max_element(closure.begin(), closure.end());
       // with one start, the reference's own batch-means error
       const auto drift = [&](const std::vector<double>& d, double batch_err) {
-        const auto [m, e] = mean_sem(d);
+        const auto [m, e] = mean_and_sem(d);
         return std::pair{m, starts > 1 ? e : batch_err};
       };
       const auto [ke_m, ke_e] = drift(dke, start[0].ref.ke_err / start[0].ref.ke);
       const auto [h_m, h_e] = drift(dh, start[0].ref.height_err / start[0].ref.height);
       const auto [phi_m, phi_e] = drift(dphi, start[0].ref.phi_err / start[0].ref.phi);
-      const double diss_m = mean_sem(ddiss).first;
+      const double diss_m = mean_and_sem(ddiss).first;
       // 1 - e errors: e_ref - e
       std::printf("| %s | %.1f | %.3g | %.0f | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.2e | %.2e | %+.2e | %+.2e (+-%.1e) | "
                   "%+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", name, f, speed, sim_per_hour,

@@ -9,6 +9,14 @@
 
 namespace vd::testing {
 
+// the overlap of grains 0 and 1 (slots), negative apart
+inline double pair_overlap(const Engine& e) {
+  const auto& g = e.grains();
+  return g.radius_m[0] + g.radius_m[1] -
+         std::sqrt((g.x[0] - g.x[1]) * (g.x[0] - g.x[1]) + (g.y[0] - g.y[1]) * (g.y[0] - g.y[1]) +
+                   (g.z[0] - g.z[1]) * (g.z[0] - g.z[1]));
+}
+
 struct ImpactResult {
   double contact_time_s = 0;
   double max_overlap_m = 0;

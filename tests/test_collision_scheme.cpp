@@ -69,11 +69,7 @@ TEST(ResolvedCollision, ContactTimeIsThatOfItsSubsteps) {
     double worst = 0;
     for (int k = 0; k < kOnsetPhases; ++k) {
       Engine e = pair_at_phase(v, dt, scheme, (k + 0.5) / kOnsetPhases);
-      const auto overlap = [&] {
-        const GrainState& g = e.grains();
-        return g.radius_m[0] + g.radius_m[1] - std::abs(g.x[1] - g.x[0]);
-      };
-      const auto r = run_impact(e, overlap, static_cast<int>(0.01 / dt));
+      const auto r = run_impact(e, [&] { return pair_overlap(e); }, static_cast<int>(0.01 / dt));
       worst = std::max(worst, std::abs(r.contact_time_s / tc - 1));
     }
     return worst;

@@ -12,12 +12,6 @@ namespace {
 
 const double kSpeeds[] = {0.05, 0.1, 0.5, 1.0};
 
-double pair_overlap(const Engine& e) {
-  const auto& g = e.grains();
-  return g.radius_m[0] + g.radius_m[1] -
-         std::sqrt((g.x[0] - g.x[1]) * (g.x[0] - g.x[1]) + (g.y[0] - g.y[1]) * (g.y[0] - g.y[1]) +
-                   (g.z[0] - g.z[1]) * (g.z[0] - g.z[1]));
-}
 double wall_overlap(const Engine& e) { return e.grains().radius_m[0] - e.grains().z[0]; }
 int max_steps(double dt) { return static_cast<int>(0.01 / dt); }
 
