@@ -158,7 +158,8 @@ int main(int argc, char** argv) {
   double average_s = 1.0;
   int threads = 2, starts = 1;
   app.add_option("--scene", scene_path, "scene of the bed")->check(CLI::ExistingFile);
-  app.add_option("--average-s", average_s, "simulated time averaged at each dt")->check(CLI::PositiveNumber);
+  // ten batches of samples 1 ms apart: below ~20 ms a batch can be empty and its mean NaN
+  app.add_option("--average-s", average_s, "simulated time averaged at each dt")->check(CLI::Range(0.02, 3600.0));
   app.add_option("--starts", starts, "independent starting states the bed drifts are averaged over")->check(CLI::Range(1, 100));
   app.add_option("--threads", threads, "threads")->check(CLI::Range(1, vd::kPartitions));
   app.add_option("--csv", csv_path, "CSV output");
