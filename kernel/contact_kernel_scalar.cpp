@@ -1,4 +1,4 @@
-// The scalar reference contact kernel, and the ContactList's padding.
+// The scalar reference contact kernel, and the ContactList's padding and FlatContacts' filling.
 #include "kernel/contact_kernel_impl.hpp"
 
 namespace vd {
