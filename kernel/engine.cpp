@@ -129,9 +129,13 @@ void Engine::order_by_gap(Partition& P) {
   const std::vector<std::uint32_t> perm = P.gaps.order(P.bucket);
   P.cand_i.resize(nk);
   P.cand_j.resize(nk);
+  P.cand_touch2_m2.resize(nk);
   for (std::size_t a = 0; a < nk; ++a) {
-    P.cand_i[a] = P.rows.i[perm[a]];
-    P.cand_j[a] = P.rows.j[perm[a]];
+    const std::uint32_t i = P.rows.i[perm[a]], j = P.rows.j[perm[a]];
+    const double r_sum = g.radius_m[i] + g.radius_m[j];
+    P.cand_i[a] = i;
+    P.cand_j[a] = j;
+    P.cand_touch2_m2[a] = r_sum * r_sum;
   }
 }
 
@@ -205,36 +209,41 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
   const double* __restrict vx = g.vx.data(); const double* __restrict vy = g.vy.data();
   const double* __restrict vz = g.vz.data();
   // candidate test; a pair that stopped touching loses its history (LAMMPS: history dies
-  // at separation)
+  // at separation). Without branches on `touch` (7 % of the tests touch, in runs the
+  // predictor misses), each test writes its k to the list and only a touch keeps it.
   const std::uint32_t* __restrict rows_i = P.cand_i.data();
+  const double* __restrict touch2 = P.cand_touch2_m2.data();
   // Verlet's loop without the reach's second test (~18 % of the loop's samples in perf)
   const auto test_candidates = [&](auto within_reach) {
     for (std::size_t k = 0; k < nk; ++k) {
       const std::uint32_t i = rows_i[k], j = rows_j[k];
       const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-      const double r_sum = radius[i] + radius[j];
       const double d2 = dx * dx + dy * dy + dz * dz;
-      bool touch = d2 < r_sum * r_sum;
+      bool touch = d2 < touch2[k];
       if constexpr (within_reach) {
-        if (!touch && d2 < (r_sum + reach) * (r_sum + reach)) {  // resolved, apart at the sample
-          const auto speed2 = [&] {
-            const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
-            return dvx * dvx + dvy * dvy + dvz * dvz;
-          };
-          touch = contact_step_.takes_part(std::sqrt(d2) - r_sum, speed2);
+        if (!touch) {
+          const double r_sum = radius[i] + radius[j];
+          if (d2 < (r_sum + reach) * (r_sum + reach)) {  // resolved, apart at the sample
+            const auto speed2 = [&] {
+              const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
+              return dvx * dvx + dvy * dvy + dvz * dvz;
+            };
+            touch = contact_step_.takes_part(std::sqrt(d2) - r_sum, speed2);
+          }
         }
       }
-      if (touch) {
-        ci[n] = i; cj[n] = j; ck[n] = static_cast<std::int64_t>(k); cm[n] = material[i] * m + material[j];
-        ++n;
-      } else if (touching[k]) {
-        sx[k] = sy[k] = sz[k] = 0;
-      }
+      ck[n] = static_cast<std::int64_t>(k);
+      n += touch;
+      if (touching[k] > touch) sx[k] = sy[k] = sz[k] = 0;
       touching[k] = touch;
     }
   };
   if (reach > 0) test_candidates(std::true_type{});
   else test_candidates(std::false_type{});
+  for (std::size_t q = 0; q < n; ++q) {
+    const std::uint32_t i = rows_i[ck[q]], j = rows_j[ck[q]];
+    ci[q] = i; cj[q] = j; cm[q] = material[i] * m + material[j];
+  }
   c.count = n;
   const std::size_t width = settings_.simd ? simd_width() : 1;
   c.pad(width);

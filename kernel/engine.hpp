@@ -211,8 +211,10 @@ class Engine {
   struct alignas(64) Partition {
     SlotRanges owned;
     PairRows rows;  // of the last build, in the rows' order
-    // the candidates (i, j) in the order of their gap at the build (order_by_gap)
+    // the candidates (i, j) in the order of their gap at the build (order_by_gap), and the
+    // square of their radii's sum (m^2): the step's test then loads no radius
     std::vector<std::uint32_t> cand_i, cand_j;
+    std::vector<double> cand_touch2_m2;
     GapBuckets gaps;
     std::vector<std::uint8_t> bucket;  // scratch
     ShearArrays shear;
