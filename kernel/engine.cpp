@@ -2,6 +2,8 @@
 
 #include <omp.h>
 
+#include "kernel/spin_barrier.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -431,6 +433,7 @@ void Engine::run(std::uint64_t steps) {
   const std::uint64_t step0 = step_;
   const double dt = settings_.dt_s;
   const int threads = settings_.threads;
+  SpinBarrier<kPartitions> barrier(threads);
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
     const int tid = omp_get_thread_num(), stride = omp_get_num_threads();
@@ -439,19 +442,14 @@ void Engine::run(std::uint64_t steps) {
       for (int p = tid; p < kPartitions; p += stride) kick_drift(p, step0 + s);
       if (tid == 0)
         for (auto& b : boundaries_) b->kick_drift(dt);
-      // (a libgomp barrier costs ~1.5 us even alone: 4 % of a step at N = 2600, one thread)
-      if (stride > 1) {
-#pragma omp barrier
-      }
+      if (stride > 1) barrier.wait(tid);
       for (int p = tid; p < kPartitions; p += stride) account_previous(p, t - 0.5 * dt);
       // every thread reaches the same decision from the partitions' displacements
       bool rebuild = settings_.rebuild_every_step;
       for (const Partition& P : parts_) rebuild = rebuild || P.max_moved2 > rebuild_limit2_;
       const double moved_m = rebuild ? 0.0 : moved_since_build();
       if (rebuild) {
-        if (stride > 1) {
-#pragma omp barrier
-        }
+        if (stride > 1) barrier.wait(tid);
 #pragma omp single
         prepare_rebuild();
         for (int p = tid; p < kPartitions; p += stride) build_partition(p, t);
@@ -460,9 +458,7 @@ void Engine::run(std::uint64_t steps) {
         partition_forces(p, t, moved_m);
         check_overlaps(p, step0 + s);
       }
-      if (stride > 1) {
-#pragma omp barrier
-      }
+      if (stride > 1) barrier.wait(tid);
       // every thread sees the same faults after the barrier, and stops at the same step
       bool fault = false;
       for (const Partition& P : parts_) fault = fault || !P.fault.empty();

@@ -1,0 +1,38 @@
+// The time loop's barrier between its threads. libgomp's costs ~1-1.5 us a pass even for
+// one thread (MACHINE.md; two a step at N = 2600 were ~4 % of the step), this one about a
+// cache line's trip between the cores: each thread counts its passes on a line of its own
+// and waits until every other thread's count has caught up. Counts only grow, so nothing
+// is reset between passes; every thread must pass the same number of times.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+namespace vd {
+
+template <int kThreads>
+class SpinBarrier {
+ public:
+  explicit SpinBarrier(int threads) : threads_(threads) {}
+
+  void wait(int tid) {
+    const std::uint64_t pass = passes_[tid].count.load(std::memory_order_relaxed) + 1;
+    passes_[tid].count.store(pass, std::memory_order_release);
+    for (int t = 0; t < threads_; ++t)
+      while (passes_[t].count.load(std::memory_order_acquire) < pass) pause();
+  }
+
+ private:
+  static void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  struct alignas(64) Passes {
+    std::atomic<std::uint64_t> count{0};
+  };
+  Passes passes_[kThreads];
+  int threads_;
+};
+
+}  // namespace vd
