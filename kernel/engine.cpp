@@ -58,7 +58,6 @@ void Engine::split_partitions(std::size_t split) {
 
 void Engine::prepare_rebuild() {
   GrainState& g = grains_;
-  if (!restored_) collect_pair_histories(saved_, 0);
   if (!restored_)
     for (auto& b : boundaries_) b->save_histories(g);
   restored_ = false;
@@ -101,17 +100,25 @@ void Engine::prepare_rebuild() {
   list_ready_ = true;
 }
 
-// the touching pairs' histories into `out`, keyed by id pair, as seen from the lower id
-void Engine::collect_pair_histories(ContactHistory& out, std::uint64_t step) const {
+// P's touching pairs' histories into `out`, keyed by id pair, as seen from the lower id
+void Engine::collect_pair_histories(const Partition& P, ContactHistory& out, std::uint64_t step) const {
   const GrainState& g = grains_;
-  out.clear();
-  for (const Partition& P : parts_)
-    for (std::size_t k = 0; k < P.cand_i.size(); ++k) {
-      if (!P.touching[k]) continue;
-      const std::uint32_t i = P.cand_i[k], j = P.cand_j[k];
-      const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
-      out.touch(pair_key(g.id[i], g.id[j]), step) = sign * Vec3{P.shear.x[k], P.shear.y[k], P.shear.z[k]};
-    }
+  for (std::size_t k = 0; k < P.tested; ++k) {
+    if (!P.touching[k]) continue;
+    const std::uint32_t i = P.cand_i[k], j = P.cand_j[k];
+    const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
+    out.touch(pair_key(g.id[i], g.id[j]), step) = sign * Vec3{P.shear.x[k], P.shear.y[k], P.shear.z[k]};
+  }
+}
+
+// Each partition keeps its own pairs' shears across a rebuild, so that the threads save
+// them side by side (one thread for both took 37 us a rebuild at N = 2600, while the other
+// waited); build_partition() looks a pair up in every partition's, as a sort moves the split.
+void Engine::save_histories(int p) {
+  if (restored_) return;
+  Partition& P = parts_[p];
+  P.saved.clear();
+  collect_pair_histories(P, P.saved, 0);
 }
 
 // The candidates in the order of their gap at the build (GapBuckets, up to the skin), within
@@ -150,10 +157,13 @@ void Engine::build_partition(int p, double t_s) {
   order_by_gap(P);
   P.shear.assign(nk);
   P.touching.assign(nk, 0);
-  if (saved_.size() > 0) {
+  P.tested = P.gaps.touching();
+  if (parts_[0].saved.size() + parts_[1].saved.size() > 0) {
     for (std::size_t k = 0; k < P.gaps.touching(); ++k) {
       const std::uint32_t i = P.cand_i[k], j = P.cand_j[k];
-      const Vec3* s = saved_.find(pair_key(g.id[i], g.id[j]));
+      const PairKey key = pair_key(g.id[i], g.id[j]);
+      const Vec3* s = P.saved.find(key);
+      for (int r = 0; r < kPartitions && !s; ++r) s = parts_[r].saved.find(key);
       if (!s) continue;
       const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
       P.shear.x[k] = sign * s->x;
@@ -195,6 +205,7 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
   // the pairs that may have closed their gap by moved_m, up to reach for the resolved scheme
   const std::size_t nk = P.gaps.tested(moved_m + contact_step_.reach_m);
   P.candidate_tests += nk;
+  P.tested = std::max(P.tested, nk);
   c.reserve(P.cand_i.size() + simd_width());
   const int m = coefficients_.materials;
   const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
@@ -413,6 +424,7 @@ void Engine::kick_drift(int p, std::uint64_t step) {
 void Engine::compute_forces() {
   const double t = time_s();
   if (!list_ready_) {
+    for (int p = 0; p < kPartitions; ++p) save_histories(p);
     prepare_rebuild();
     for (int p = 0; p < kPartitions; ++p) build_partition(p, t);
   }
@@ -449,6 +461,7 @@ void Engine::run(std::uint64_t steps) {
       for (const Partition& P : parts_) rebuild = rebuild || P.max_moved2 > rebuild_limit2_;
       const double moved_m = rebuild ? 0.0 : moved_since_build();
       if (rebuild) {
+        for (int p = tid; p < kPartitions; p += stride) save_histories(p);
         if (stride > 1) barrier.wait(tid);
 #pragma omp single
         prepare_rebuild();
@@ -504,6 +517,7 @@ double Engine::boundary_kinetic_energy_j() const {
 void Engine::rebuild_now() {
   for (Partition& P : parts_) P.contacts.count = 0;  // see EnergyLedger: the checkpoint's half-term
   force_sort_ = true;
+  for (int p = 0; p < kPartitions; ++p) save_histories(p);
   prepare_rebuild();
   for (int p = 0; p < kPartitions; ++p) build_partition(p, time_s());
 }
@@ -588,7 +602,8 @@ void Engine::restore(const std::vector<double>& state) {
                     &g.excess_fx, &g.excess_fy, &g.excess_fz})
       (*a)[i] = *in++;
   }
-  load_history(saved_, in);
+  load_history(parts_[0].saved, in);  // build_partition() looks in every partition's
+  parts_[1].saved.clear();
   for (auto& b : boundaries_) b->load_state(g, in);
   work_before_.contact_work_j = *in++;
   work_before_.wall_work_j = *in++;
@@ -610,7 +625,7 @@ void Engine::restore(const std::vector<double>& state) {
 
 ContactHistory Engine::pair_history() const {
   ContactHistory out;
-  collect_pair_histories(out, step_);
+  for (const Partition& P : parts_) collect_pair_histories(P, out, step_);
   return out;
 }
 

@@ -219,6 +219,8 @@ class Engine {
     std::vector<std::uint8_t> bucket;  // scratch
     ShearArrays shear;
     std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
+    std::size_t tested = 0;  // candidates tested since the build: only these can touch
+    ContactHistory saved;    // the touching pairs' shears in transit across a rebuild
     ContactList contacts;
     std::size_t touching_contacts = 0;  // of those, overlapping at the last evaluation
     // what the contacts whose j lies in another partition add to j, packed for the thread
@@ -238,8 +240,9 @@ class Engine {
 
   void split_partitions(std::size_t split);
   int owner(std::size_t slot) const { return slot < split_ ? 0 : 1; }
-  void prepare_rebuild();                 // serial: save histories, maybe sort, bin
-  void collect_pair_histories(ContactHistory& out, std::uint64_t step) const;
+  void save_histories(int p);             // of partition p, before a rebuild
+  void prepare_rebuild();                 // serial: the boundaries' histories, maybe sort, bin
+  void collect_pair_histories(const Partition& P, ContactHistory& out, std::uint64_t step) const;
   void build_partition(int p, double t_s);
   void order_by_gap(Partition& P);
   void partition_forces(int p, double t_s, double moved_m);
@@ -261,7 +264,6 @@ class Engine {
   std::vector<std::shared_ptr<Boundary>> boundaries_;
   NeighborList list_;
   Partition parts_[kPartitions];
-  ContactHistory saved_;  // shears in transit across a rebuild
   EnergyLedger work_before_;  // cumulative work folded in at the last checkpoint
   EngineCounters counters_;
   ContactStep contact_step_;
@@ -270,7 +272,7 @@ class Engine {
   std::uint64_t step_ = 0;
   bool forces_ready_ = false;
   bool list_ready_ = false;
-  bool restored_ = false;  // saved_ holds histories loaded by restore(): keep them
+  bool restored_ = false;  // the partitions' saved histories were loaded by restore(): keep them
   bool force_sort_ = false;
 };
 
