@@ -158,28 +158,39 @@ std::vector<double> NeighborList::scans_per_grain() const {
   return out;
 }
 
+// Without a branch on the distance (a quarter of the scanned grains become candidates, in
+// no order the predictor learns): each scanned j is written and kept only if within reach.
 void NeighborList::rows(const GrainState& g, double skin_m, const SlotRanges& ranges,
                         PairRows& out) const {
   out.first.clear();
   out.i.clear();
-  out.j.clear();
+  std::size_t count = 0;
   for (const auto& [i0, i1] : ranges) {
     for (std::size_t i = i0; i < i1; ++i) {
-      out.first.push_back(static_cast<std::uint32_t>(out.j.size()));
+      out.first.push_back(static_cast<std::uint32_t>(count));
+      std::pair<std::uint32_t, std::uint32_t> stretches[5];
+      int n_stretches = 0;
+      std::size_t scanned = 0;
+      half_stencil(i, [&](std::uint32_t k0, std::uint32_t k1) {
+        stretches[n_stretches++] = {k0, k1};
+        scanned += k1 - k0;
+      });
+      if (out.j.size() < count + scanned) out.j.resize(2 * (count + scanned));
+      std::uint32_t* __restrict js = out.j.data();
       const double xi = g.x[i], yi = g.y[i], zi = g.z[i], ri = g.radius_m[i] + skin_m;
-      const auto scan = [&](std::uint32_t k0, std::uint32_t k1) {
-        for (std::uint32_t k = k0; k < k1; ++k) {
+      for (int s = 0; s < n_stretches; ++s)
+        for (std::uint32_t k = stretches[s].first; k < stretches[s].second; ++k) {
           const std::uint32_t j = cell_grains_[k];
           const double dx = xi - g.x[j], dy = yi - g.y[j], dz = zi - g.z[j];
           const double cut = ri + g.radius_m[j];
-          if (dx * dx + dy * dy + dz * dz < cut * cut) out.j.push_back(j);
+          js[count] = j;
+          count += dx * dx + dy * dy + dz * dz < cut * cut;
         }
-      };
-      half_stencil(i, scan);
-      out.i.resize(out.j.size(), static_cast<std::uint32_t>(i));
+      out.i.resize(count, static_cast<std::uint32_t>(i));
     }
   }
-  out.first.push_back(static_cast<std::uint32_t>(out.j.size()));
+  out.j.resize(count);
+  out.first.push_back(static_cast<std::uint32_t>(count));
 }
 
 void NeighborList::build(GrainState& g, double skin_m) {
