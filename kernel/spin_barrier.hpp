@@ -2,11 +2,13 @@
 // one thread (MACHINE.md; two a step at N = 2600 were ~4 % of the step), this one about a
 // cache line's trip between the cores: each thread counts its passes on a line of its own
 // and waits until every other thread's count has caught up. Counts only grow, so nothing
-// is reset between passes; every thread must pass the same number of times.
+// is reset between passes; every thread must pass the same number of times. A wait longer
+// than a step's work (the other thread descheduled on a busy machine) yields the core.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
+#include <thread>
 
 namespace vd {
 
@@ -19,10 +21,14 @@ class SpinBarrier {
     const std::uint64_t pass = passes_[tid].count.load(std::memory_order_relaxed) + 1;
     passes_[tid].count.store(pass, std::memory_order_release);
     for (int t = 0; t < threads_; ++t)
-      while (passes_[t].count.load(std::memory_order_acquire) < pass) pause();
+      for (int spins = 0; passes_[t].count.load(std::memory_order_acquire) < pass; ++spins) {
+        if (spins < kSpinsBeforeYield) pause();
+        else std::this_thread::yield();
+      }
   }
 
  private:
+  static constexpr int kSpinsBeforeYield = 1 << 12;  // 76 us of pause instructions here
   static void pause() {
 #if defined(__x86_64__) || defined(__i386__)
     __builtin_ia32_pause();
