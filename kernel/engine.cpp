@@ -162,8 +162,8 @@ void Engine::build_partition(int p, double t_s) {
     for (std::size_t k = 0; k < P.gaps.touching(); ++k) {
       const std::uint32_t i = P.cand_i[k], j = P.cand_j[k];
       const PairKey key = pair_key(g.id[i], g.id[j]);
-      const Vec3* s = P.saved.find(key);
-      for (int r = 0; r < kPartitions && !s; ++r) s = parts_[r].saved.find(key);
+      const Vec3* s = nullptr;  // its own partition's table first: most pairs stay
+      for (int r = 0; r < kPartitions && !s; ++r) s = parts_[(p + r) % kPartitions].saved.find(key);
       if (!s) continue;
       const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
       P.shear.x[k] = sign * s->x;
@@ -423,11 +423,7 @@ void Engine::kick_drift(int p, std::uint64_t step) {
 
 void Engine::compute_forces() {
   const double t = time_s();
-  if (!list_ready_) {
-    for (int p = 0; p < kPartitions; ++p) save_histories(p);
-    prepare_rebuild();
-    for (int p = 0; p < kPartitions; ++p) build_partition(p, t);
-  }
+  if (!list_ready_) rebuild_serial();
   for (int p = 0; p < kPartitions; ++p) {
     partition_forces(p, t, moved_since_build());
     check_overlaps(p, step_);
@@ -517,6 +513,11 @@ double Engine::boundary_kinetic_energy_j() const {
 void Engine::rebuild_now() {
   for (Partition& P : parts_) P.contacts.count = 0;  // see EnergyLedger: the checkpoint's half-term
   force_sort_ = true;
+  rebuild_serial();
+}
+
+// a rebuild outside the time loop, on one thread (the loop does its parts on both)
+void Engine::rebuild_serial() {
   for (int p = 0; p < kPartitions; ++p) save_histories(p);
   prepare_rebuild();
   for (int p = 0; p < kPartitions; ++p) build_partition(p, time_s());

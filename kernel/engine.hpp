@@ -244,6 +244,7 @@ class Engine {
   void prepare_rebuild();                 // serial: the boundaries' histories, maybe sort, bin
   void collect_pair_histories(const Partition& P, ContactHistory& out, std::uint64_t step) const;
   void build_partition(int p, double t_s);
+  void rebuild_serial();
   void order_by_gap(Partition& P);
   void partition_forces(int p, double t_s, double moved_m);
   // bound on the sum of two grains' displacements since the last build
