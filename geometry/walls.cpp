@@ -152,8 +152,14 @@ void Walls::follow_apex_sides(Candidate& c, const Vec3& p, double slope) {
 
 void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const ContactStep& step, int part) {
   const double dt_s = step.dt_s;
-  const double z_c = motion_.offset_z(t_s), vz_c = motion_.velocity_z(t_s);
+  const double z_c = motion_.offset_z(t_s);
   const double vz_mid = motion_.velocity_z(t_s - 0.5 * dt_s);
+  // The grains' velocities here are those of the last drift, at t - dt/2. Verlet takes the
+  // walls' at t, as LAMMPS's wiggling walls do; the resolved scheme's rate must be the
+  // overlap's over the last step (its flows run back to that step's overlap), the walls' at
+  // t - dt/2 too: with theirs at t, impacts on the floor at Gamma 39.8 came out with up to 13 %
+  // too little kinetic energy at 3 dt (bench/results/speed_error_*.md, vibrating floor)
+  const double vz_c = step.scheme == Collision::resolved ? vz_mid : motion_.velocity_z(t_s);
   const double az_last = motion_.acceleration_z(t_s - dt_s);  // the walls' at the last evaluation
   std::uint64_t contacts = 0;
   Part& P = parts_[part];
@@ -220,7 +226,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     work += 0.5 * dt_s * (dot(force, v_point) - force.z * vz_mid);
     wall_work += 0.5 * dt_s * force.z * vz_mid;  // the walls move along z only
     const ContactCoefficients& cc = coefficients_[g.material[i]];
-    elastic += stored_elastic_energy_j(radius, xi, cc.kn_pa, cc.kt_pa, dot(c.shear[m], c.shear[m]));
+    elastic += stored_elastic_energy_j(step, radius, g.mass_kg[i], xi, cc.kn_pa, cc.kt_pa, dot(c.shear[m], c.shear[m]));
     if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
   }
   P.contacts = contacts;

@@ -275,7 +275,8 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
       const auto k = c.k[q], mq = c.m[q];
       const double s2 = sx[k] * sx[k] + sy[k] * sy[k] + sz[k] * sz[k];
       contact_work += 0.5 * dt * c.power[q];  // this end's half, see EnergyLedger
-      elastic += stored_elastic_energy_j(r_eff, xi, coefficients_.kn[mq], coefficients_.kt[mq], s2);
+      const double m_eff = resolved ? g.mass_kg[i] * g.mass_kg[j] / (g.mass_kg[i] + g.mass_kg[j]) : 0.0;  // Verlet: unused
+      elastic += stored_elastic_energy_j(contact_step_, r_eff, m_eff, xi, coefficients_.kn[mq], coefficients_.kt[mq], s2);
       const double depth = xi / std::min(ri, rj);
       if (!(depth <= deepest)) { deepest = depth; deepest_q = q; }  // NaN counts as deepest
     }

@@ -161,6 +161,26 @@ struct ContactStep {
   }
 };
 
+// The tangential stiffness (Pa) a step applies. A stuck contact's tangential spring
+// oscillates at w_t^2 = k_t sqrt(R xi) / m_t, with the reduced mass m_t = 2/7 m_eff of two
+// solid spheres (or one on a wall) rolling against each other: 2.3 times the frequency of the
+// normal spring at these k_t / k_n, so at 3 dt only ~3 steps per half period. Verlet's
+// discrete oscillation runs at (2 / dt) asin(w dt / 2), fast; the resolved scheme steps the
+// spring with k_t (sin(w_t dt / 2) / (w_t dt / 2))^2 instead, at which Verlet's frequency is
+// w_t (the series to x^4, x = (w_t dt / 2)^2, is within 3e-6 of it at w_t dt = 2, where the
+// argument is capped: beyond, Verlet's oscillation itself would be unstable). The
+// multi-contact grains of a bed have other reduced masses; the correction takes the binary one.
+template <Collision scheme, class T>
+inline T stepped_tangential_stiffness(const T& kt, const T& poly_hertz, const T& m_eff_kg, const T& dt_s) {
+  if constexpr (scheme == Collision::verlet) {
+    return kt;
+  } else {
+    const T theta2 = kt * poly_hertz * dt_s * dt_s * T(3.5) / m_eff_kg;
+    const T x = T(0.25) * select(theta2 < T(4), theta2, T(4));
+    return kt * (T(1) + x * (T(-1.0 / 3) + x * (T(2.0 / 45) + x * (T(-1.0 / 315) + x * T(2.0 / 14175)))));
+  }
+}
+
 // Advances the shear history `shear` (m) by one step dt_s and returns the force on i.
 // With Collision::verlet the overlap must be positive; with resolved it may be down to
 // -reach, and a pair out of contact keeps no history.
@@ -188,7 +208,8 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
   shear = shear + dt_s * g_t;
   shear = shear - dot(shear, in.n) * in.n;
   const T damp_t = in.m_eff_kg * gamma_t;
-  Vec3T<T> ft = T(-1) * poly_hertz * (kt * shear + damp_t * g_t);
+  const T kt_step = stepped_tangential_stiffness<scheme>(kt, poly_hertz, in.m_eff_kg, dt_s);
+  Vec3T<T> ft = T(-1) * poly_hertz * (kt_step * shear + damp_t * g_t);
 
   // Coulomb cap: |F_t| <= mu |F_n|; the history is rewritten so that kt s + m gamma_t g_t
   // scales with the force (LAMMPS's rescaling), which keeps the next step's force on the cone.
@@ -196,7 +217,7 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
   const T ft_max = mu * abs(fn);
   const auto capped = ft_mag > ft_max;
   const T scale = select(capped, ft_max / select(capped, ft_mag, T(1)), T(1));
-  const T damp_over_kt = select(kt > T(0), damp_t / select(kt > T(0), kt, T(1)), T(0));
+  const T damp_over_kt = select(kt_step > T(0), damp_t / select(kt_step > T(0), kt_step, T(1)), T(0));
   shear = scale * shear + ((scale - T(1)) * damp_over_kt) * g_t;
   ft = scale * ft;
   if constexpr (scheme == Collision::resolved) {
@@ -219,10 +240,15 @@ inline ContactLawOutput<double> hertz_mindlin(const ContactStep& step, const Con
 }
 
 // Energy (J) stored in a contact of overlap xi (none apart) and squared shear history s2:
-// the normal spring's (2/5) k_n sqrt(R) xi^(5/2) and the tangential (1/2) k_t sqrt(R xi) s^2.
-inline double stored_elastic_energy_j(double r_eff_m, double overlap_m, double kn, double kt, double shear2) {
-  const double xi = overlap_m > 0 ? overlap_m : 0.0;
-  return std::sqrt(r_eff_m * xi) * (0.4 * kn * xi * xi + 0.5 * kt * shear2);
+// the normal spring's (2/5) k_n sqrt(R) xi^(5/2) and the tangential (1/2) k_t sqrt(R xi) s^2,
+// with the tangential stiffness the step applies.
+inline double stored_elastic_energy_j(const ContactStep& step, double r_eff_m, double m_eff_kg, double overlap_m,
+                                      double kn, double kt, double shear2) {
+  const double xi = overlap_m > 0 ? overlap_m : 0.0, poly_hertz = std::sqrt(r_eff_m * xi);
+  const double kt_step = step.scheme == Collision::resolved
+                             ? stepped_tangential_stiffness<Collision::resolved>(kt, poly_hertz, m_eff_kg, step.dt_s)
+                             : kt;
+  return poly_hertz * (0.4 * kn * xi * xi + 0.5 * kt_step * shear2);
 }
 
 }  // namespace vd

@@ -72,4 +72,126 @@ inline PhaseErrors restitution_errors(double v, double dt, Collision scheme, boo
   return r;
 }
 
+// Oblique impacts: the kinetic energy (translation and rotation) an impact at `angle_rad`
+// from head-on takes away. Most of a grain-grain impact's loss is the tangential spring's and
+// Coulomb sliding's (at 0.1 m/s, 2.5 % of the energy at 20 degrees against 0.06 % head-on),
+// and the tangential spring oscillates 2.3 times faster than the normal one (k_t / k_n and
+// the reduced mass 2/7 m of a rolling contact), so it is the part of an impact a large step
+// resolves worst.
+inline Engine oblique_at_phase(double v, double angle_rad, double dt, Collision scheme, double phase, bool wall) {
+  const double gap = 1e-4 + phase * v * std::cos(angle_rad) * dt;
+  EngineSettings s = free_space(dt);
+  s.collision = scheme;
+  GrainState g;
+  if (wall) {
+    g.add(0, 0, kDiameter / 2 + gap, kDiameter / 2, grain_mass(), 0);
+    g.vx[0] = v * std::sin(angle_rad);
+    g.vz[0] = -v * std::cos(angle_rad);
+    Engine e(std::move(g), CoefficientTable(1), s);
+    e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
+                                           std::vector<ContactCoefficients>{grain_wall()}));
+    return e;
+  }
+  // the gap along the line of centres at closest approach is what the phase shifts
+  g = two_grains(v, dt, grain_grain(), kDiameter * std::sin(angle_rad), gap).grains();
+  CoefficientTable table(1);
+  table.set(0, 0, grain_grain());
+  return Engine(std::move(g), table, s);
+}
+
+inline double kinetic_energy_j(const GrainState& g) {
+  double e = 0;
+  for (std::size_t i = 0; i < g.size(); ++i)
+    e += 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]) +
+         0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
+  return e;
+}
+
+// the fraction of the kinetic energy an oblique impact dissipates, run until four head-on
+// contact times after the first touch
+inline double oblique_loss(double v, double angle_rad, double dt, Collision scheme, double phase, bool wall) {
+  Engine e = oblique_at_phase(v, angle_rad, dt, scheme, phase, wall);
+  const double e0 = kinetic_energy_j(e.grains());
+  const double r_eff = wall ? kDiameter / 2 : kDiameter / 4, m_eff = wall ? grain_mass() : grain_mass() / 2;
+  const double vn = v * std::cos(angle_rad);
+  const double tc = hertz_contact_time(vn, r_eff, m_eff, (wall ? grain_wall() : grain_grain()).kn_pa);
+  e.run(static_cast<std::uint64_t>((1e-4 + 2 * vn * dt) / (vn * dt) + 4 * tc / dt) + 8);
+  return 1 - kinetic_energy_j(e.grains()) / e0;
+}
+
+// The relative error of that loss over kOnsetPhases onset phases, against the same engine at
+// dt_ref = 1.35e-5 / 64 s (Verlet; the loss converges at second order, so its own error is
+// ~(1/64)^2 of the one at 1.35e-5 s)
+inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Collision scheme, bool wall) {
+  const double ref = oblique_loss(v, angle_rad, kDt / 64, Collision::verlet, 0.5, wall);
+  PhaseErrors r;
+  for (int k = 0; k < kOnsetPhases; ++k) {
+    const double err = oblique_loss(v, angle_rad, dt, scheme, (k + 0.5) / kOnsetPhases, wall) / ref - 1;
+    r.mean += err / kOnsetPhases;
+    r.max_abs = std::max(r.max_abs, std::abs(err));
+  }
+  return r;
+}
+
+// A grain falling at v onto the floor vibrating as the paper's container (Gamma 39.8 at
+// 200 Hz unless told), no gravity: the kinetic energy it leaves with, over kFloorPhases
+// phases of the floor's motion at the impact (spread by the drop height over one period).
+// The floor is where a vibrated bed gets all its energy, so a bias here is a bias of the
+// bed's kinetic energy.
+inline constexpr int kFloorPhases = 32;
+inline constexpr Vibration kPaperFloor{0.2472e-3, 200.0};
+
+inline double floor_bounce_energy_j(double v, double drop_m, double dt, Collision scheme, Vibration floor) {
+  GrainState g;
+  g.add(0, 0, kDiameter / 2 + floor.amplitude_m + 2e-4 + drop_m, kDiameter / 2, grain_mass(), 0);
+  g.vz[0] = -v;
+  EngineSettings s = free_space(dt);
+  s.collision = scheme;
+  Engine e(std::move(g), CoefficientTable(1), s);
+  auto walls = std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, floor,
+                                       std::vector<ContactCoefficients>{grain_wall()});
+  e.add_boundary(walls);
+  // until the grain is 50 um clear of the floor after touching it: out of the resolved
+  // scheme's reach, and before the floor, faster than the slow grains, can catch it again
+  bool touched = false;
+  for (std::uint64_t k = 0; k < static_cast<std::uint64_t>(0.02 / dt); ++k) {
+    e.step();
+    const double gap = e.grains().z[0] - walls->motion().offset_z(e.time_s()) - kDiameter / 2;
+    touched = touched || gap < 0;
+    if (touched && gap > 5e-5) break;
+  }
+  return kinetic_energy_j(e.grains());
+}
+
+inline double floor_drop_m(double v, Vibration floor, int phase) {
+  const double period_s = floor.frequency_hz > 0 ? 1 / floor.frequency_hz : 5e-3;
+  return v * period_s * phase / kFloorPhases;
+}
+
+// The converged outcomes, one per floor phase: the resolved scheme at dt / 16 (second order
+// on the damped floor, where Verlet is first order by its damping's half-step lag: at dt / 64
+// Verlet is still ~4e-4 off at 0.3 m/s, as much as the resolved scheme at dt)
+inline std::vector<double> floor_bounce_references(double v, Vibration floor) {
+  std::vector<double> ref(kFloorPhases);
+  for (int k = 0; k < kFloorPhases; ++k)
+    ref[k] = floor_bounce_energy_j(v, floor_drop_m(v, floor, k), kDt / 16, Collision::resolved, floor);
+  return ref;
+}
+
+// the error of the kinetic energy out, relative to its mean over the floor's phases (some
+// phases leave the grain almost at rest): mean (the bias of the energy a bed receives) and
+// largest |.| over the phases
+inline PhaseErrors floor_bounce_errors(double v, double dt, Collision scheme, Vibration floor,
+                                       const std::vector<double>& ref) {
+  double ref_mean = 0;
+  for (double e : ref) ref_mean += e / kFloorPhases;
+  PhaseErrors r;
+  for (int k = 0; k < kFloorPhases; ++k) {
+    const double err = (floor_bounce_energy_j(v, floor_drop_m(v, floor, k), dt, scheme, floor) - ref[k]) / ref_mean;
+    r.mean += err / kFloorPhases;
+    r.max_abs = std::max(r.max_abs, std::abs(err));
+  }
+  return r;
+}
+
 }  // namespace vd::testing

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <vector>
 
 #include "tests/phase_impacts.hpp"
 
@@ -156,6 +157,80 @@ TEST(ResolvedCollision, RestingGrainHasHertzOverlap) {
   std::printf("resting grain: overlap %+.3e relative to Hertz\n", measured);
   EXPECT_NEAR(measured, 0.0, 1e-6);
   EXPECT_LT(std::abs(e.grains().vz[0]), 1e-9);
+}
+
+// A grain resting on the floor and set rocking: its contact point oscillates on the
+// tangential spring, g_x = v0 cos(w t), w^2 = k_t sqrt(R xi) / m_t with the reduced mass
+// m_t = m / (1 + m R^2 / I) = 2/7 m of a solid sphere (rolling, the other mode, carries no
+// g_x). Verlet's discrete oscillation runs fast, at (2 / dt) asin(w dt / 2); the resolved
+// scheme steps the spring with the stiffness at which Verlet's frequency is w (hertz_mindlin.hpp),
+// so its period is the true one. The period is measured from the zero crossings of g_x over
+// ten periods, located by linear interpolation (where g_x is nearly linear: its error is
+// third order in w dt, 1e-4 of the period at 3 dt). Required: Verlet on its own discrete
+// period and the resolved scheme on the true one, to 2e-5 at dt and 2e-4 at 3 dt, while
+// Verlet's is off by (w dt)^2 / 24 = 5.7e-4 and 5.1e-3. Tangential damping is off.
+double rocking_period(double dt, Collision scheme) {
+  GrainState g;
+  const double R = kDiameter / 2, m = grain_mass();
+  const ContactCoefficients c{61.1e6, 132e6, 3e7, 0.0, 0.5};
+  const double xi0 = std::pow(m * 9.81 / (c.kn_pa * std::sqrt(R)), 2.0 / 3.0);
+  g.add(0, 0, R - xi0, R, m, 0);
+  g.vx[0] = 2e-4;  // the tangential force peaks at m_t w v0, a sixth of mu m g
+  EngineSettings s = free_space(dt);
+  s.gravity_m_s2 = {0, 0, -9.81};
+  s.collision = scheme;
+  Engine e(std::move(g), CoefficientTable(1), s);
+  e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
+                                         std::vector<ContactCoefficients>{c}));
+  const auto gx = [&] { return e.grains().vx[0] - R * e.grains().wy[0]; };
+  std::vector<double> crossings;
+  double prev = gx();
+  while (crossings.size() < 21) {
+    const double t0 = e.time_s();
+    e.step();
+    const double cur = gx();
+    if ((prev > 0) != (cur > 0)) crossings.push_back(t0 + dt * prev / (prev - cur));
+    prev = cur;
+  }
+  return (crossings.back() - crossings.front()) / 10;
+}
+
+TEST(ResolvedCollision, RockingGrainKeepsTheTangentialSpringsPeriod) {
+  const double R = kDiameter / 2, m = grain_mass();
+  const double xi0 = std::pow(m * 9.81 / (61.1e6 * std::sqrt(R)), 2.0 / 3.0);
+  const double w = std::sqrt(132e6 * std::sqrt(R * xi0) / (2.0 / 7.0 * m));
+  for (const double f : {1.0, 3.0}) {
+    const double dt = f * kDt, tol = f == 1.0 ? 2e-5 : 2e-4;
+    const double verlet = rocking_period(dt, Collision::verlet), resolved = rocking_period(dt, Collision::resolved);
+    const double verlet_discrete = 2 * M_PI / (2 / dt * std::asin(w * dt / 2));
+    std::printf("rocking at %.0f dt: Verlet %+.2e against its discrete period, resolved %+.2e against the true one\n", f,
+                verlet / verlet_discrete - 1, resolved * w / (2 * M_PI) - 1);
+    EXPECT_NEAR(verlet / verlet_discrete, 1.0, tol);
+    EXPECT_NEAR(resolved * w / (2 * M_PI), 1.0, tol);
+  }
+}
+
+// The floor, the bed's only source of energy, moves: z = A sin(2 pi nu t) at Gamma 39.8. In
+// the floor's frame an impact is one on a static floor with the floor's acceleration as a
+// body force, which the resolved flows hold over the step like any other force, so the
+// floor's motion should add no error of its own to the energy a grain leaves with. Required:
+// the bias (mean over the floor's phases) and the largest error within 1.5x the static
+// floor's, at dt and 2 dt. With the walls' velocity at t instead of t - dt/2 (the grains'
+// last drift), the rate did not match the last step's overlap: a bias up to 3x and a
+// largest error 2.5-7x the static floor's, growing linearly in dt.
+TEST(ResolvedCollision, VibratingFloorAddsNoErrorOfItsOwn) {
+  for (const double v : {0.3, 1.0}) {
+    const std::vector<double> ref_moving = floor_bounce_references(v, kPaperFloor);
+    const std::vector<double> ref_still = floor_bounce_references(v, Vibration{});
+    for (const double f : {1.0, 2.0}) {
+      const PhaseErrors moving = floor_bounce_errors(v, f * kDt, Collision::resolved, kPaperFloor, ref_moving);
+      const PhaseErrors still = floor_bounce_errors(v, f * kDt, Collision::resolved, Vibration{}, ref_still);
+      std::printf("floor bounce v=%.1f at %.0f dt: KE out bias %+.2e vibrating, %+.2e static (largest %.1e, %.1e)\n", v, f,
+                  moving.mean, still.mean, moving.max_abs, still.max_abs);
+      EXPECT_LT(std::abs(moving.mean), 1.5 * std::abs(still.mean)) << "v=" << v << " dt factor " << f;
+      EXPECT_LT(moving.max_abs, 1.5 * still.max_abs) << "v=" << v << " dt factor " << f;
+    }
+  }
 }
 
 }  // namespace
