@@ -3,6 +3,9 @@
 //   (a) the two-body errors against the converged integration of the same law, over 16
 //       onset phases (tests/phase_impacts.hpp): grain-grain 1 - e at 0.1 and 0.5 m/s (mean,
 //       the bias a bed feels, and largest), grain-wall at 0.1 m/s, contact time at 0.1 m/s;
+//       the kinetic energy a grain leaves the vibrating floor with (0.3 m/s, over the floor's
+//       phases) and the loss of an oblique grain-grain impact (0.1 m/s, 20 degrees), both
+//       relative, against the converged outcome;
 //   (b) the energy budget of the vibrated bed: its closure |d(KE + PE) - contact work - wall
 //       work| over the wall work (see EnergyLedger), and the drift of the dissipation rate
 //       against the dt/4 reference;
@@ -17,7 +20,7 @@
 // The reference is Verlet at dt/4. All in double precision: single precision is used
 // nowhere in the engine.
 //
-//   speed_error [--scene FILE] [--average-s T] [--threads K] [--csv FILE]
+//   speed_error [--scene FILE] [--average-s T] [--starts S] [--threads K] [--runs verlet:1 resolved:2 ...] [--csv FILE]
 // prints a Markdown table; the CSV feeds bench/plot_speed_error.py.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -27,6 +30,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <string>
 #include <tuple>
 #include <utility>
 #include <vector>
@@ -45,7 +49,7 @@ using testing::pair_overlap;
 
 
 struct TwoBody {
-  testing::PhaseErrors pair_01, pair_05, wall_01;
+  testing::PhaseErrors pair_01, pair_05, wall_01, floor_03, oblique_20;
   double pair_tc_err_01;
 };
 
@@ -54,6 +58,9 @@ TwoBody two_body_errors(double dt, Collision scheme) {
   out.pair_01 = testing::restitution_errors(0.1, dt, scheme, false);
   out.pair_05 = testing::restitution_errors(0.5, dt, scheme, false);
   out.wall_01 = testing::restitution_errors(0.1, dt, scheme, true);
+  static const std::vector<double> floor_ref = testing::floor_bounce_references(0.3, testing::kPaperFloor);
+  out.floor_03 = testing::floor_bounce_errors(0.3, dt, scheme, testing::kPaperFloor, floor_ref);
+  out.oblique_20 = testing::oblique_loss_errors(0.1, 20 * M_PI / 180, dt, scheme, false);
   const double v = 0.1, m = testing::grain_mass();
   const auto ref = testing::reference_head_on(v, kDiameter / 4, m / 2, 153e6, 3e4);
   Engine e = testing::pair_at_phase(v, dt, scheme, 0.5);
@@ -163,6 +170,22 @@ int main(int argc, char** argv) {
   app.add_option("--starts", starts, "independent starting states the bed drifts are averaged over")->check(CLI::Range(1, 100));
   app.add_option("--threads", threads, "threads")->check(CLI::Range(1, vd::kPartitions));
   app.add_option("--csv", csv_path, "CSV output");
+  std::vector<std::string> runs = {"verlet:0.5", "verlet:1", "verlet:2", "verlet:3",
+                                   "resolved:0.5", "resolved:1", "resolved:2", "resolved:3"};
+  app.add_option("--runs", runs, "scheme:dt-factor pairs to measure (dt in units of 1.35e-5 s)")
+      ->check([](const std::string& r) -> std::string {
+        const auto colon = r.find(':');
+        const std::string scheme = r.substr(0, colon);
+        if (colon == std::string::npos || (scheme != "verlet" && scheme != "resolved"))
+          return "'" + r + "': expected verlet:F or resolved:F";
+        try {
+          const double f = std::stod(r.substr(colon + 1));
+          if (!(f >= 0.25 && f <= 4)) return "'" + r + "': the dt factor must be in [0.25, 4]";
+        } catch (const std::exception&) {
+          return "'" + r + "': the dt factor is not a number";
+        }
+        return "";
+      });
   CLI11_PARSE(app, argc, argv);
   using namespace vd;
   const Scene s = load_scene(scene_path);
@@ -198,15 +221,18 @@ int main(int argc, char** argv) {
   if (starts > 1) std::printf("; their spread as standard errors: %.2g J, %.2g mm, %.2g", rke_e, rh_e * 1e3, rphi_e);
   std::printf("); first start's batch-means errors %.2g J, %.2g mm, %.2g\n", start[0].ref.ke_err, start[0].ref.height_err * 1e3,
               start[0].ref.phi_err);
-  std::printf("| scheme | dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s: mean / max | gg 0.5 m/s: mean / max | gw 0.1 m/s: mean / max | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| scheme | dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s: mean / max | gg 0.5 m/s: mean / max | gw 0.1 m/s: mean / max | floor KE out 0.3 m/s: mean / max | oblique loss gg 20 deg: mean / max | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::ofstream csv(csv_path);
   csv << "scheme,dt_factor,dt_s,grain_steps_per_s,sim_s_per_hour,pair_e_err_01_mean,pair_e_err_01_max,pair_e_err_05_mean,"
-         "pair_e_err_05_max,wall_e_err_01_mean,wall_e_err_01_max,pair_tc_err_01,closure,dissipation_drift,ke_drift,"
+         "pair_e_err_05_max,wall_e_err_01_mean,wall_e_err_01_max,floor_ke_err_03_mean,floor_ke_err_03_max,"
+         "oblique_loss_err_20_mean,oblique_loss_err_20_max,pair_tc_err_01,closure,dissipation_drift,ke_drift,"
          "height_drift,phi_drift,ke_sem,height_sem,phi_sem\n";
-  for (const Collision scheme : {Collision::verlet, Collision::resolved}) {
-    const char* name = scheme == Collision::resolved ? "resolved" : "verlet";
-    for (double f : {0.5, 1.0, 2.0, 3.0}) {
+  for (const std::string& run : runs) {
+    const std::string name = run.substr(0, run.find(':'));
+    const Collision scheme = name == "resolved" ? Collision::resolved : Collision::verlet;
+    const double f = std::stod(run.substr(run.find(':') + 1));
+    {
       const double dt = base * f;
       const TwoBody tb = two_body_errors(dt, scheme);
       // each start against its own reference
@@ -233,17 +259,20 @@ int main(int argc, char** argv) {
       const auto [phi_m, phi_e] = drift(dphi, start[0].ref.phi_err / start[0].ref.phi);
       const double diss_m = mean_and_sem(ddiss).first;
       // 1 - e errors: e_ref - e
-      std::printf("| %s | %.1f | %.3g | %.0f | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.2e | %.2e | %+.2e | %+.2e (+-%.1e) | "
-                  "%+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", name, f, speed, sim_per_hour,
+      std::printf("| %s | %g | %.3g | %.0f | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.2e | %.2e | %+.2e | %+.2e (+-%.1e) | "
+                  "%+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", name.c_str(), f, speed, sim_per_hour,
                   -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs, -tb.wall_01.mean,
-                  tb.wall_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, ke_e, h_m, h_e, phi_m, phi_e);
+                  tb.wall_01.max_abs, tb.floor_03.mean, tb.floor_03.max_abs, tb.oblique_20.mean, tb.oblique_20.max_abs,
+                  tb.pair_tc_err_01, worst_closure, diss_m, ke_m, ke_e, h_m, h_e, phi_m, phi_e);
       std::fflush(stdout);
-      csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", name, f, dt, speed, sim_per_hour,
-                         -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs, -tb.wall_01.mean,
-                         tb.wall_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, h_m, phi_m, ke_e, h_e, phi_e);
+      csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", name, f, dt, speed,
+                         sim_per_hour, -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs,
+                         -tb.wall_01.mean, tb.wall_01.max_abs, tb.floor_03.mean, tb.floor_03.max_abs, tb.oblique_20.mean,
+                         tb.oblique_20.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, h_m, phi_m, ke_e, h_e, phi_e);
     }
   }
-  std::printf("(1-e error: the error of 1 - e, i.e. e_ref - e, mean and largest |.| over 16 onset phases; drifts relative to the dt/4 reference\n"
+  std::printf("(1-e error: the error of 1 - e, i.e. e_ref - e, mean and largest |.| over 16 onset phases; floor and oblique: relative errors\n"
+              " against the converged outcome (resolved at dt/16, Verlet at dt/64), over 32 floor phases and 16 onset phases; drifts relative to the dt/4 reference\n"
               " from the same state, mean over the starts with its standard error beside it (one start: the reference's batch-means error);\n"
               " closure relative to the work done by the walls, the worst start's.)\n");
   return 0;
