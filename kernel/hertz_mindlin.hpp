@@ -205,7 +205,17 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
 
   // history: integrate, then rotate back into the tangent plane (a pair out of contact
   // has poly_hertz = 0: no tangential force, and its history is dropped below)
-  shear = shear + dt_s * g_t;
+  if constexpr (scheme == Collision::resolved) {
+    // over the part of the last step in contact: all of it, or from the onset between the
+    // last sample (overlap xi + dt g.n, apart) and this one. A full step's shear at onset
+    // gave stuck oblique impacts 3.4-3.7x Verlet's error at 3 dt (test_collision_scheme).
+    const T xi_last = in.overlap_m + dt_s * g_normal;
+    const auto began = xi_last < T(0);
+    const T part = select(began, in.overlap_m / select(began, in.overlap_m - xi_last, T(1)), T(1));
+    shear = shear + (dt_s * select(part > T(0), part, T(0))) * g_t;  // in (0, 1] for xi_last < 0 < xi; apart, dropped below
+  } else {
+    shear = shear + dt_s * g_t;
+  }
   shear = shear - dot(shear, in.n) * in.n;
   const T damp_t = in.m_eff_kg * gamma_t;
   const T kt_step = stepped_tangential_stiffness<scheme>(kt, poly_hertz, in.m_eff_kg, dt_s);

@@ -78,7 +78,8 @@ inline PhaseErrors restitution_errors(double v, double dt, Collision scheme, boo
 // and the tangential spring oscillates 2.3 times faster than the normal one (k_t / k_n and
 // the reduced mass 2/7 m of a rolling contact), so it is the part of an impact a large step
 // resolves worst.
-inline Engine oblique_at_phase(double v, double angle_rad, double dt, Collision scheme, double phase, bool wall) {
+inline Engine oblique_at_phase(double v, double angle_rad, double dt, Collision scheme, double phase, bool wall,
+                               const ContactCoefficients& c) {
   const double gap = 1e-4 + phase * v * std::cos(angle_rad) * dt;
   EngineSettings s = free_space(dt);
   s.collision = scheme;
@@ -89,13 +90,13 @@ inline Engine oblique_at_phase(double v, double angle_rad, double dt, Collision 
     g.vz[0] = -v * std::cos(angle_rad);
     Engine e(std::move(g), CoefficientTable(1), s);
     e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
-                                           std::vector<ContactCoefficients>{grain_wall()}));
+                                           std::vector<ContactCoefficients>{c}));
     return e;
   }
   // the gap along the line of centres at closest approach is what the phase shifts
-  g = two_grains(v, dt, grain_grain(), kDiameter * std::sin(angle_rad), gap).grains();
+  g = two_grains(v, dt, c, kDiameter * std::sin(angle_rad), gap).grains();
   CoefficientTable table(1);
-  table.set(0, 0, grain_grain());
+  table.set(0, 0, c);
   return Engine(std::move(g), table, s);
 }
 
@@ -109,12 +110,13 @@ inline double kinetic_energy_j(const GrainState& g) {
 
 // the fraction of the kinetic energy an oblique impact dissipates, run until four head-on
 // contact times after the first touch
-inline double oblique_loss(double v, double angle_rad, double dt, Collision scheme, double phase, bool wall) {
-  Engine e = oblique_at_phase(v, angle_rad, dt, scheme, phase, wall);
+inline double oblique_loss(double v, double angle_rad, double dt, Collision scheme, double phase, bool wall,
+                           const ContactCoefficients& c) {
+  Engine e = oblique_at_phase(v, angle_rad, dt, scheme, phase, wall, c);
   const double e0 = kinetic_energy_j(e.grains());
   const double r_eff = wall ? kDiameter / 2 : kDiameter / 4, m_eff = wall ? grain_mass() : grain_mass() / 2;
   const double vn = v * std::cos(angle_rad);
-  const double tc = hertz_contact_time(vn, r_eff, m_eff, (wall ? grain_wall() : grain_grain()).kn_pa);
+  const double tc = hertz_contact_time(vn, r_eff, m_eff, c.kn_pa);
   e.run(static_cast<std::uint64_t>((1e-4 + 2 * vn * dt) / (vn * dt) + 4 * tc / dt) + 8);
   return 1 - kinetic_energy_j(e.grains()) / e0;
 }
@@ -122,15 +124,20 @@ inline double oblique_loss(double v, double angle_rad, double dt, Collision sche
 // The relative error of that loss over kOnsetPhases onset phases, against the same engine at
 // dt_ref = 1.35e-5 / 64 s (Verlet; the loss converges at second order, so its own error is
 // ~(1/64)^2 of the one at 1.35e-5 s)
-inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Collision scheme, bool wall) {
-  const double ref = oblique_loss(v, angle_rad, kDt / 64, Collision::verlet, 0.5, wall);
+// (with the scene's coefficients unless told)
+inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Collision scheme, bool wall,
+                                       const ContactCoefficients& c) {
+  const double ref = oblique_loss(v, angle_rad, kDt / 64, Collision::verlet, 0.5, wall, c);
   PhaseErrors r;
   for (int k = 0; k < kOnsetPhases; ++k) {
-    const double err = oblique_loss(v, angle_rad, dt, scheme, (k + 0.5) / kOnsetPhases, wall) / ref - 1;
+    const double err = oblique_loss(v, angle_rad, dt, scheme, (k + 0.5) / kOnsetPhases, wall, c) / ref - 1;
     r.mean += err / kOnsetPhases;
     r.max_abs = std::max(r.max_abs, std::abs(err));
   }
   return r;
+}
+inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Collision scheme, bool wall) {
+  return oblique_loss_errors(v, angle_rad, dt, scheme, wall, wall ? grain_wall() : grain_grain());
 }
 
 // A grain falling at v onto the floor vibrating as the paper's container (Gamma 39.8 at

@@ -210,6 +210,31 @@ TEST(ResolvedCollision, RockingGrainKeepsTheTangentialSpringsPeriod) {
   }
 }
 
+// An oblique grain-grain impact that sticks throughout (mu = 100) with damping off loses
+// exactly the energy left in the tangential spring when the contact ends, so it measures
+// how well a scheme follows the spring's oscillation over the contact (~2.3 half periods of
+// it per impact). Verlet runs fast in phase and integrates the first step's shear over the
+// whole step, wherever in it the contact began. The resolved scheme corrects both (the
+// stiffness at which Verlet's frequency is the spring's, the shear from the onset between
+// the two samples); what is left comes from the spring's stiffness changing with the
+// overlap. Required at 3 dt, at 20 and 45 degrees: a bias within 1/5 of Verlet's at dt and
+// a largest error within 1/3 (measured 1/10 and 1/4; with the first step's shear over the
+// whole step the bias was 3.4-3.7x Verlet's).
+TEST(ResolvedCollision, StuckObliqueImpactKeepsTheSpringsEnergy) {
+  ContactCoefficients c = grain_grain();
+  c.mu = 100;
+  c.gamma_n = c.gamma_t = 0;
+  for (const double deg : {20.0, 45.0}) {
+    const double a = deg * M_PI / 180;
+    const PhaseErrors verlet = oblique_loss_errors(0.1, a, kDt, Collision::verlet, false, c);
+    const PhaseErrors resolved = oblique_loss_errors(0.1, a, 3 * kDt, Collision::resolved, false, c);
+    std::printf("stuck oblique impact at %.0f deg: loss error Verlet dt %+.2e (largest %.1e), resolved 3 dt %+.2e (%.1e)\n", deg,
+                verlet.mean, verlet.max_abs, resolved.mean, resolved.max_abs);
+    EXPECT_LT(std::abs(resolved.mean), 0.2 * std::abs(verlet.mean)) << deg << " deg";
+    EXPECT_LT(resolved.max_abs, verlet.max_abs / 3) << deg << " deg";
+  }
+}
+
 // The floor, the bed's only source of energy, moves: z = A sin(2 pi nu t) at Gamma 39.8. In
 // the floor's frame an impact is one on a static floor with the floor's acceleration as a
 // body force, which the resolved flows hold over the step like any other force, so the
