@@ -190,6 +190,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
       if (m >= k || !step.takes_part(sc[m].distance_m - radius, speed2)) {
         c.touching[m] = 0;
         c.shear[m] = {0, 0, 0};
+        c.a_other[m] = std::numeric_limits<double>::quiet_NaN();
         c.force[m] = {0, 0, 0};
         continue;
       }
@@ -202,6 +203,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
       in.n = n;
       in.g = Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c} - radius * cross(Vec3{g.wx[i], g.wy[i], g.wz[i]}, n);
       in.xi_ddot_last = -dot(Vec3{g.ax[i], g.ay[i], g.az[i] - az_last}, n);
+      in.a_other_last = c.a_other[m];
       batch.push(in, c.shear[m], coefficients_[g.material[i]]);
       P.pending.push_back({static_cast<std::uint32_t>(q), static_cast<std::uint32_t>(m)});
     }
@@ -214,6 +216,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     const double radius = g.radius_m[i], xi = batch.overlap[b];
     const Vec3 n{batch.nx[b], batch.ny[b], batch.nz[b]}, force = batch.force(b);
     c.shear[m] = batch.shear(b);
+    c.a_other[m] = batch.a_other[b];
     if (xi > 0) ++contacts;
     const Vec3 t_unit = cross(n, batch.tangential(b));
     f.fx[i] += force.x; f.fy[i] += force.y; f.fz[i] += force.z;

@@ -12,6 +12,8 @@
 // closest point is a whole ring: see FunnelFloor.
 #pragma once
 
+#include <limits>
+
 #include <cstdint>
 #include <memory>
 #include <variant>
@@ -105,6 +107,8 @@ class Walls : public Boundary {
     std::uint8_t touching[2];
     Vec3 shear[2];  // near and far point of the funnel's apex ring; [0] for the other walls
     Vec3 force[2]{}, normal[2]{};  // of the last evaluation, for the energy budget
+    // resolved: the other forces' part at the last evaluation (ContactLawOutput), NaN if none
+    double a_other[2] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   };
   // aligned to a cache line: each thread writes its part every step (see Engine::Partition)
   struct alignas(64) Part {

@@ -10,6 +10,8 @@
 // a copy recomputes an identical result and writes the same shear to the same place.
 #pragma once
 
+#include <limits>
+
 #include <cstdint>
 #include <vector>
 
@@ -27,9 +29,14 @@ struct CoefficientArrays {
 
 // shear histories aligned with a neighbour list: entry k belongs to candidate pair k, seen
 // from its first grain (the row's)
+// per candidate pair: the shear history, and for the resolved scheme the other forces' part
+// of the overlap's acceleration at its last evaluation (NaN: not evaluated then)
 struct ShearArrays {
-  AlignedVector<double> x, y, z;
-  void assign(std::size_t n) { x.assign(n, 0.0); y.assign(n, 0.0); z.assign(n, 0.0); }
+  AlignedVector<double> x, y, z, a_other;
+  void assign(std::size_t n) {
+    x.assign(n, 0.0); y.assign(n, 0.0); z.assign(n, 0.0);
+    a_other.assign(n, std::numeric_limits<double>::quiet_NaN());
+  }
 };
 
 struct ContactList {
@@ -58,10 +65,11 @@ struct ContactList {
 // contact at a time it cost 174 ns, against 32 in the pairs' kernel).
 struct FlatContacts {
   // per contact: the law's input, its coefficients, and the shear history (in and out)
-  AlignedVector<double> overlap, r_eff, m_eff, nx, ny, nz, gx, gy, gz, xi_ddot_last;
+  AlignedVector<double> overlap, r_eff, m_eff, nx, ny, nz, gx, gy, gz, xi_ddot_last, a_other_last;
   AlignedVector<double> kn, kt, gamma_n, gamma_t, mu, sx, sy, sz;
-  // out: the force on the grain, its tangential part, the normal force's excess (resolved)
-  AlignedVector<double> fx, fy, fz, ftx, fty, ftz, excess;
+  // out: the force on the grain, its tangential part, the normal force's excess and the
+  // other forces' part (resolved)
+  AlignedVector<double> fx, fy, fz, ftx, fty, ftz, excess, a_other;
   std::size_t count = 0;
 
   void clear() { count = 0; }

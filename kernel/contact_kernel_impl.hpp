@@ -37,6 +37,7 @@ void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double
     if constexpr (scheme == Collision::resolved) {
       const Vec3T<B> a_rel{at(g.ax, i) - at(g.ax, j), at(g.ay, i) - at(g.ay, j), at(g.az, i) - at(g.az, j)};
       in.xi_ddot_last = B(-1) * dot(a_rel, n);
+      in.a_other_last = at(s.a_other, k);
     }
     Vec3T<B> shear{at(s.x, k), at(s.y, k), at(s.z, k)};
     const auto out = hertz_mindlin<scheme>(in, shear, dt, at(c.kn, m), at(c.kt, m), at(c.gamma_n, m),
@@ -50,7 +51,10 @@ void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double
     Ops::store(in.overlap_m, &l.overlap[q]);  // negative for a resolved pair not yet (or no longer) touching
     Ops::store(dot(out.force, in.g), &l.power[q]);
     Ops::store(n.x, &l.nx[q]); Ops::store(n.y, &l.ny[q]); Ops::store(n.z, &l.nz[q]);
-    if constexpr (scheme == Collision::resolved) Ops::store(out.excess_n, &l.excess[q]);
+    if constexpr (scheme == Collision::resolved) {
+      Ops::store(out.excess_n, &l.excess[q]);
+      Ops::scatter(out.a_other, s.a_other.data(), k);
+    }
   }
 }
 

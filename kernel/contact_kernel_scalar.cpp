@@ -24,8 +24,8 @@ void ContactList::reserve(std::size_t n) {
 void FlatContacts::push(const ContactLawInput<double>& in, const Vec3& shear, const ContactCoefficients& c) {
   if (count == overlap.size()) {  // room for a whole batch more, padding included
     const std::size_t n = 2 * count + 16;
-    for (auto* a : {&overlap, &r_eff, &m_eff, &nx, &ny, &nz, &gx, &gy, &gz, &xi_ddot_last, &kn, &kt, &gamma_n, &gamma_t, &mu,
-                    &sx, &sy, &sz, &fx, &fy, &fz, &ftx, &fty, &ftz, &excess})
+    for (auto* a : {&overlap, &r_eff, &m_eff, &nx, &ny, &nz, &gx, &gy, &gz, &xi_ddot_last, &a_other_last, &kn, &kt,
+                    &gamma_n, &gamma_t, &mu, &sx, &sy, &sz, &fx, &fy, &fz, &ftx, &fty, &ftz, &excess, &a_other})
       a->resize(n);
   }
   const std::size_t k = count++;
@@ -33,6 +33,7 @@ void FlatContacts::push(const ContactLawInput<double>& in, const Vec3& shear, co
   nx[k] = in.n.x; ny[k] = in.n.y; nz[k] = in.n.z;
   gx[k] = in.g.x; gy[k] = in.g.y; gz[k] = in.g.z;
   xi_ddot_last[k] = in.xi_ddot_last;
+  a_other_last[k] = in.a_other_last;
   kn[k] = c.kn_pa; kt[k] = c.kt_pa; gamma_n[k] = c.gamma_n; gamma_t[k] = c.gamma_t; mu[k] = c.mu;
   sx[k] = shear.x; sy[k] = shear.y; sz[k] = shear.z;
 }

@@ -3,6 +3,13 @@
 // (MACHINE.md); the gain is in the square roots, divisions and the law's arithmetic.
 #include <xsimd/xsimd.hpp>
 
+// GCC 12's AVX-512 intrinsics pass _mm512_undefined_pd() (self-initialized on purpose) as
+// the unused merge source of unmasked operations, and -Wuninitialized reports it where they
+// are inlined (GCC bug 105593, fixed in 13)
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#endif
+
 #include "kernel/contact_kernel_impl.hpp"
 
 namespace vd {
@@ -36,8 +43,8 @@ void flat_contacts_impl(FlatContacts& c, double dt_s) {
   constexpr std::size_t w = SimdOps::width;
   // pad to the width with copies of the last contact: the lanes compute, nothing reads them
   const std::size_t padded = (c.count + w - 1) / w * w;
-  for (auto* a : {&c.overlap, &c.r_eff, &c.m_eff, &c.nx, &c.ny, &c.nz, &c.gx, &c.gy, &c.gz, &c.xi_ddot_last, &c.kn, &c.kt,
-                  &c.gamma_n, &c.gamma_t, &c.mu, &c.sx, &c.sy, &c.sz})
+  for (auto* a : {&c.overlap, &c.r_eff, &c.m_eff, &c.nx, &c.ny, &c.nz, &c.gx, &c.gy, &c.gz, &c.xi_ddot_last,
+                  &c.a_other_last, &c.kn, &c.kt, &c.gamma_n, &c.gamma_t, &c.mu, &c.sx, &c.sy, &c.sz})
     for (std::size_t k = c.count; k < padded; ++k) (*a)[k] = (*a)[c.count - 1];
   const auto load = [](const AlignedVector<double>& a, std::size_t k) { return B::load_aligned(&a[k]); };
   const B dt(dt_s);
@@ -49,6 +56,7 @@ void flat_contacts_impl(FlatContacts& c, double dt_s) {
     in.n = {load(c.nx, k), load(c.ny, k), load(c.nz, k)};
     in.g = {load(c.gx, k), load(c.gy, k), load(c.gz, k)};
     in.xi_ddot_last = load(c.xi_ddot_last, k);
+    in.a_other_last = load(c.a_other_last, k);
     Vec3T<B> shear{load(c.sx, k), load(c.sy, k), load(c.sz, k)};
     const auto out = hertz_mindlin<scheme>(in, shear, dt, load(c.kn, k), load(c.kt, k), load(c.gamma_n, k),
                                            load(c.gamma_t, k), load(c.mu, k));
@@ -57,6 +65,7 @@ void flat_contacts_impl(FlatContacts& c, double dt_s) {
     out.tangential.x.store_aligned(&c.ftx[k]); out.tangential.y.store_aligned(&c.fty[k]);
     out.tangential.z.store_aligned(&c.ftz[k]);
     out.excess_n.store_aligned(&c.excess[k]);
+    out.a_other.store_aligned(&c.a_other[k]);
   }
 }
 }  // namespace

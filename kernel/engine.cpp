@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -215,6 +216,7 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
   std::uint8_t* __restrict touching = P.touching.data();
   double* __restrict sx = P.shear.x.data(); double* __restrict sy = P.shear.y.data();
   double* __restrict sz = P.shear.z.data();
+  double* __restrict a_other = P.shear.a_other.data();
   std::int64_t* __restrict ci = c.i.data(); std::int64_t* __restrict cj = c.j.data();
   std::int64_t* __restrict ck = c.k.data(); std::int64_t* __restrict cm = c.m.data();
   std::size_t n = 0;
@@ -247,7 +249,10 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
       }
       ck[n] = static_cast<std::int64_t>(k);
       n += touch;
-      if (touching[k] > touch) sx[k] = sy[k] = sz[k] = 0;
+      if (touching[k] > touch) {
+        sx[k] = sy[k] = sz[k] = 0;
+        if constexpr (within_reach) a_other[k] = std::numeric_limits<double>::quiet_NaN();
+      }
       touching[k] = touch;
     }
   };

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include "kernel/vec3.hpp"
 
@@ -49,6 +50,9 @@ struct ContactLawInput {
   // resolved scheme: d2 xi/dt2 at the last evaluation, -(a_i - a_j) . n (m/s^2), from the
   // kept accelerations (resolved_normal_force)
   T xi_ddot_last{};
+  // resolved: the other forces' part of it one evaluation earlier (ContactLawOutput::a_other),
+  // NaN if the pair did not take part then
+  T a_other_last = T(std::numeric_limits<double>::quiet_NaN());
 };
 
 template <class T>
@@ -59,6 +63,9 @@ struct ContactLawOutput {
   // resolved: normal_force_n minus the elastic force k_n sqrt(R xi) xi at the sample, which
   // the engine takes out of the accelerations it keeps for the next step; 0 for verlet
   T excess_n{};
+  // resolved: the other forces' part of d2 xi/dt2 at the last evaluation, for the next step's
+  // a_other_last
+  T a_other{};
 };
 
 enum class Collision { verlet, resolved };
@@ -94,12 +101,17 @@ inline T hertz_normal_force(const T& xi, const T& xi_dot, const T& r_eff, const 
 // that a binary impact has a_other = 0 exactly and a grain resting under a load keeps its
 // static overlap.
 template <class T>
-inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& xi_ddot_last, const T& r_eff,
+inline T other_forces_part(const T& xi, const T& xi_dot_half, const T& xi_ddot_last, const T& r_eff, const T& m_eff,
+                           const T& kn, const T& dt_s) {
+  return xi_ddot_last + hertz_normal_force(xi - dt_s * xi_dot_half, T(0), r_eff, m_eff, kn, T(0)) / m_eff;
+}
+
+template <class T>
+inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& a_other, const T& r_eff,
                                const T& m_eff, const T& kn, const T& gamma_n, const T& dt_s) {
   using std::abs;
   const T inv_m = T(1) / m_eff;
   const T f_sample = hertz_normal_force(xi, xi_dot_half, r_eff, m_eff, kn, gamma_n);
-  const T a_other = xi_ddot_last + inv_m * hertz_normal_force(xi - dt_s * xi_dot_half, T(0), r_eff, m_eff, kn, gamma_n);
   const T rate = xi_dot_half + T(0.5) * dt_s * (a_other - inv_m * f_sample);
   const auto f_sample_at = [&](const T& u) { return hertz_normal_force(xi, u, r_eff, m_eff, kn, gamma_n); };
   // free flight bounds the overlap until a first touch: a pair that cannot touch within
@@ -192,15 +204,21 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
   using std::sqrt;
   const T g_normal = dot(in.g, in.n);
   const Vec3T<T> g_t = in.g - g_normal * in.n;
-  T poly_hertz, fn;
+  T poly_hertz, fn, a_other(0);
   if constexpr (scheme == Collision::verlet) {
     poly_hertz = sqrt(in.r_eff_m * in.overlap_m);
     fn = poly_hertz * (kn * in.overlap_m - in.m_eff_kg * gamma_n * g_normal);
   } else {
     const auto touching = in.overlap_m > T(0);
     poly_hertz = sqrt(in.r_eff_m * select(touching, in.overlap_m, T(0)));
-    fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, in.xi_ddot_last, in.r_eff_m, in.m_eff_kg, kn, gamma_n,
-                               dt_s);
+    // the other forces at the last evaluation, extrapolated to this one from the one before
+    // when the pair took part then: held, they lag the forces of a grain's other contacts
+    // by a step (a grain falling onto one resting on the floor lost 10x Verlet's energy error
+    // at dt; test_collision_scheme)
+    a_other = other_forces_part(in.overlap_m, T(-1) * g_normal, in.xi_ddot_last, in.r_eff_m, in.m_eff_kg, kn, dt_s);
+    const auto known = in.a_other_last == in.a_other_last;
+    const T a_now = select(known, T(2) * a_other - select(known, in.a_other_last, T(0)), a_other);
+    fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, a_now, in.r_eff_m, in.m_eff_kg, kn, gamma_n, dt_s);
   }
 
   // history: integrate, then rotate back into the tangent plane (a pair out of contact
@@ -238,7 +256,7 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
 
   T excess(0);
   if constexpr (scheme == Collision::resolved) excess = fn - poly_hertz * kn * select(in.overlap_m > T(0), in.overlap_m, T(0));
-  return {fn * in.n + ft, ft, fn, excess};
+  return {fn * in.n + ft, ft, fn, excess, a_other};
 }
 
 // The law for a boundary's scalar loop (walls, blade), with the scheme of this step.

@@ -201,4 +201,41 @@ inline PhaseErrors floor_bounce_errors(double v, double dt, Collision scheme, Vi
   return r;
 }
 
+// A three-body chain: grain B falls at v onto grain A, which rests on the static floor
+// (gravity off, A just clear of it): B's impact drives A into the floor while both contacts
+// last. A resolved contact holds the other forces on its two grains at their last
+// evaluation over its step, exact for a binary impact (they vanish) but lagging here, where
+// each contact's force is the other's "other force". The kinetic energy out over in, mean
+// over kOnsetPhases phases of B's onset, relative to the resolved scheme at dt / 32 (Verlet
+// at dt / 64 agrees within its first-order error on the damped floor, 1e-4 at 0.3 m/s).
+inline double chain_energy_ratio(double v, double dt, Collision scheme, double phase) {
+  GrainState g;
+  const double R = kDiameter / 2;
+  g.add(0, 0, R + 1e-6, R, grain_mass(), 0);
+  g.add(0, 0, R + 1e-6 + kDiameter + 1e-4 + phase * v * dt, R, grain_mass(), 0);
+  g.vz[1] = -v;
+  EngineSettings s = free_space(dt);
+  s.collision = scheme;
+  CoefficientTable table(1);
+  table.set(0, 0, grain_grain());
+  Engine e(std::move(g), table, s);
+  e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
+                                         std::vector<ContactCoefficients>{grain_wall()}));
+  const double e0 = kinetic_energy_j(e.grains());
+  e.run(static_cast<std::uint64_t>(3e-3 / dt));  // every contact is over by then
+  return kinetic_energy_j(e.grains()) / e0;
+}
+
+inline PhaseErrors chain_errors(double v, double dt, Collision scheme) {
+  double ref = 0;
+  for (int k = 0; k < kOnsetPhases; ++k) ref += chain_energy_ratio(v, kDt / 32, Collision::resolved, (k + 0.5) / kOnsetPhases) / kOnsetPhases;
+  PhaseErrors r;
+  for (int k = 0; k < kOnsetPhases; ++k) {
+    const double err = chain_energy_ratio(v, dt, scheme, (k + 0.5) / kOnsetPhases) / ref - 1;
+    r.mean += err / kOnsetPhases;
+    r.max_abs = std::max(r.max_abs, std::abs(err));
+  }
+  return r;
+}
+
 }  // namespace vd::testing

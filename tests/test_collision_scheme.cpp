@@ -235,6 +235,22 @@ TEST(ResolvedCollision, StuckObliqueImpactKeepsTheSpringsEnergy) {
   }
 }
 
+// A grain falling at 0.1 m/s onto one resting on the floor (tests/phase_impacts.hpp): each
+// of the two contacts' force is the other's "other force", which the resolved flows held at
+// its last evaluation over the step; in a chain that lags by a step, and the energy out was
+// 12x further from the converged one than Verlet's at dt (2.5e-3 against 2.1e-4, too
+// little), 4x that at 2 dt. Extrapolated from the last two evaluations it is second order.
+// Required: the bias and the largest error at dt within 2x Verlet's.
+TEST(ResolvedCollision, ThreeBodyChainFollowsTheOtherContact) {
+  const PhaseErrors verlet = chain_errors(0.1, kDt, Collision::verlet);
+  const PhaseErrors resolved = chain_errors(0.1, kDt, Collision::resolved);
+  const PhaseErrors resolved2 = chain_errors(0.1, 2 * kDt, Collision::resolved);
+  std::printf("three-body chain: energy out error Verlet dt %+.2e (largest %.1e), resolved dt %+.2e (%.1e), 2 dt %+.2e (%.1e)\n",
+              verlet.mean, verlet.max_abs, resolved.mean, resolved.max_abs, resolved2.mean, resolved2.max_abs);
+  EXPECT_LT(std::abs(resolved.mean), 2 * std::abs(verlet.mean));
+  EXPECT_LT(resolved.max_abs, 2 * verlet.max_abs);
+}
+
 // The floor, the bed's only source of energy, moves: z = A sin(2 pi nu t) at Gamma 39.8. In
 // the floor's frame an impact is one on a static floor with the floor's acceleration as a
 // body force, which the resolved flows hold over the step like any other force, so the

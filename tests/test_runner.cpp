@@ -75,6 +75,7 @@ class Runner : public ::testing::Test {
     std::ofstream(path(name)) << text;
     return path(name);
   }
+  void expect_resume_is_bitwise(const std::string& extra_time);
   fs::path dir_;
 };
 
@@ -103,10 +104,12 @@ bool bitwise_equal(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
 }
 
-TEST_F(Runner, ResumedAtAScheduledCheckpointIsBitwiseTheUninterruptedRun) {
+// the scene of kScene with a checkpoint halfway, stopped there, resumed: bitwise the
+// uninterrupted run; `extra_time` goes into [time]
+void Runner::expect_resume_is_bitwise(const std::string& extra_time) {
   // longer than the slow component's window (1.35 s), so that every observer has output
   std::string text = kScene + "\n[checkpoint]\nevery_s = 0.8\n";
-  text.replace(text.find("duration_s = 0.4"), 16, "duration_s = 1.6");
+  text.replace(text.find("duration_s = 0.4"), 16, "duration_s = 1.6\n" + extra_time);
   const Scene s = load_scene(write("scene.toml", text));
   const std::uint64_t half = 59300;  // 0.8 s in whole samples of 100 steps
   RunOptions full;
@@ -143,6 +146,12 @@ TEST_F(Runner, ResumedAtAScheduledCheckpointIsBitwiseTheUninterruptedRun) {
   }
   EXPECT_EQ(a.size(), b.size());
 }
+
+TEST_F(Runner, ResumedAtAScheduledCheckpointIsBitwiseTheUninterruptedRun) { expect_resume_is_bitwise(""); }
+
+// the resolved scheme keeps per-contact state beyond the shear (the other forces' last part),
+// which a rebuild at the checkpoint resets on both sides
+TEST_F(Runner, ResumedResolvedRunIsBitwiseTheUninterruptedRun) { expect_resume_is_bitwise("collision = \"resolved\""); }
 
 TEST_F(Runner, ResumeRefusesAnotherScene) {
   const std::string scene = write("scene.toml", kScene);
