@@ -14,9 +14,13 @@ schemes = sorted({r["scheme"] for r in rows}, reverse=True)
 measures = [("pair_e_err_01_max", "largest |1-e error| grain-grain 0.1 m/s"),
             ("wall_e_err_01_mean", "|1-e bias| grain-wall 0.1 m/s"),
             ("pair_tc_err_01", "|contact time error| grain-grain"),
+            ("floor_ke_err_03_mean", "|KE out bias| vibrating floor 0.3 m/s"),
+            ("oblique_loss_err_20_mean", "|loss bias| oblique grain-grain 20 deg"),
+            ("chain_ke_err_01_mean", "|KE out bias| three-body chain"),
             ("dissipation_drift", "|dissipation rate drift| vs dt/4"),
             ("ke_drift", "|KE drift| vs dt/4"), ("height_drift", "|mean height drift| vs dt/4")]
-fig, axes = plt.subplots(2, 3, figsize=(12, 7))
+measures = [(k, t) for k, t in measures if k in rows[0]]  # older CSVs lack some columns
+fig, axes = plt.subplots(3, 3, figsize=(12, 10))
 for ax, (key, title) in zip(axes.flat, measures):
     for scheme in schemes:
         mine = [r for r in rows if r["scheme"] == scheme]
