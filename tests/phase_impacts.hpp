@@ -21,14 +21,26 @@ struct PhaseErrors {
   bool all_over = true;  // every impact had ended when measured
 };
 
-// grain-grain at relative speed v, first touch at `phase` (0..1) of a step
-inline Engine pair_at_phase(double v, double dt, Collision scheme, double phase) {
-  GrainState g = two_grains(v, dt, grain_grain(), 0.0, 1e-4 + phase * v * dt).grains();
+// grains `g` in free space under `scheme`, with grain-grain coefficients `gg`
+inline Engine free_grains(GrainState g, double dt, Collision scheme, const ContactCoefficients& gg = grain_grain()) {
   EngineSettings s = free_space(dt);
   s.collision = scheme;
   CoefficientTable table(1);
-  table.set(0, 0, grain_grain());
+  table.set(0, 0, gg);
   return Engine(std::move(g), table, s);
+}
+
+// the same above the floor plane z = 0, grain-wall coefficients `gw`, moving with `floor`
+inline Engine grains_on_floor(GrainState g, double dt, Collision scheme, const ContactCoefficients& gw = grain_wall(),
+                              Vibration floor = {}) {
+  Engine e = free_grains(std::move(g), dt, scheme);
+  e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, floor, std::vector<ContactCoefficients>{gw}));
+  return e;
+}
+
+// grain-grain at relative speed v, first touch at `phase` (0..1) of a step
+inline Engine pair_at_phase(double v, double dt, Collision scheme, double phase) {
+  return free_grains(two_grains(v, dt, grain_grain(), 0.0, 1e-4 + phase * v * dt).grains(), dt, scheme);
 }
 
 // a grain onto the flat floor at speed v
@@ -36,12 +48,7 @@ inline Engine wall_at_phase(double v, double dt, Collision scheme, double phase)
   GrainState g;
   g.add(0, 0, kDiameter / 2 + 1e-4 + phase * v * dt, kDiameter / 2, grain_mass(), 0);
   g.vz[0] = -v;
-  EngineSettings s = free_space(dt);
-  s.collision = scheme;
-  Engine e(std::move(g), CoefficientTable(1), s);
-  e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
-                                         std::vector<ContactCoefficients>{grain_wall()}));
-  return e;
+  return grains_on_floor(std::move(g), dt, scheme);
 }
 
 // restitution e - e_ref against the converged reference, over kOnsetPhases phases; each run
@@ -81,23 +88,15 @@ inline PhaseErrors restitution_errors(double v, double dt, Collision scheme, boo
 inline Engine oblique_at_phase(double v, double angle_rad, double dt, Collision scheme, double phase, bool wall,
                                const ContactCoefficients& c) {
   const double gap = 1e-4 + phase * v * std::cos(angle_rad) * dt;
-  EngineSettings s = free_space(dt);
-  s.collision = scheme;
-  GrainState g;
   if (wall) {
+    GrainState g;
     g.add(0, 0, kDiameter / 2 + gap, kDiameter / 2, grain_mass(), 0);
     g.vx[0] = v * std::sin(angle_rad);
     g.vz[0] = -v * std::cos(angle_rad);
-    Engine e(std::move(g), CoefficientTable(1), s);
-    e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
-                                           std::vector<ContactCoefficients>{c}));
-    return e;
+    return grains_on_floor(std::move(g), dt, scheme, c);
   }
   // the gap along the line of centres at closest approach is what the phase shifts
-  g = two_grains(v, dt, c, kDiameter * std::sin(angle_rad), gap).grains();
-  CoefficientTable table(1);
-  table.set(0, 0, c);
-  return Engine(std::move(g), table, s);
+  return free_grains(two_grains(v, dt, c, kDiameter * std::sin(angle_rad), gap).grains(), dt, scheme, c);
 }
 
 inline double kinetic_energy_j(const GrainState& g) {
@@ -152,18 +151,13 @@ inline double floor_bounce_energy_j(double v, double drop_m, double dt, Collisio
   GrainState g;
   g.add(0, 0, kDiameter / 2 + floor.amplitude_m + 2e-4 + drop_m, kDiameter / 2, grain_mass(), 0);
   g.vz[0] = -v;
-  EngineSettings s = free_space(dt);
-  s.collision = scheme;
-  Engine e(std::move(g), CoefficientTable(1), s);
-  auto walls = std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, floor,
-                                       std::vector<ContactCoefficients>{grain_wall()});
-  e.add_boundary(walls);
+  Engine e = grains_on_floor(std::move(g), dt, scheme, grain_wall(), floor);
   // until the grain is 50 um clear of the floor after touching it: out of the resolved
   // scheme's reach, and before the floor, faster than the slow grains, can catch it again
   bool touched = false;
   for (std::uint64_t k = 0; k < static_cast<std::uint64_t>(0.02 / dt); ++k) {
     e.step();
-    const double gap = e.grains().z[0] - walls->motion().offset_z(e.time_s()) - kDiameter / 2;
+    const double gap = e.grains().z[0] - floor.offset_z(e.time_s()) - kDiameter / 2;
     touched = touched || gap < 0;
     if (touched && gap > 5e-5) break;
   }
@@ -214,13 +208,7 @@ inline double chain_energy_ratio(double v, double dt, Collision scheme, double p
   g.add(0, 0, R + 1e-6, R, grain_mass(), 0);
   g.add(0, 0, R + 1e-6 + kDiameter + 1e-4 + phase * v * dt, R, grain_mass(), 0);
   g.vz[1] = -v;
-  EngineSettings s = free_space(dt);
-  s.collision = scheme;
-  CoefficientTable table(1);
-  table.set(0, 0, grain_grain());
-  Engine e(std::move(g), table, s);
-  e.add_boundary(std::make_shared<Walls>(std::vector<WallShape>{PlaneWall{}}, Vibration{},
-                                         std::vector<ContactCoefficients>{grain_wall()}));
+  Engine e = grains_on_floor(std::move(g), dt, scheme);
   const double e0 = kinetic_energy_j(e.grains());
   e.run(static_cast<std::uint64_t>(3e-3 / dt));  // every contact is over by then
   return kinetic_energy_j(e.grains()) / e0;
