@@ -12,9 +12,8 @@
 // closest point is a whole ring: see FunnelFloor.
 #pragma once
 
-#include <limits>
-
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <variant>
 #include <vector>

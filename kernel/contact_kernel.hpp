@@ -10,9 +10,8 @@
 // a copy recomputes an identical result and writes the same shear to the same place.
 #pragma once
 
-#include <limits>
-
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "kernel/aligned.hpp"
@@ -27,9 +26,8 @@ struct CoefficientArrays {
   AlignedVector<double> kn, kt, gamma_n, gamma_t, mu;
 };
 
-// shear histories aligned with a neighbour list: entry k belongs to candidate pair k, seen
-// from its first grain (the row's)
-// per candidate pair: the shear history, and for the resolved scheme the other forces' part
+// per candidate pair of a neighbour list (entry k belongs to candidate k, seen from its first
+// grain, the row's): the shear history, and for the resolved scheme the other forces' part
 // of the overlap's acceleration at its last evaluation (NaN: not evaluated then)
 struct ShearArrays {
   AlignedVector<double> x, y, z, a_other;

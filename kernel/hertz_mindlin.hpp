@@ -84,6 +84,17 @@ inline T hertz_normal_force(const T& xi, const T& xi_dot, const T& r_eff, const 
   return sqrt(r_eff * pos) * (kn * pos + m_eff * gamma_n * xi_dot);
 }
 
+// What the other forces did to the overlap at the last evaluation: xi_ddot_last +
+// E(xi - dt xi_dot_half)/m, where the engine keeps the accelerations with each resolved
+// contact's elastic part E = k_n sqrt(R xi) xi at its sample in place of the force it applied
+// (ContactLawOutput::excess_n), so that a binary impact has none exactly and a grain resting
+// under a load keeps its static overlap.
+template <class T>
+inline T other_forces_part(const T& xi, const T& xi_dot_half, const T& xi_ddot_last, const T& r_eff, const T& m_eff,
+                           const T& kn, const T& dt_s) {
+  return xi_ddot_last + hertz_normal_force(xi - dt_s * xi_dot_half, T(0), r_eff, m_eff, kn, T(0)) / m_eff;
+}
+
 // The normal force that makes velocity Verlet step the pair's one-dimensional normal motion
 // exactly: m (xi(t + dt) - 2 xi(t) + xi(t - dt)) / dt^2 is the force averaged over
 // [t - dt, t + dt] with a triangle weight, and with it Verlet's next overlap is the exact
@@ -94,18 +105,9 @@ inline T hertz_normal_force(const T& xi, const T& xi_dot, const T& r_eff, const 
 // left: the rate at t is first Verlet's estimate, then corrected by a secant step until the
 // motion backwards meets that overlap (damping makes the result depend on the rate; the
 // correction took the grain-grain restitution bias at 3 dt from 2e-4 to 4e-6). The motion
-// feels the pair's own force and, held constant, what the other forces did to the overlap
-// at the last evaluation: a_other = xi_ddot_last + E(xi - dt xi_dot_half)/m, where the
-// engine keeps the accelerations with each resolved contact's elastic part E = k_n sqrt(R
-// xi) xi at its sample in place of the force it applied (ContactLawOutput::excess_n), so
-// that a binary impact has a_other = 0 exactly and a grain resting under a load keeps its
-// static overlap.
-template <class T>
-inline T other_forces_part(const T& xi, const T& xi_dot_half, const T& xi_ddot_last, const T& r_eff, const T& m_eff,
-                           const T& kn, const T& dt_s) {
-  return xi_ddot_last + hertz_normal_force(xi - dt_s * xi_dot_half, T(0), r_eff, m_eff, kn, T(0)) / m_eff;
-}
-
+// feels the pair's own force and, held constant over the step, a_other: what the other forces
+// do to the overlap (other_forces_part() at the last evaluation, extrapolated to t by
+// hertz_mindlin() from the one before).
 template <class T>
 inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& a_other, const T& r_eff,
                                const T& m_eff, const T& kn, const T& gamma_n, const T& dt_s) {
@@ -213,7 +215,7 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
     poly_hertz = sqrt(in.r_eff_m * select(touching, in.overlap_m, T(0)));
     // the other forces at the last evaluation, extrapolated to this one from the one before
     // when the pair took part then: held, they lag the forces of a grain's other contacts
-    // by a step (a grain falling onto one resting on the floor lost 10x Verlet's energy error
+    // by a step (a grain falling onto one resting on the floor lost 12x Verlet's energy error
     // at dt; test_collision_scheme)
     a_other = other_forces_part(in.overlap_m, T(-1) * g_normal, in.xi_ddot_last, in.r_eff_m, in.m_eff_kg, kn, dt_s);
     const auto known = in.a_other_last == in.a_other_last;
