@@ -123,7 +123,6 @@ inline double oblique_loss(double v, double angle_rad, double dt, Collision sche
 // The relative error of that loss over kOnsetPhases onset phases, against the same engine at
 // dt_ref = 1.35e-5 / 64 s (Verlet; the loss converges at second order, so its own error is
 // ~(1/64)^2 of the one at 1.35e-5 s)
-// (with the scene's coefficients unless told)
 inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Collision scheme, bool wall,
                                        const ContactCoefficients& c) {
   const double ref = oblique_loss(v, angle_rad, kDt / 64, Collision::verlet, 0.5, wall, c);
@@ -135,6 +134,7 @@ inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Co
   }
   return r;
 }
+// the same with the scene's coefficients
 inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Collision scheme, bool wall) {
   return oblique_loss_errors(v, angle_rad, dt, scheme, wall, wall ? grain_wall() : grain_grain());
 }
