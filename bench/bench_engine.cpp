@@ -56,8 +56,10 @@ void BM_EndToEnd(benchmark::State& state) {
   // 100 steps an iteration: one OpenMP region per run() call, as in the runner
   constexpr int kSteps = 100;
   const auto tests = [&] { return w.engine->candidate_tests(); };
-  const std::uint64_t tests_before = tests();
+  const std::uint64_t tests_before = tests(), builds_before = w.engine->counters().list_builds;
   for (auto _ : state) w.engine->run(kSteps);
+  state.counters["builds_per_kstep"] = 1000.0 * static_cast<double>(w.engine->counters().list_builds - builds_before) / (kSteps * state.iterations());
+  state.counters["listed_per_grain"] = static_cast<double>(w.engine->counters().pairs_listed_last_step) / n;
   state.counters["tests_per_grain_step"] = static_cast<double>(tests() - tests_before) / (static_cast<double>(n) * kSteps * state.iterations());
   state.SetItemsProcessed(state.iterations() * kSteps * n);
   state.counters["grain_steps_per_s"] = benchmark::Counter(static_cast<double>(n) * kSteps * state.iterations(), benchmark::Counter::kIsRate);

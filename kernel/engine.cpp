@@ -234,18 +234,12 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
       const std::uint32_t i = rows_i[k], j = rows_j[k];
       const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
       const double d2 = dx * dx + dy * dy + dz * dz;
-      bool touch = d2 < touch2[k];
-      if constexpr (within_reach) {
-        if (!touch) {
-          const double r_sum = radius[i] + radius[j];
-          if (d2 < (r_sum + reach) * (r_sum + reach)) {  // resolved, apart at the sample
-            const auto speed2 = [&] {
-              const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
-              return dvx * dvx + dvy * dvy + dvz * dvz;
-            };
-            touch = contact_step_.takes_part(std::sqrt(d2) - r_sum, speed2);
-          }
-        }
+      bool touch;
+      if constexpr (within_reach) {  // resolved: touching, or apart at the sample but closing within the step
+        const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
+        touch = contact_step_.pair_takes_part(d2, radius[i] + radius[j], dvx * dvx + dvy * dvy + dvz * dvz);
+      } else {
+        touch = d2 < touch2[k];
       }
       ck[n] = static_cast<std::int64_t>(k);
       n += touch;
@@ -437,6 +431,7 @@ void Engine::compute_forces() {
   for (int p = 0; p < kPartitions; ++p) add_shares_and_kick(p, false);
   for (auto& b : boundaries_) b->finish_step(0.0);
   counters_.pair_contacts_last_step = parts_[0].touching_contacts + parts_[1].touching_contacts;
+  counters_.pairs_listed_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
   forces_ready_ = true;
   throw_if_faulted();
 }
@@ -485,6 +480,7 @@ void Engine::run(std::uint64_t steps) {
   }
   step_ = step0 + steps;
   counters_.pair_contacts_last_step = parts_[0].touching_contacts + parts_[1].touching_contacts;
+  counters_.pairs_listed_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
   throw_if_faulted();
 }
 

@@ -158,6 +158,7 @@ class CoefficientTable {
 struct EngineCounters {
   std::uint64_t list_builds = 0, sorts = 0;
   std::uint64_t pair_contacts_last_step = 0;
+  std::uint64_t pairs_listed_last_step = 0;  // the resolved scheme lists pairs about to touch too
   std::uint64_t candidates[kPartitions] = {};  // neighbour-list pairs per partition, last build
   std::uint64_t grains[kPartitions] = {};
 };

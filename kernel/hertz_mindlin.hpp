@@ -173,6 +173,14 @@ struct ContactStep {
   bool takes_part(double gap_m, Speed2&& speed2) const {
     return gap_m < 0 || (gap_m < reach_m && gap_m * gap_m < speed2() * dt_s * dt_s);
   }
+  // The same for a pair from its squared centre distance d2_m2, its contact distance r_sum_m
+  // and its relative speed squared, without a square root or a branch: the candidate test's
+  // inner loop. The gap is taken as (d^2 - r^2) / (2 r), above the true one by gap^2 / (2 r),
+  // a fraction gap / (2 r) of it: under 1 % within reach (a tenth of the skin).
+  bool pair_takes_part(double d2_m2, double r_sum_m, double speed2_m2_s2) const {
+    const double r2 = r_sum_m * r_sum_m, within = r_sum_m + reach_m, twice_gap = d2_m2 - r2;
+    return (d2_m2 < r2) | ((d2_m2 < within * within) & (twice_gap * twice_gap < 4 * r2 * speed2_m2_s2 * dt_s * dt_s));
+  }
 };
 
 // The tangential stiffness (Pa) a step applies. A stuck contact's tangential spring
