@@ -166,7 +166,7 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     // kinetic energy is part of the system's)
     work += 0.5 * dt_s * dot(out.force, in.g);  // this end's half (EnergyLedger)
     c.force = out.force;
-    elastic += stored_elastic_energy_j(step, radius, in.m_eff_kg, in.overlap_m, cc.kn_pa, cc.kt_pa, dot(c.shear, c.shear));
+    elastic += out.elastic_j;
     const double xi = in.overlap_m;
     if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
   }

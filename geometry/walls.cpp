@@ -228,8 +228,7 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     const Vec3 v_point = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(Vec3{g.wx[i], g.wy[i], g.wz[i]}, n);
     work += 0.5 * dt_s * (dot(force, v_point) - force.z * vz_mid);
     wall_work += 0.5 * dt_s * force.z * vz_mid;  // the walls move along z only
-    const ContactCoefficients& cc = coefficients_[g.material[i]];
-    elastic += stored_elastic_energy_j(step, radius, g.mass_kg[i], xi, cc.kn_pa, cc.kt_pa, dot(c.shear[m], c.shear[m]));
+    elastic += batch.elastic[b];
     if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
   }
   P.contacts = contacts;

@@ -42,9 +42,10 @@ struct ContactList {
   AlignedVector<std::int64_t> i, j, k, m;
   // outputs per contact: force on i, and n x F_t (torque on grain g is -R_g n x F_t); the
   // overlap (m); the power F . g (W) of the contact force on the relative motion at the
-  // contact (energy budget); the unit normal n, which the next step's budget needs; and for
-  // the resolved scheme the normal force's excess over its elastic part (ContactLawOutput)
-  AlignedVector<double> fx, fy, fz, ux, uy, uz, overlap, power, nx, ny, nz, excess;
+  // contact (energy budget); the unit normal n, which the next step's budget needs; the
+  // energy stored in the contact (J); and for the resolved scheme the normal force's excess
+  // over its elastic part (ContactLawOutput)
+  AlignedVector<double> fx, fy, fz, ux, uy, uz, overlap, power, nx, ny, nz, elastic, excess;
   std::size_t count = 0;
 
   // room for n contacts, written by index, then count set
@@ -65,9 +66,9 @@ struct FlatContacts {
   // per contact: the law's input, its coefficients, and the shear history (in and out)
   AlignedVector<double> overlap, r_eff, m_eff, nx, ny, nz, gx, gy, gz, xi_ddot_last, a_other_last;
   AlignedVector<double> kn, kt, gamma_n, gamma_t, mu, sx, sy, sz;
-  // out: the force on the grain, its tangential part, the normal force's excess and the
-  // other forces' part (resolved)
-  AlignedVector<double> fx, fy, fz, ftx, fty, ftz, excess, a_other;
+  // out: the force on the grain, its tangential part, the energy stored in the contact, the
+  // normal force's excess and the other forces' part (resolved)
+  AlignedVector<double> fx, fy, fz, ftx, fty, ftz, elastic, excess, a_other;
   std::size_t count = 0;
 
   void clear() { count = 0; }

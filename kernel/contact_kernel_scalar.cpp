@@ -18,14 +18,14 @@ struct ScalarOps {
 void ContactList::reserve(std::size_t n) {
   if (i.size() >= n) return;
   for (auto* a : {&i, &j, &k, &m}) a->resize(n);
-  for (auto* a : {&fx, &fy, &fz, &ux, &uy, &uz, &overlap, &power, &nx, &ny, &nz, &excess}) a->resize(n);
+  for (auto* a : {&fx, &fy, &fz, &ux, &uy, &uz, &overlap, &power, &nx, &ny, &nz, &elastic, &excess}) a->resize(n);
 }
 
 void FlatContacts::push(const ContactLawInput<double>& in, const Vec3& shear, const ContactCoefficients& c) {
   if (count == overlap.size()) {  // room for a whole batch more, padding included
     const std::size_t n = 2 * count + 16;
     for (auto* a : {&overlap, &r_eff, &m_eff, &nx, &ny, &nz, &gx, &gy, &gz, &xi_ddot_last, &a_other_last, &kn, &kt,
-                    &gamma_n, &gamma_t, &mu, &sx, &sy, &sz, &fx, &fy, &fz, &ftx, &fty, &ftz, &excess, &a_other})
+                    &gamma_n, &gamma_t, &mu, &sx, &sy, &sz, &fx, &fy, &fz, &ftx, &fty, &ftz, &elastic, &excess, &a_other})
       a->resize(n);
   }
   const std::size_t k = count++;

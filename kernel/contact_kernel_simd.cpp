@@ -64,6 +64,7 @@ void flat_contacts_impl(FlatContacts& c, double dt_s) {
     out.force.x.store_aligned(&c.fx[k]); out.force.y.store_aligned(&c.fy[k]); out.force.z.store_aligned(&c.fz[k]);
     out.tangential.x.store_aligned(&c.ftx[k]); out.tangential.y.store_aligned(&c.fty[k]);
     out.tangential.z.store_aligned(&c.ftz[k]);
+    out.elastic_j.store_aligned(&c.elastic[k]);
     out.excess_n.store_aligned(&c.excess[k]);
     out.a_other.store_aligned(&c.a_other[k]);
   }

@@ -269,14 +269,11 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
     const auto i = c.i[q], j = c.j[q];
     const double ri = radius[i];
     {  // energy ledger and stability guard
-      const double rj = radius[j], xi = c.overlap[q], r_eff = ri * rj / (ri + rj);
+      const double xi = c.overlap[q];
       overlapping += xi > 0;  // the resolved scheme lists pairs about to touch too
-      const auto k = c.k[q], mq = c.m[q];
-      const double s2 = sx[k] * sx[k] + sy[k] * sy[k] + sz[k] * sz[k];
       contact_work += 0.5 * dt * c.power[q];  // this end's half, see EnergyLedger
-      const double m_eff = resolved ? g.mass_kg[i] * g.mass_kg[j] / (g.mass_kg[i] + g.mass_kg[j]) : 0.0;  // Verlet: unused
-      elastic += stored_elastic_energy_j(contact_step_, r_eff, m_eff, xi, coefficients_.kn[mq], coefficients_.kt[mq], s2);
-      const double depth = xi / std::min(ri, rj);
+      elastic += c.elastic[q];
+      const double depth = xi / std::min(ri, radius[j]);
       if (!(depth <= deepest)) { deepest = depth; deepest_q = q; }  // NaN counts as deepest
     }
     f.fx[i] += c.fx[q]; f.fy[i] += c.fy[q]; f.fz[i] += c.fz[q];

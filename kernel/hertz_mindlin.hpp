@@ -66,6 +66,10 @@ struct ContactLawOutput {
   // resolved: the other forces' part of d2 xi/dt2 at the last evaluation, for the next step's
   // a_other_last
   T a_other{};
+  // energy stored in the contact after the step (J): the normal spring's
+  // (2/5) k_n sqrt(R) xi^(5/2) and the tangential (1/2) k_t sqrt(R xi) s^2, with the
+  // tangential stiffness the step applies; none apart
+  T elastic_j{};
 };
 
 enum class Collision { verlet, resolved };
@@ -264,9 +268,13 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
                      select(touching, shear.z, T(0))};
   }
 
-  T excess(0);
-  if constexpr (scheme == Collision::resolved) excess = fn - poly_hertz * kn * select(in.overlap_m > T(0), in.overlap_m, T(0));
-  return {fn * in.n + ft, ft, fn, excess, a_other};
+  T excess(0), xi = in.overlap_m;
+  if constexpr (scheme == Collision::resolved) {
+    xi = select(in.overlap_m > T(0), in.overlap_m, T(0));
+    excess = fn - poly_hertz * kn * xi;
+  }
+  const T elastic = poly_hertz * (T(0.4) * kn * xi * xi + T(0.5) * kt_step * dot(shear, shear));
+  return {fn * in.n + ft, ft, fn, excess, a_other, elastic};
 }
 
 // The law for a boundary's scalar loop (walls, blade), with the scheme of this step.
@@ -275,18 +283,6 @@ inline ContactLawOutput<double> hertz_mindlin(const ContactStep& step, const Con
   if (step.scheme == Collision::resolved)
     return hertz_mindlin<Collision::resolved>(in, shear, step.dt_s, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
   return hertz_mindlin(in, shear, step.dt_s, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
-}
-
-// Energy (J) stored in a contact of overlap xi (none apart) and squared shear history s2:
-// the normal spring's (2/5) k_n sqrt(R) xi^(5/2) and the tangential (1/2) k_t sqrt(R xi) s^2,
-// with the tangential stiffness the step applies.
-inline double stored_elastic_energy_j(const ContactStep& step, double r_eff_m, double m_eff_kg, double overlap_m,
-                                      double kn, double kt, double shear2) {
-  const double xi = overlap_m > 0 ? overlap_m : 0.0, poly_hertz = std::sqrt(r_eff_m * xi);
-  const double kt_step = step.scheme == Collision::resolved
-                             ? stepped_tangential_stiffness<Collision::resolved>(kt, poly_hertz, m_eff_kg, step.dt_s)
-                             : kt;
-  return poly_hertz * (0.4 * kn * xi * xi + 0.5 * kt_step * shear2);
 }
 
 }  // namespace vd
