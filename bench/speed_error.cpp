@@ -4,8 +4,9 @@
 //       onset phases (tests/phase_impacts.hpp): grain-grain 1 - e at 0.1 and 0.5 m/s (mean,
 //       the bias a bed feels, and largest), grain-wall at 0.1 m/s, contact time at 0.1 m/s;
 //       the kinetic energy a grain leaves the vibrating floor with (0.3 m/s, over the floor's
-//       phases) and the loss of an oblique grain-grain impact (0.1 m/s, 20 degrees), both
-//       relative, against the converged outcome; and the kinetic energy out of a three-body
+//       phases) and the loss of an oblique grain-grain impact (0.1 m/s, 20 degrees; and over
+//       impact parameters, uniform in b^2, as in a gas), all relative, against the converged
+//       outcome; and the kinetic energy out of a three-body
 //       chain (a grain falling at 0.1 m/s onto one resting on the floor), where the resolved
 //       scheme's held other forces lag;
 //   (b) the energy budget of the vibrated bed: its closure |d(KE + PE) - contact work - wall
@@ -51,7 +52,7 @@ using testing::pair_overlap;
 
 
 struct TwoBody {
-  testing::PhaseErrors pair_01, pair_05, wall_01, floor_03, oblique_20, chain_01;
+  testing::PhaseErrors pair_01, pair_05, wall_01, floor_03, oblique_20, oblique_b2, chain_01;
   double pair_tc_err_01;
 };
 
@@ -63,6 +64,7 @@ TwoBody two_body_errors(double dt, Collision scheme) {
   static const std::vector<double> floor_ref = testing::floor_bounce_references(0.3, testing::kPaperFloor);
   out.floor_03 = testing::floor_bounce_errors(0.3, dt, scheme, testing::kPaperFloor, floor_ref);
   out.oblique_20 = testing::oblique_loss_errors(0.1, 20 * M_PI / 180, dt, scheme, false);
+  out.oblique_b2 = testing::oblique_loss_over_impact_parameters(0.1, dt, scheme, false);
   out.chain_01 = testing::chain_errors(0.1, dt, scheme);
   const double v = 0.1, m = testing::grain_mass();
   const auto ref = testing::reference_head_on(v, kDiameter / 4, m / 2, 153e6, 3e4);
@@ -224,12 +226,12 @@ int main(int argc, char** argv) {
   if (starts > 1) std::printf("; their spread as standard errors: %.2g J, %.2g mm, %.2g", rke_e, rh_e * 1e3, rphi_e);
   std::printf("); first start's batch-means errors %.2g J, %.2g mm, %.2g\n", start[0].ref.ke_err, start[0].ref.height_err * 1e3,
               start[0].ref.phi_err);
-  std::printf("| scheme | dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s: mean / max | gg 0.5 m/s: mean / max | gw 0.1 m/s: mean / max | floor KE out 0.3 m/s: mean / max | oblique loss gg 20 deg: mean / max | chain KE out 0.1 m/s: mean / max | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("| scheme | dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s: mean / max | gg 0.5 m/s: mean / max | gw 0.1 m/s: mean / max | floor KE out 0.3 m/s: mean / max | oblique loss gg 20 deg: mean / max | oblique loss gg over b^2: aggregate / worst angle | chain KE out 0.1 m/s: mean / max | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::ofstream csv(csv_path);
   csv << "scheme,dt_factor,dt_s,grain_steps_per_s,sim_s_per_hour,pair_e_err_01_mean,pair_e_err_01_max,pair_e_err_05_mean,"
          "pair_e_err_05_max,wall_e_err_01_mean,wall_e_err_01_max,floor_ke_err_03_mean,floor_ke_err_03_max,"
-         "oblique_loss_err_20_mean,oblique_loss_err_20_max,chain_ke_err_01_mean,chain_ke_err_01_max,pair_tc_err_01,closure,dissipation_drift,ke_drift,"
+         "oblique_loss_err_20_mean,oblique_loss_err_20_max,oblique_loss_err_b2_mean,oblique_loss_err_b2_max,chain_ke_err_01_mean,chain_ke_err_01_max,pair_tc_err_01,closure,dissipation_drift,ke_drift,"
          "height_drift,phi_drift,ke_sem,height_sem,phi_sem\n";
   for (const std::string& run : runs) {
     const std::string name = run.substr(0, run.find(':'));
@@ -262,20 +264,20 @@ int main(int argc, char** argv) {
       const auto [phi_m, phi_e] = drift(dphi, start[0].ref.phi_err / start[0].ref.phi);
       const double diss_m = mean_and_sem(ddiss).first;
       // 1 - e errors: e_ref - e
-      std::printf("| %s | %g | %.3g | %.0f | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.2e | %.2e | %+.2e | %+.2e (+-%.1e) | "
+      std::printf("| %s | %g | %.3g | %.0f | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.2e | %.2e | %+.2e | %+.2e (+-%.1e) | "
                   "%+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", name.c_str(), f, speed, sim_per_hour,
                   -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs, -tb.wall_01.mean,
                   tb.wall_01.max_abs, tb.floor_03.mean, tb.floor_03.max_abs, tb.oblique_20.mean, tb.oblique_20.max_abs,
-                  tb.chain_01.mean, tb.chain_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, ke_e, h_m, h_e, phi_m, phi_e);
+                  tb.oblique_b2.mean, tb.oblique_b2.max_abs, tb.chain_01.mean, tb.chain_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, ke_e, h_m, h_e, phi_m, phi_e);
       std::fflush(stdout);
-      csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", name, f, dt, speed,
+      csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", name, f, dt, speed,
                          sim_per_hour, -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs,
                          -tb.wall_01.mean, tb.wall_01.max_abs, tb.floor_03.mean, tb.floor_03.max_abs, tb.oblique_20.mean,
-                         tb.oblique_20.max_abs, tb.chain_01.mean, tb.chain_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, h_m, phi_m, ke_e, h_e, phi_e);
+                         tb.oblique_20.max_abs, tb.oblique_b2.mean, tb.oblique_b2.max_abs, tb.chain_01.mean, tb.chain_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, h_m, phi_m, ke_e, h_e, phi_e);
     }
   }
   std::printf("(1-e error: the error of 1 - e, i.e. e_ref - e, mean and largest |.| over 16 onset phases; floor, oblique and chain: relative errors\n"
-              " against the converged outcome (resolved at dt/16 or dt/32, Verlet at dt/64), over 32 floor phases and 16 onset phases; drifts relative to the dt/4 reference\n"
+              " against the converged outcome (resolved at dt/16 or dt/32, Verlet at dt/64), over 32 floor phases and 16 onset phases (over b^2: 8 angles, the aggregate of the loss and the worst angle's mean); drifts relative to the dt/4 reference\n"
               " from the same state, mean over the starts with its standard error beside it (one start: the reference's batch-means error);\n"
               " closure relative to the work done by the walls, the worst start's.)\n");
   return 0;

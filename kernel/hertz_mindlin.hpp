@@ -121,7 +121,8 @@ inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& a_oth
   const T rate = xi_dot_half + T(0.5) * dt_s * (a_other - inv_m * f_sample);
   const auto f_sample_at = [&](const T& u) { return hertz_normal_force(xi, u, r_eff, m_eff, kn, gamma_n); };
   // free flight bounds the overlap until a first touch: a pair that cannot touch within
-  // [t - dt, t + dt] feels nothing (most of the lanes the reach lets in)
+  // [t - dt, t + dt] feels nothing (a batch of padding lanes, or of pairs listed apart
+  // that stay apart)
   const T dt2 = dt_s * dt_s;
   if (all(xi + abs(rate) * dt_s + abs(a_other) * dt2 < T(0))) return T(0);
   const T h = dt_s * T(1.0 / kResolvedSubsteps);

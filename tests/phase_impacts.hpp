@@ -139,6 +139,31 @@ inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Co
   return oblique_loss_errors(v, angle_rad, dt, scheme, wall, wall ? grain_wall() : grain_grain());
 }
 
+// The loss over the impacts of a gas: the impact parameter b uniform over the disc of radius
+// 2R (or R on a wall), so sin^2 of the angle uniform, at kImpactAngles angles, each over
+// kOnsetPhases phases; `mean` is the aggregate relative error sum(loss - ref) / sum(ref),
+// the energy such impacts dissipate too much, and `max_abs` the largest |relative error of
+// one angle's mean loss| (the single 20 degree impact sits near the worst, at the
+// stick-slip boundary). Scene coefficients; references as oblique_loss_errors.
+inline constexpr int kImpactAngles = 8;
+inline PhaseErrors oblique_loss_over_impact_parameters(double v, double dt, Collision scheme, bool wall) {
+  const ContactCoefficients c = wall ? grain_wall() : grain_grain();
+  double excess = 0, total = 0;
+  PhaseErrors r;
+  for (int a = 0; a < kImpactAngles; ++a) {
+    const double angle_rad = std::asin(std::sqrt((a + 0.5) / kImpactAngles));
+    const double ref = oblique_loss(v, angle_rad, kDt / 64, Collision::verlet, 0.5, wall, c);
+    double mean = 0;
+    for (int k = 0; k < kOnsetPhases; ++k)
+      mean += oblique_loss(v, angle_rad, dt, scheme, (k + 0.5) / kOnsetPhases, wall, c) / kOnsetPhases;
+    excess += mean - ref;
+    total += ref;
+    r.max_abs = std::max(r.max_abs, std::abs(mean / ref - 1));
+  }
+  r.mean = excess / total;
+  return r;
+}
+
 // A grain falling at v onto the floor vibrating as the paper's container (Gamma 39.8 at
 // 200 Hz unless told), no gravity: the kinetic energy it leaves with, over kFloorPhases
 // phases of the floor's motion at the impact (spread by the drop height over one period).

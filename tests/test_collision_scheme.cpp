@@ -236,6 +236,27 @@ TEST(ResolvedCollision, StuckObliqueImpactKeepsTheSpringsEnergy) {
   }
 }
 
+// The loss of oblique impacts over the impact parameters of a gas (b^2 uniform, 8 angles,
+// 16 onset phases each; tests/phase_impacts.hpp), at 0.1 m/s with the scene's coefficients:
+// the energy a bed's impacts dissipate too much. On the wall, whose strong normal damping
+// makes most of the loss, the resolved force's exact normal motion leaves at 3 dt a tenth
+// of Verlet's error at dt (measured 1.6e-4 against 1.6e-3); grain-grain, where friction
+// makes it, the resolved scheme at dt is within Verlet's (6.0e-4 against 1.1e-3) but at 3 dt
+// three times it (3.4e-3: the Coulomb cap's stick-slip transitions at ~3 steps a half period
+// of the tangential spring; the bed's drift at 3 dt is nevertheless within Verlet-at-dt's,
+// bench/results/speed_error_*.md). Required: the wall's aggregate at 3 dt within 1/4 of
+// Verlet's at dt, grain-grain's at dt within Verlet's.
+TEST(ResolvedCollision, ObliqueLossOverImpactParameters) {
+  const PhaseErrors wall_verlet = oblique_loss_over_impact_parameters(0.1, kDt, Collision::verlet, true);
+  const PhaseErrors wall_resolved = oblique_loss_over_impact_parameters(0.1, 3 * kDt, Collision::resolved, true);
+  const PhaseErrors pair_verlet = oblique_loss_over_impact_parameters(0.1, kDt, Collision::verlet, false);
+  const PhaseErrors pair_resolved = oblique_loss_over_impact_parameters(0.1, kDt, Collision::resolved, false);
+  std::printf("oblique loss over b^2: wall Verlet dt %+.2e, resolved 3 dt %+.2e; grain-grain Verlet dt %+.2e, resolved dt %+.2e\n",
+              wall_verlet.mean, wall_resolved.mean, pair_verlet.mean, pair_resolved.mean);
+  EXPECT_LT(std::abs(wall_resolved.mean), 0.25 * std::abs(wall_verlet.mean));
+  EXPECT_LT(std::abs(pair_resolved.mean), std::abs(pair_verlet.mean));
+}
+
 // A grain falling at 0.1 m/s onto one resting on the floor (tests/phase_impacts.hpp): each
 // of the two contacts' force is the other's "other force", which the resolved flows held at
 // its last evaluation over the step; in a chain that lags by a step, and the energy out was
