@@ -40,8 +40,12 @@ void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double
       in.a_other_last = at(s.a_other, k);
     }
     Vec3T<B> shear{at(s.x, k), at(s.y, k), at(s.z, k)};
-    const auto out = hertz_mindlin<scheme>(in, shear, dt, at(c.kn, m), at(c.kt, m), at(c.gamma_n, m),
-                                   at(c.gamma_t, m), at(c.mu, m));
+    // a batch of one pair of materials (all of a one-material bed's) broadcasts its
+    // coefficients rather than gathering them
+    const bool one_mix = Ops::all_equal(m, l.m[q]);
+    const auto coefficient = [&](const AlignedVector<double>& a) { return one_mix ? B(a[l.m[q]]) : at(a, m); };
+    const auto out = hertz_mindlin<scheme>(in, shear, dt, coefficient(c.kn), coefficient(c.kt), coefficient(c.gamma_n),
+                                           coefficient(c.gamma_t), coefficient(c.mu));
     Ops::scatter(shear.x, s.x.data(), k);
     Ops::scatter(shear.y, s.y.data(), k);
     Ops::scatter(shear.z, s.z.data(), k);

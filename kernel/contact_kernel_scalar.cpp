@@ -10,6 +10,7 @@ struct ScalarOps {
   static constexpr std::size_t width = 1;
   static Index load_index(const std::int64_t* p) { return *p; }
   static Real gather(const double* base, Index i) { return base[i]; }
+  static bool all_equal(Index, std::int64_t) { return true; }
   static void scatter(Real v, double* base, Index i) { base[i] = v; }
   static void store(Real v, double* p) { *p = v; }
 };

@@ -31,6 +31,7 @@ struct SimdOps {
   static void scatter(const Real& v, double* base, const Index& i) { v.scatter(base, i); }
 #endif
   static void store(const Real& v, double* p) { v.store_aligned(p); }
+  static bool all_equal(const Index& i, std::int64_t first) { return xsimd::all(i == Index(first)); }
 };
 }  // namespace
 

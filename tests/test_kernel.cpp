@@ -24,8 +24,10 @@ struct RandomContacts {
 };
 
 // `gap_fraction`: the largest separation, as a fraction of R_i + R_j, of pairs not yet in
-// contact (the resolved scheme's pairs within reach); 0: all touch
-RandomContacts random_contacts(int pairs, std::uint64_t seed, double gap_fraction = 0) {
+// contact (the resolved scheme's pairs within reach); 0: all touch. `one_mix`: every pair of
+// materials 1 and 0 (the kernel broadcasts a uniform batch's coefficients), else all four
+// mixes in turn (every batch gathers them)
+RandomContacts random_contacts(int pairs, std::uint64_t seed, double gap_fraction = 0, bool one_mix = false) {
   RandomContacts r;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
@@ -48,7 +50,7 @@ RandomContacts random_contacts(int pairs, std::uint64_t seed, double gap_fractio
     const double dist = (ri + rj) * (1 - 0.01 * w + gap_fraction * (1 - w));
     const Vec3 pi{0.01 * u(rng), 0.01 * u(rng), 0.02 + 0.01 * u(rng)};
     const Vec3 pj = pi - dist * dir;
-    const int mi = q % 2, mj = (q / 2) % 2;
+    const int mi = one_mix ? 1 : q % 2, mj = one_mix ? 0 : (q / 2) % 2;
     const auto i = r.grains.add(pi.x, pi.y, pi.z, ri, grain_mass() * std::pow(ri / 0.002, 3), mi);
     const auto j = r.grains.add(pj.x, pj.y, pj.z, rj, grain_mass() * std::pow(rj / 0.002, 3), mj);
     for (auto s : {i, j}) {
@@ -83,7 +85,7 @@ void check_simd_against_scalar(Collision scheme) {
   double worst_force = 0, worst_shear = 0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     // never a multiple of 8
-    RandomContacts a = random_contacts(61 + static_cast<int>(seed), seed, resolved ? 0.004 : 0.0);
+    RandomContacts a = random_contacts(61 + static_cast<int>(seed), seed, resolved ? 0.004 : 0.0, seed % 4 == 0);
     RandomContacts b = a;
     const ShearArrays before = a.shear;
     a.list.pad(1);
@@ -120,6 +122,9 @@ void check_simd_against_scalar(Collision scheme) {
                                   std::abs(a.shear.z[q] - b.shear.z[q])});
       EXPECT_LE(df, 1e-13 * f_scale) << "seed " << seed << " contact " << q;
       EXPECT_LE(ds, 1e-13 * s_scale) << "seed " << seed << " contact " << q;
+      // the stored energy: the force scale times the overlap and shear scales
+      EXPECT_LE(std::abs(a.list.elastic[q] - b.list.elastic[q]), 1e-13 * f_scale * (xi_scale + s_scale))
+          << "seed " << seed << " contact " << q;
       worst_force = std::max(worst_force, df / f_scale);
       worst_shear = std::max(worst_shear, ds / s_scale);
       // contacts at the Coulomb cap: |F_t| = mu |F_n|, with u = n x F_t so |u| = |F_t|
