@@ -4,8 +4,8 @@
 # vibrodem fills the paper scene and vibrates it for 0.5 s (a whole number of periods); that
 # state is run on by vibrodem (1 and 2 threads, observers off) and, converted by
 # bench/state_to_lammps.py, by LAMMPS (bench/in.container_from_state: one core, two MPI
-# ranks), STEPS steps each; and by vibrodem with the resolved scheme at 3 dt (two-body errors
-# all below Verlet's at dt, bench/results/speed_error_*.md) for the same simulated time, two
+# ranks), STEPS steps each; and by vibrodem with the resolved scheme at 3 dt (its errors
+# against Verlet's at dt: bench/results/speed_error_*.md) for the same simulated time, two
 # threads. Prints grain-steps/s and the ratios, and, from the one-core and
 # one-thread runs, the bed's mean height and kinetic energy per grain over the STEPS (the
 # same state, the same physics but for LAMMPS's apex disk: they must agree to within the

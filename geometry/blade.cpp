@@ -132,13 +132,9 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     const std::size_t i = c.slot;
     const double radius = g.radius_m[i];
     const BladeContact bc = closest_point(shape_, cos_t, sin_t, {g.x[i], g.y[i], g.z[i]});
-    // the blade's surface at the closest point moves with omega e_z x c
-    const Vec3 v_blade{-omega_ * bc.point.y, omega_ * bc.point.x, 0};
-    const auto rate2 = [&] {
-      const double rate = dot(Vec3{g.vx[i], g.vy[i], g.vz[i]} - v_blade, bc.normal);
-      return rate * rate;
-    };
-    if (!step.takes_part(bc.distance_m - radius, rate2)) {  // out of this step's contacts: the history ends
+    // the blade's surface moves at <= 0.2 m/s: within the reach's margin
+    const auto speed2 = [&] { return g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]; };
+    if (!step.takes_part(bc.distance_m - radius, speed2)) {  // out of this step's contacts: the history ends
       c.touching = 0;
       c.shear = {0, 0, 0};
       continue;
@@ -148,6 +144,8 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     c.touching = 1;  // evaluated; with no overlap (resolved) the history stays zero
     const Vec3& n = bc.normal;
     const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
+    // the blade's surface at the contact point moves with omega e_z x c
+    const Vec3 v_blade{-omega_ * bc.point.y, omega_ * bc.point.x, 0};
     ContactLawInput<double> in;
     in.overlap_m = radius - bc.distance_m;
     in.r_eff_m = radius;

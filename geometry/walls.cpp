@@ -185,12 +185,9 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     SurfaceContact sc[2];
     const int k = wall_contacts(shapes_[c.wall], p, sc);
     for (int m = 0; m < 2; ++m) {
-      // out of this step's contacts (the grain's normal speed against the wall's): the history ends
-      const auto rate2 = [&] {
-        const double rate = dot(Vec3{g.vx[i], g.vy[i], g.vz[i] - vz_c}, sc[m].normal);
-        return rate * rate;
-      };
-      if (m >= k || !step.takes_part(sc[m].distance_m - radius, rate2)) {
+      // out of this step's contacts (the grain's speed against the wall's): the history ends
+      const auto speed2 = [&] { return g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + (g.vz[i] - vz_c) * (g.vz[i] - vz_c); };
+      if (m >= k || !step.takes_part(sc[m].distance_m - radius, speed2)) {
         c.touching[m] = 0;
         c.shear[m] = {0, 0, 0};
         c.a_other[m] = std::numeric_limits<double>::quiet_NaN();

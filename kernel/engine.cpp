@@ -64,7 +64,7 @@ void Engine::prepare_rebuild() {
   restored_ = false;
   if (settings_.collision == Collision::resolved) {
     // Pairs apart at the sample take part in the resolved force if they can close the gap
-    // within the step (partition_forces, per pair: gap < |(v_i - v_j) . n| dt); `reach` bounds
+    // within the step (partition_forces, per pair: gap < |v_i - v_j| dt); `reach` bounds
     // that gap for all: no pair closes faster than twice the fastest grain, or a grain and
     // a wall faster than the grain plus ~0.3 m/s (the paper's walls), and the margin 1.5
     // covers grains sped up before the next rebuild (a miss only falls back to Verlet's
@@ -237,7 +237,7 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
       bool touch;
       if constexpr (within_reach) {  // resolved: touching, or apart at the sample but closing within the step
         const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
-        touch = contact_step_.pair_takes_part(d2, radius[i] + radius[j], dvx * dx + dvy * dy + dvz * dz);
+        touch = contact_step_.pair_takes_part(d2, radius[i] + radius[j], dvx * dvx + dvy * dvy + dvz * dvz);
       } else {
         touch = d2 < touch2[k];
       }

@@ -171,24 +171,20 @@ struct ContactStep {
   double grain_moved_m = 0;  // bound on any grain's displacement since the lists were built
 
   // Whether a pair whose surfaces are gap_m apart (negative: overlapping) takes part in this
-  // step's contact evaluation: touching, or (resolved) within reach and closing the gap
-  // within a step, or having opened it within the last, at its normal relative speed
-  // (rate2() its square, called only when needed). Tangential motion opens a gap between
-  // convex bodies only at second order (~1e-10 m a step), and listing the pairs by their
-  // whole relative speed evaluated the law for twice as many pairs apart as can touch.
-  template <class Rate2>
-  bool takes_part(double gap_m, Rate2&& rate2) const {
-    return gap_m < 0 || (gap_m < reach_m && gap_m * gap_m < rate2() * dt_s * dt_s);
+  // step's contact evaluation: touching, or (resolved) within reach and able to close the
+  // gap within the step at its relative speed, squared by speed2() only when needed (half a
+  // step at that speed, twice that for its acceleration).
+  template <class Speed2>
+  bool takes_part(double gap_m, Speed2&& speed2) const {
+    return gap_m < 0 || (gap_m < reach_m && gap_m * gap_m < speed2() * dt_s * dt_s);
   }
   // The same for a pair from its squared centre distance d2_m2, its contact distance r_sum_m
-  // and the product dv . d of its relative velocity and centre separation (the normal rate
-  // times d), without a square root, a division or a branch: the candidate test's inner
-  // loop. The gap is taken as (d^2 - r^2) / (2 r), above the true one by gap^2 / (2 r), a
-  // fraction gap / (2 r) of it: under 1 % within reach (a tenth of the skin).
-  bool pair_takes_part(double d2_m2, double r_sum_m, double dv_dot_d_m2_s) const {
+  // and its relative speed squared, without a square root or a branch: the candidate test's
+  // inner loop. The gap is taken as (d^2 - r^2) / (2 r), above the true one by gap^2 / (2 r),
+  // a fraction gap / (2 r) of it: under 1 % within reach (a tenth of the skin).
+  bool pair_takes_part(double d2_m2, double r_sum_m, double speed2_m2_s2) const {
     const double r2 = r_sum_m * r_sum_m, within = r_sum_m + reach_m, twice_gap = d2_m2 - r2;
-    const double closing = 2 * r_sum_m * dv_dot_d_m2_s * dt_s;  // 2 r (normal rate) dt d
-    return (d2_m2 < r2) | ((d2_m2 < within * within) & (twice_gap * twice_gap * d2_m2 < closing * closing));
+    return (d2_m2 < r2) | ((d2_m2 < within * within) & (twice_gap * twice_gap < 4 * r2 * speed2_m2_s2 * dt_s * dt_s));
   }
 };
 

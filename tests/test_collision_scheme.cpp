@@ -297,34 +297,29 @@ TEST(ResolvedCollision, VibratingFloorAddsNoErrorOfItsOwn) {
 }
 
 
-// The candidate test's form of takes_part (no square root, no division) against the gap
-// itself at the normal relative speed, over random pairs within twice the reach and random
-// relative velocities: both agree but where the gap is within its estimate's excess,
-// gap^2 / (2 r), of the distance the pair closes (or opened) in the step.
+// The candidate test's form of takes_part (no square root) against the gap itself, over
+// random pairs within twice the reach: both agree but where the gap is within its
+// estimate's excess, gap^2 / (2 r), of the distance the pair closes in the step.
 TEST(ResolvedCollision, PairTestWithoutSquareRootIsTheGapTest) {
   ContactStep step;
   step.dt_s = 3 * kDt;
   step.scheme = Collision::resolved;
   step.reach_m = 5e-5;
   std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> gap(-1e-5, 2 * step.reach_m), velocity(-1.0, 1.0);
-  std::normal_distribution<double> direction;
-  int differ = 0, apart = 0;
+  std::uniform_real_distribution<double> gap(-1e-5, 2 * step.reach_m), speed(0, 2.0);
+  int differ = 0, closing = 0;
   for (int n = 0; n < 100000; ++n) {
-    const double r_sum = kDiameter, d_norm = r_sum + gap(rng);
-    Vec3 d{direction(rng), direction(rng), direction(rng)};
-    d = (d_norm / std::sqrt(dot(d, d))) * d;
-    const Vec3 dv{velocity(rng), velocity(rng), velocity(rng)};
-    const double rate = dot(dv, d) / d_norm, g = d_norm - r_sum;
-    const bool exact = step.takes_part(g, [&] { return rate * rate; });
-    const bool squared = step.pair_takes_part(dot(d, d), r_sum, dot(dv, d));
-    apart += exact && g > 0;
+    const double r_sum = kDiameter, d = r_sum + gap(rng), s = speed(rng);
+    const bool exact = step.takes_part(d - r_sum, [&] { return s * s; });
+    const bool squared = step.pair_takes_part(d * d, r_sum, s * s);
+    closing += exact && d > r_sum;
     if (exact == squared) continue;
     ++differ;
-    EXPECT_LT(std::abs(g - std::abs(rate) * step.dt_s), 1.01 * g * g / (2 * r_sum) + 1e-15) << "gap " << g << " rate " << rate;
+    const double g = d - r_sum;
+    EXPECT_LT(std::abs(g - s * step.dt_s), 1.01 * g * g / (2 * r_sum)) << "gap " << g << " speed " << s;
   }
-  std::printf("pair test: %d of 100000 differ from the gap test (%d take part apart)\n", differ, apart);
-  EXPECT_GT(apart, 5000);  // the sample covers the pairs that take part apart
+  std::printf("pair test: %d of 100000 differ from the gap test (%d apart and closing)\n", differ, closing);
+  EXPECT_GT(closing, 10000);  // the sample covers the pairs that take part apart
   EXPECT_LT(differ, 500);
 }
 
