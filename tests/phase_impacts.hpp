@@ -121,11 +121,13 @@ inline double oblique_loss(double v, double angle_rad, double dt, Collision sche
 }
 
 // The relative error of that loss over kOnsetPhases onset phases, against the same engine at
-// dt_ref = 1.35e-5 / 64 s (Verlet; the loss converges at second order, so its own error is
-// ~(1/64)^2 of the one at 1.35e-5 s)
+// dt_ref = 1.35e-5 / 64 s (the reference; Verlet: the loss converges at second order, so its
+// own error is ~(1/64)^2 of the one at 1.35e-5 s)
+inline double oblique_loss_reference(double v, double angle_rad, bool wall, const ContactCoefficients& c) {
+  return oblique_loss(v, angle_rad, kDt / 64, Collision::verlet, 0.5, wall, c);
+}
 inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Collision scheme, bool wall,
-                                       const ContactCoefficients& c) {
-  const double ref = oblique_loss(v, angle_rad, kDt / 64, Collision::verlet, 0.5, wall, c);
+                                       const ContactCoefficients& c, double ref) {
   PhaseErrors r;
   for (int k = 0; k < kOnsetPhases; ++k) {
     const double err = oblique_loss(v, angle_rad, dt, scheme, (k + 0.5) / kOnsetPhases, wall, c) / ref - 1;
@@ -133,6 +135,10 @@ inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Co
     r.max_abs = std::max(r.max_abs, std::abs(err));
   }
   return r;
+}
+inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Collision scheme, bool wall,
+                                       const ContactCoefficients& c) {
+  return oblique_loss_errors(v, angle_rad, dt, scheme, wall, c, oblique_loss_reference(v, angle_rad, wall, c));
 }
 // the same with the scene's coefficients
 inline PhaseErrors oblique_loss_errors(double v, double angle_rad, double dt, Collision scheme, bool wall) {
@@ -152,13 +158,11 @@ inline PhaseErrors oblique_loss_over_impact_parameters(double v, double dt, Coll
   PhaseErrors r;
   for (int a = 0; a < kImpactAngles; ++a) {
     const double angle_rad = std::asin(std::sqrt((a + 0.5) / kImpactAngles));
-    const double ref = oblique_loss(v, angle_rad, kDt / 64, Collision::verlet, 0.5, wall, c);
-    double mean = 0;
-    for (int k = 0; k < kOnsetPhases; ++k)
-      mean += oblique_loss(v, angle_rad, dt, scheme, (k + 0.5) / kOnsetPhases, wall, c) / kOnsetPhases;
-    excess += mean - ref;
+    const double ref = oblique_loss_reference(v, angle_rad, wall, c);
+    const double mean_error = oblique_loss_errors(v, angle_rad, dt, scheme, wall, c, ref).mean;  // of the phases' mean loss
+    excess += ref * mean_error;
     total += ref;
-    r.max_abs = std::max(r.max_abs, std::abs(mean / ref - 1));
+    r.max_abs = std::max(r.max_abs, std::abs(mean_error));
   }
   r.mean = excess / total;
   return r;
