@@ -228,7 +228,8 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
   // predictor misses), each test writes its k to the list and only a touch keeps it.
   const std::uint32_t* __restrict rows_i = P.cand_i.data();
   const double* __restrict touch2 = P.cand_touch2_m2.data();
-  // Verlet's loop without the reach's second test (~18 % of the loop's samples in perf)
+  // Verlet's loop without the relative speed's loads, which only the resolved scheme's pairs
+  // apart need
   const auto test_candidates = [&](auto within_reach) {
     for (std::size_t k = 0; k < nk; ++k) {
       const std::uint32_t i = rows_i[k], j = rows_j[k];
