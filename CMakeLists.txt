@@ -15,6 +15,9 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -march=native -g -DNDEBUG")
 set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined")
 set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined")
 add_compile_options(-Wall -Wextra -Wpedantic)
+# nothing reads errno: without this GCC keeps every std::sqrt of a loop scalar (its errno
+# path), and the per-grain loops lose their vectors (the near lists' budgets in kick_drift)
+add_compile_options(-fno-math-errno)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(xsimd 8.1 REQUIRED)

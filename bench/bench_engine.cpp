@@ -57,8 +57,11 @@ void BM_EndToEnd(benchmark::State& state) {
   constexpr int kSteps = 100;
   const auto tests = [&] { return w.engine->candidate_tests(); };
   const std::uint64_t tests_before = tests(), builds_before = w.engine->counters().list_builds;
+  const std::uint64_t refreshes_before = w.engine->counters().near_refreshes;
   for (auto _ : state) w.engine->run(kSteps);
-  state.counters["builds_per_kstep"] = 1000.0 * static_cast<double>(w.engine->counters().list_builds - builds_before) / (kSteps * state.iterations());
+  const double ksteps = kSteps * state.iterations() / 1000.0;
+  state.counters["builds_per_kstep"] = static_cast<double>(w.engine->counters().list_builds - builds_before) / ksteps;
+  state.counters["near_lists_per_kstep"] = static_cast<double>(w.engine->counters().near_refreshes - refreshes_before) / ksteps;
   state.counters["listed_per_grain"] = static_cast<double>(w.engine->counters().pairs_listed_last_step) / n;
   state.counters["tests_per_grain_step"] = static_cast<double>(tests() - tests_before) / (static_cast<double>(n) * kSteps * state.iterations());
   state.SetItemsProcessed(state.iterations() * kSteps * n);

@@ -27,6 +27,7 @@ Engine::Engine(GrainState grains, CoefficientTable table, EngineSettings setting
       coefficients_.mu.push_back(c.mu);
     }
   set_threads(settings.threads);
+  for (auto* a : {&near_x_, &near_y_, &near_z_, &budget_m_, &next_budget_m_}) a->assign(grains_.size(), 0.0);
   contact_step_ = {settings_.dt_s, settings_.collision, 0.0};
   rebuild_limit2_ = 0.25 * settings_.skin_m * settings_.skin_m;
 }
@@ -97,6 +98,8 @@ void Engine::prepare_rebuild() {
   }
   list_.bin(g, settings_.skin_m);
   if (!list_ready_ && counters_.sorts == 0) split_partitions(g.size() / 2);  // never sorted
+  // the near lists are made again at this step, from budgets of the grains now in each slot
+  for (int p = 0; p < kPartitions; ++p) next_budgets(p);
   ++counters_.list_builds;
   list_ready_ = true;
 }
@@ -181,7 +184,78 @@ void Engine::build_partition(int p, double t_s) {
   for (auto& b : boundaries_) b->rebuild(g, t_s, settings_.skin_m, p, P.owned);
 }
 
-void Engine::partition_forces(int p, double t_s, double moved_m) {
+// The near list. Most candidates of a fluidized bed are far from touching, yet the gap
+// buckets test them at every step once the fastest grain has moved as far (3.2 tests a grain
+// and step at N = 2600, 0.26 touching). So every few steps the candidates that can touch
+// soon are listed, and only they are tested: each grain gets a budget, the distance it may
+// move from where it is, of kNearHorizonSteps steps at its own speed plus a margin for what
+// its contacts and gravity add, and the list holds every pair whose gap is below the sum of
+// the two budgets (plus the resolved scheme's reach). A pair left out cannot touch while both
+// of its grains stay within their budgets; kick_drift() checks that every step, and the
+// lists are made again as soon as one grain leaves its budget. The step's contacts are
+// therefore the same, in the same order, as testing every candidate: the trajectories are
+// bitwise those of the full test. A grain that a collision speeds up outruns its budget
+// first; horizon and margin were chosen by measurement (bench/results).
+namespace {
+constexpr double kNearHorizonSteps = 4;
+constexpr double kNearSpeedMargin_m_s = 0.2;
+// listing a pair a nanometre early makes the test's rounding irrelevant
+constexpr double kNearSlack_m = 1e-9;
+}  // namespace
+
+void Engine::next_budgets(int p) {
+  const GrainState& g = grains_;
+  const double horizon_s = kNearHorizonSteps * settings_.dt_s;
+  double budget_max = 0;
+  for (const auto& [i0, i1] : parts_[p].owned)
+    for (std::size_t i = i0; i < i1; ++i) {
+      const double speed = std::sqrt(g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
+      next_budget_m_[i] = horizon_s * (speed + kNearSpeedMargin_m_s);
+      budget_max = std::max(budget_max, next_budget_m_[i]);
+    }
+  parts_[p].next_budget_max_m = budget_max;
+}
+
+// the near list of partition p from the candidates whose gap at the build can have closed
+// within moved_m plus reach plus two budgets; every partition refreshes at the same step
+void Engine::refresh_near(int p, double moved_m) {
+  const GrainState& g = grains_;
+  Partition& P = parts_[p];
+  for (const auto& [i0, i1] : P.owned)
+    for (std::size_t i = i0; i < i1; ++i) {
+      near_x_[i] = g.x[i]; near_y_[i] = g.y[i]; near_z_[i] = g.z[i];
+      budget_m_[i] = next_budget_m_[i];
+    }
+  double budget_max = 0;
+  for (const Partition& Q : parts_) budget_max = std::max(budget_max, Q.next_budget_max_m);
+  const double reach = contact_step_.reach_m + kNearSlack_m;
+  const std::size_t nk = P.gaps.tested(moved_m + reach + 2 * budget_max);
+  P.candidate_tests += nk;
+  P.tested = std::max(P.tested, nk);
+  P.near.resize(nk);
+  const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
+  const double* __restrict z = g.z.data(); const double* __restrict radius = g.radius_m.data();
+  const double* __restrict budget = next_budget_m_.data();
+  const std::uint32_t* __restrict rows_i = P.cand_i.data(); const std::uint32_t* __restrict rows_j = P.cand_j.data();
+  std::uint32_t* __restrict near = P.near.data();
+  std::size_t n = 0;
+  for (std::size_t k = 0; k < nk; ++k) {
+    const std::uint32_t i = rows_i[k], j = rows_j[k];
+    const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
+    const double within = radius[i] + radius[j] + reach + budget[i] + budget[j];
+    const bool listed = dx * dx + dy * dy + dz * dz < within * within;
+    near[n] = static_cast<std::uint32_t>(k);
+    n += listed;
+    if (!listed && P.touching[k]) {  // it separated at this step: as in the step's test
+      P.shear.x[k] = P.shear.y[k] = P.shear.z[k] = 0;
+      P.shear.a_other[k] = std::numeric_limits<double>::quiet_NaN();
+      P.touching[k] = 0;
+    }
+  }
+  P.near.resize(n);
+}
+
+void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_near_list) {
   GrainState& g = grains_;
   Partition& P = parts_[p];
   const ForceView f{g.fx.data(),        g.fy.data(),        g.fz.data(),       g.tx.data(), g.ty.data(),
@@ -203,10 +277,10 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
     }
   }
   ContactList& c = P.contacts;
-  // the pairs that may have closed their gap by moved_m, up to reach for the resolved scheme
-  const std::size_t nk = P.gaps.tested(moved_m + contact_step_.reach_m);
-  P.candidate_tests += nk;
-  P.tested = std::max(P.tested, nk);
+  if (refresh_near_list) refresh_near(p, moved_m);
+  const std::uint32_t* __restrict near = P.near.data();
+  const std::size_t nn = P.near.size();
+  P.candidate_tests += nn;
   c.reserve(P.cand_i.size() + simd_width());
   const int m = coefficients_.materials;
   const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
@@ -231,8 +305,8 @@ void Engine::partition_forces(int p, double t_s, double moved_m) {
   // Verlet's loop without the relative speed's loads, which only the resolved scheme's pairs
   // apart need
   const auto test_candidates = [&](auto within_reach) {
-    for (std::size_t k = 0; k < nk; ++k) {
-      const std::uint32_t i = rows_i[k], j = rows_j[k];
+    for (std::size_t q = 0; q < nn; ++q) {
+      const std::uint32_t k = near[q], i = rows_i[k], j = rows_j[k];
       const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
       const double d2 = dx * dx + dy * dy + dz * dz;
       bool touch;
@@ -395,10 +469,16 @@ void Engine::kick_drift(int p, std::uint64_t step) {
       }
     }
   }
+  const double* __restrict nx = near_x_.data(); const double* __restrict ny = near_y_.data();
+  const double* __restrict nz = near_z_.data(); const double* __restrict budget = budget_m_.data();
+  double* __restrict next_budget = next_budget_m_.data();
+  const double horizon_s = kNearHorizonSteps * dt;
   double moved2 = 0;  // from x_built; the partition keeps the largest since the build
   double sum = 0;     // of every position and velocity: not finite as soon as one is not
+  double outrun = -1;  // the largest squared distance from the near lists' position beyond the budget
+  double budget_max = 0;
   for (const auto& [i0, i1] : P.owned) {
-#pragma omp simd reduction(max : moved2) reduction(+ : sum)
+#pragma omp simd reduction(max : moved2, outrun, budget_max) reduction(+ : sum)
   for (std::size_t i = i0; i < i1; ++i) {
     vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
     wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
@@ -407,9 +487,16 @@ void Engine::kick_drift(int p, std::uint64_t step) {
     const double d2 = dx * dx + dy * dy + dz * dz;
     moved2 = moved2 > d2 ? moved2 : d2;
     sum += x[i] + y[i] + z[i] + vx[i] + vy[i] + vz[i] + wx[i] + wy[i] + wz[i];
+    const double ex = x[i] - nx[i], ey = y[i] - ny[i], ez = z[i] - nz[i];
+    const double beyond = ex * ex + ey * ey + ez * ez - budget[i] * budget[i];
+    outrun = outrun > beyond ? outrun : beyond;
+    next_budget[i] = horizon_s * (std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) + kNearSpeedMargin_m_s);
+    budget_max = budget_max > next_budget[i] ? budget_max : next_budget[i];
   }
   }
   P.max_moved2 = std::max(P.max_moved2, moved2);
+  P.over_budget = outrun > 0;
+  P.next_budget_max_m = budget_max;
   if (!std::isfinite(sum) && P.fault.empty()) {
     for (const auto& [i0, i1] : P.owned)
       for (std::size_t i = i0; i < i1 && P.fault.empty(); ++i)
@@ -422,8 +509,11 @@ void Engine::kick_drift(int p, std::uint64_t step) {
 void Engine::compute_forces() {
   const double t = time_s();
   if (!list_ready_) rebuild_serial();
+  for (int p = 0; p < kPartitions; ++p) next_budgets(p);
+  ++counters_.near_refreshes;
+  near_stale_ = false;
   for (int p = 0; p < kPartitions; ++p) {
-    partition_forces(p, t, moved_since_build());
+    partition_forces(p, t, moved_since_build(), true);
     check_overlaps(p, step_);
   }
   for (int p = 0; p < kPartitions; ++p) add_shares_and_kick(p, false);
@@ -441,6 +531,8 @@ void Engine::run(std::uint64_t steps) {
   const double dt = settings_.dt_s;
   const int threads = settings_.threads;
   SpinBarrier<kPartitions> barrier(threads);
+  const bool near_stale = near_stale_;
+  near_stale_ = false;
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
     const int tid = omp_get_thread_num(), stride = omp_get_num_threads();
@@ -455,6 +547,8 @@ void Engine::run(std::uint64_t steps) {
       bool rebuild = settings_.rebuild_every_step;
       for (const Partition& P : parts_) rebuild = rebuild || P.max_moved2 > rebuild_limit2_;
       const double moved_m = rebuild ? 0.0 : moved_since_build();
+      const bool refresh_near_lists = (s == 1 && near_stale) || rebuild || near_lists_outrun();
+      if (refresh_near_lists && tid == 0) ++counters_.near_refreshes;
       if (rebuild) {
         for (int p = tid; p < kPartitions; p += stride) save_histories(p);
         if (stride > 1) barrier.wait(tid);
@@ -463,7 +557,7 @@ void Engine::run(std::uint64_t steps) {
         for (int p = tid; p < kPartitions; p += stride) build_partition(p, t);
       }
       for (int p = tid; p < kPartitions; p += stride) {
-        partition_forces(p, t, moved_m);
+        partition_forces(p, t, moved_m, refresh_near_lists);
         check_overlaps(p, step0 + s);
       }
       if (stride > 1) barrier.wait(tid);
@@ -521,6 +615,7 @@ void Engine::rebuild_serial() {
   for (int p = 0; p < kPartitions; ++p) save_histories(p);
   prepare_rebuild();
   for (int p = 0; p < kPartitions; ++p) build_partition(p, time_s());
+  near_stale_ = true;
 }
 
 namespace {

@@ -159,6 +159,7 @@ struct EngineCounters {
   std::uint64_t list_builds = 0, sorts = 0;
   std::uint64_t pair_contacts_last_step = 0;
   std::uint64_t pairs_listed_last_step = 0;  // the resolved scheme lists pairs about to touch too
+  std::uint64_t near_refreshes = 0;  // near lists made (Engine::refresh_near), rebuilds included
   std::uint64_t candidates[kPartitions] = {};  // neighbour-list pairs per partition, last build
   std::uint64_t grains[kPartitions] = {};
 };
@@ -221,6 +222,11 @@ class Engine {
     ShearArrays shear;
     std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
     std::size_t tested = 0;  // candidates tested since the build: only these can touch
+    // the near list (refresh_near): the candidates, ascending, that can touch before one of
+    // their grains leaves its budget; the step tests only these
+    std::vector<std::uint32_t> near;
+    bool over_budget = false;  // a grain of the partition left its budget at the last drift
+    double next_budget_max_m = 0;  // the largest of its grains' next budgets
     ContactHistory saved;    // the touching pairs' shears in transit across a rebuild
     ContactList contacts;
     std::size_t touching_contacts = 0;  // of those, overlapping at the last evaluation
@@ -247,7 +253,15 @@ class Engine {
   void build_partition(int p, double t_s);
   void rebuild_serial();
   void order_by_gap(Partition& P);
-  void partition_forces(int p, double t_s, double moved_m);
+  void partition_forces(int p, double t_s, double moved_m, bool refresh_near_list);
+  void refresh_near(int p, double moved_m);
+  // the budgets a near list made now would give the partition's grains (next_budget_m_)
+  void next_budgets(int p);
+  bool near_lists_outrun() const {
+    bool over = false;
+    for (const Partition& P : parts_) over = over || P.over_budget;
+    return over;
+  }
   // bound on the sum of two grains' displacements since the last build
   double moved_since_build() const {
     double m2 = 0;
@@ -270,12 +284,17 @@ class Engine {
   EngineCounters counters_;
   ContactStep contact_step_;
   double rebuild_limit2_ = 0;  // squared displacement since the build that triggers the next
+  // per slot: the position at the last near-list refresh, the distance (m) the grain may move
+  // from there before the near lists must be made again, and the budget the next refresh
+  // would give it from its present speed (refresh_near)
+  AlignedVector<double> near_x_, near_y_, near_z_, budget_m_, next_budget_m_;
   std::size_t split_ = 0;  // first slot of partition 1
   std::uint64_t step_ = 0;
   bool forces_ready_ = false;
   bool list_ready_ = false;
   bool restored_ = false;  // the partitions' saved histories were loaded by restore(): keep them
   bool force_sort_ = false;
+  bool near_stale_ = false;  // lists were rebuilt outside the time loop: the near lists refer to the old ones
 };
 
 }  // namespace vd

@@ -270,6 +270,55 @@ TEST(NeighborList, FarCandidatesAreTestedOnceTheirGapCanHaveClosed) {
   EXPECT_LT(skin.grains().vx[skin.grains().slot_of_id[0]], -0.4);  // they bounced
 }
 
+// The near list (Engine::refresh_near) leaves out pairs farther apart than their grains'
+// budgets, a few steps at their own speeds. Its hard case is a grain that a collision
+// launches at a neighbour it was not listed with: A (id 0) comes at 0.1 m/s onto B (id 1),
+// at rest, and B has C (id 2), also at rest, 25 um beyond it, more than B's and C's budgets
+// of 4 steps at 0.2 m/s (10.8 um each) but well inside the skin; slowly enough that no
+// rebuild of the lists comes before B meets C. B must leave its budget, the lists be made
+// again, and B meet C at the same step, with the same forces to the bit, as when every
+// candidate is tested at every step (the list rebuilt every step).
+TEST(NeighborList, GrainLaunchedByACollisionMeetsAGrainItWasNotListedWith) {
+  const auto chain = [&](bool rebuild_every_step) {
+    GrainState g;
+    g.add(-kDiameter - 1e-5, 0, 0, kR, grain_mass(), 0);
+    g.add(0, 0, 0, kR, grain_mass(), 0);
+    g.add(kDiameter + 25e-6, 0, 0, kR, grain_mass(), 0);
+    g.vx[0] = 0.1;
+    EngineSettings s = free_space(kDt);
+    s.rebuild_every_step = rebuild_every_step;
+    CoefficientTable table(1);
+    table.set(0, 0, grain_grain());
+    return Engine(std::move(g), table, s);
+  };
+  Engine near = chain(false), every = chain(true);
+  const auto touching = [](const Engine& e, GrainId a, GrainId b) {
+    return is_live(e.pair_history(), pair_key(a, b), e.step_index());
+  };
+  std::uint64_t b_meets_c = 0, b_meets_c_every = 0, builds_then = 0, refreshes_then = 0;
+  for (std::uint64_t step = 1; step <= 400; ++step) {
+    near.step();
+    every.step();
+    if (!b_meets_c && touching(near, 1, 2)) {
+      b_meets_c = step;
+      builds_then = near.counters().list_builds;
+      refreshes_then = near.counters().near_refreshes;
+    }
+    if (!b_meets_c_every && touching(every, 1, 2)) b_meets_c_every = step;
+  }
+  ASSERT_GT(b_meets_c_every, 0u);  // the collision reached C
+  EXPECT_EQ(b_meets_c, b_meets_c_every);
+  std::printf("B meets C at step %llu; by then lists built %llu times, near lists made %llu times\n",
+              static_cast<unsigned long long>(b_meets_c), static_cast<unsigned long long>(builds_then),
+              static_cast<unsigned long long>(refreshes_then));
+  EXPECT_EQ(builds_then, 1u);  // no rebuild came to the rescue
+  EXPECT_GT(refreshes_then, 2u);
+  EXPECT_LT(refreshes_then, b_meets_c);  // nor a refresh at every step
+  const RunDifference d = compare_by_id(near, every);
+  EXPECT_EQ(d.position, 0.0);
+  EXPECT_EQ(d.velocity, 0.0);
+  EXPECT_GT(near.grains().vx[near.grains().slot_of_id[2]], 0.05);  // C was launched
+}
 
 // (a) A long pressed contact that travels. A grain L (id 0) is squeezed 10 um per side
 // between two frictional walls y = +-(R - 10 um) and pushed along x at 0.1 m/s by a piston
