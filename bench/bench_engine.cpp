@@ -127,14 +127,11 @@ BENCHMARK(BM_ContactHistoryStep)->Unit(benchmark::kMicrosecond);
 // ~150 flops (counted from the law: 3 sqrt, 2 div, ~60 mul, ~70 add/sub/fma), 31 gathered
 // doubles, 3 scattered; resolved adds the sub-stepped normal force: four flows of 4
 // sub-steps (each ~18 flops and 1 sqrt) with a force evaluation to start each (1 sqrt, ~7
-// flops), 2 more force evaluations, the rate fit (4 div, ~25 flops): ~400 flops more; and
-// the sub-stepped tangential force in place of the one-step one: 4 normal forces on the
-// parabola (~15 flops, 1 sqrt each) and 4 sub-steps of the capped spring (~70 flops, 1 sqrt,
-// 2 div each): ~300 more, ~850 in all.
+// flops), 2 more force evaluations, the rate fit (4 div, ~25 flops): ~400 flops more.
 void BM_ContactKernel(benchmark::State& state) {
   const bool simd = state.range(0) == 1;
   const Collision scheme = state.range(1) == 1 ? Collision::resolved : Collision::verlet;
-  const double flops = scheme == Collision::resolved ? 850.0 : 150.0;
+  const double flops = scheme == Collision::resolved ? 550.0 : 150.0;
   World& w = fluidized(2600, 39.8);
   const GrainState& g = w.engine->grains();
   // touching pairs of the bed, found by brute force over a cell-free O(N^2) scan

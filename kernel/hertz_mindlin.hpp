@@ -19,10 +19,9 @@
 // integrated along the pair's own normal motion through the sampled overlap: the force with
 // which Verlet's next positions are those of the exact binary collision whatever its phase
 // (its impulse and its duration), to the neglect of the change of the other forces on the
-// two grains during the step (bench/results/speed_error_*.md has the numbers); its
-// tangential force is likewise the mean along the contact's own tangential motion, sub-stepped
-// with the Coulomb cap (resolved_tangential_force). Pairs just before or after contact
-// (overlap > -reach) take part: the interval may hold part of their contact.
+// two grains during the step (bench/results/speed_error_*.md has the numbers). Pairs just
+// before or after contact (overlap > -reach) take part: the interval may hold part of their
+// contact.
 #pragma once
 
 #include <cmath>
@@ -189,90 +188,29 @@ struct ContactStep {
   }
 };
 
-// The stiffness (Pa) with which a step of dt_s integrates the tangential spring. A stuck
-// contact's spring oscillates at w_t^2 = k_t sqrt(R xi) / m_t, with the reduced mass
-// m_t = 2/7 m_eff of two solid spheres (or one on a wall) rolling against each other: 2.3
-// times the frequency of the normal spring at these k_t / k_n. Verlet's discrete
-// oscillation runs at (2 / dt) asin(w dt / 2), fast; with k_t (sin(w_t dt / 2) / (w_t dt / 2))^2
-// instead its frequency is w_t (the series to x^4, x = (w_t dt / 2)^2, is within 3e-6 of it
-// at w_t dt = 2, where the argument is capped: beyond, Verlet's oscillation itself would be
-// unstable). The multi-contact grains of a bed have other reduced masses; the correction
-// takes the binary one.
-template <class T>
+// The tangential stiffness (Pa) a step applies. A stuck contact's tangential spring
+// oscillates at w_t^2 = k_t sqrt(R xi) / m_t, with the reduced mass m_t = 2/7 m_eff of two
+// solid spheres (or one on a wall) rolling against each other: 2.3 times the frequency of the
+// normal spring at these k_t / k_n, so at 3 dt only ~3 steps per half period. Verlet's
+// discrete oscillation runs at (2 / dt) asin(w dt / 2), fast; the resolved scheme steps the
+// spring with k_t (sin(w_t dt / 2) / (w_t dt / 2))^2 instead, at which Verlet's frequency is
+// w_t (the series to x^4, x = (w_t dt / 2)^2, is within 3e-6 of it at w_t dt = 2, where the
+// argument is capped: beyond, Verlet's oscillation itself would be unstable). The
+// multi-contact grains of a bed have other reduced masses; the correction takes the binary one.
+template <Collision scheme, class T>
 inline T stepped_tangential_stiffness(const T& kt, const T& poly_hertz, const T& m_eff_kg, const T& dt_s) {
-  const T theta2 = kt * poly_hertz * dt_s * dt_s * T(3.5) / m_eff_kg;
-  const T x = T(0.25) * select(theta2 < T(4), theta2, T(4));
-  return kt * (T(1) + x * (T(-1.0 / 3) + x * (T(2.0 / 45) + x * (T(-1.0 / 315) + x * T(2.0 / 14175)))));
-}
-
-// The resolved scheme's tangential force: the mean over the half steps' interval
-// [t - dt/2, t + dt/2] of the force along the contact's own tangential motion, so that the
-// leapfrog kick of the relative tangential velocity (which the engine's velocity Verlet is,
-// from v(t - dt/2) to v(t + dt/2)) is exact. The motion is that of two free spheres, whose
-// contact point responds to a tangential force F with d g_t/dt = 3.5 F / m_eff (translation
-// and rotation; a sphere on a wall likewise), integrated over kResolvedSubsteps sub-steps
-// with the Coulomb cap applied at each: a step at 3 dt spans about a third of a stuck
-// spring's half period, and one cap at the step's sample put the stick-slip transitions of
-// oblique impacts at the wrong time (their loss 7 % high at 20 degrees). The overlap over
-// the interval is the parabola through the overlaps at t - dt, t and t + dt, the last from
-// the resolved normal force. `shear` holds the spring's elongation at the half step
-// t - dt/2 and leaves with it at t + dt/2; out of contact the spring has none.
-template <class T>
-struct TangentialOutcome {
-  Vec3T<T> force;  // mean tangential force on i over the step
-  T stiffness_pa;  // k_t sqrt(R xi) where the elongation is left, for the stored energy
-};
-template <class T>
-inline TangentialOutcome<T> resolved_tangential_force(const T& xi, const T& xi_dot_half, const T& xi_ddot_step,
-                                                      const Vec3T<T>& n, const Vec3T<T>& g_t, Vec3T<T>& shear,
-                                                      const T& r_eff, const T& m_eff, const T& kn, const T& kt,
-                                                      const T& gamma_n, const T& gamma_t, const T& mu, const T& dt_s) {
-  using std::abs;
-  using std::sqrt;
-  constexpr int K = kResolvedSubsteps;
-  // the parabola xi(t + s) = xi + b s + c s^2 through xi(t - dt) = xi - dt xi_dot_half and
-  // xi(t + dt) = xi + dt xi_dot_half + dt^2 xi_ddot_step
-  const T b = xi_dot_half + T(0.5) * dt_s * xi_ddot_step, c = T(0.5) * xi_ddot_step;
-  const T h = dt_s * T(1.0 / K);
-  // sqrt(R xi) and the normal force at the sub-steps' midpoints, which the caps take (scaled
-  // to the step's resolved normal force, the caps moved the stick-slip transitions and lost
-  // 3x as much at 20 degrees: that force is a triangle-weighted mean over two steps)
-  T poly[K], fn[K];
-  for (int k = 0; k < K; ++k) {
-    const T s = (T(k) + T(0.5) - T(0.5 * K)) * h;
-    const T xi_s = xi + s * (b + s * c);
-    poly[k] = sqrt(r_eff * select(xi_s > T(0), xi_s, T(0)));
-    fn[k] = abs(poly[k] * (kn * xi_s + m_eff * gamma_n * (b + T(2) * s * c)));
+  if constexpr (scheme == Collision::verlet) {
+    return kt;
+  } else {
+    const T theta2 = kt * poly_hertz * dt_s * dt_s * T(3.5) / m_eff_kg;
+    const T x = T(0.25) * select(theta2 < T(4), theta2, T(4));
+    return kt * (T(1) + x * (T(-1.0 / 3) + x * (T(2.0 / 45) + x * (T(-1.0 / 315) + x * T(2.0 / 14175)))));
   }
-  const T response = T(3.5) / m_eff, damp = m_eff * gamma_t;
-  Vec3T<T> e = shear - dot(shear, n) * n, u = g_t, impulse{};
-  for (int k = 0; k < K; ++k) {
-    // drift, kick, drift: its discrete oscillation runs at Verlet's frequency for the
-    // sub-step, which the stepped stiffness corrects to the spring's own
-    const T kt_h = stepped_tangential_stiffness(kt, poly[k], m_eff, h);
-    Vec3T<T> e_mid = e + (T(0.5) * h) * u;
-    Vec3T<T> f = T(-1) * poly[k] * (kt_h * e_mid + damp * u);
-    // the Coulomb cap, with the elongation rewritten as the verlet law does (LAMMPS's rescaling)
-    const T f_mag = sqrt(dot(f, f)), f_max = mu * fn[k];
-    const auto capped = f_mag > f_max;
-    const T scale = select(capped, f_max / select(capped, f_mag, T(1)), T(1));
-    const T damp_over_kt = select(kt_h > T(0), damp / select(kt_h > T(0), kt_h, T(1)), T(0));
-    e_mid = scale * e_mid + ((scale - T(1)) * damp_over_kt) * u;
-    f = scale * f;
-    u = u + (h * response) * f;
-    e = e_mid + (T(0.5) * h) * u;
-    const auto touching = poly[k] > T(0);
-    e = Vec3T<T>{select(touching, e.x, T(0)), select(touching, e.y, T(0)), select(touching, e.z, T(0))};
-    impulse = impulse + h * f;
-  }
-  shear = e;
-  return {(T(1) / dt_s) * impulse, kt * poly[K - 1]};
 }
 
 // Advances the shear history `shear` (m) by one step dt_s and returns the force on i.
-// With Collision::verlet the overlap must be positive and `shear` is the spring's elongation
-// at the sample; with resolved the overlap may be down to -reach, and `shear` is the
-// elongation at the half step after the sample (resolved_tangential_force).
+// With Collision::verlet the overlap must be positive; with resolved it may be down to
+// -reach, and a pair out of contact keeps no history.
 template <Collision scheme = Collision::verlet, class T>
 inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>& shear,
                                          const T& dt_s, const T& kn, const T& kt,
@@ -281,41 +219,63 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
   using std::sqrt;
   const T g_normal = dot(in.g, in.n);
   const Vec3T<T> g_t = in.g - g_normal * in.n;
-  if constexpr (scheme == Collision::resolved) {
-    const T xi = select(in.overlap_m > T(0), in.overlap_m, T(0));
-    const T poly_hertz = sqrt(in.r_eff_m * xi);
+  T poly_hertz, fn, a_other(0);
+  if constexpr (scheme == Collision::verlet) {
+    poly_hertz = sqrt(in.r_eff_m * in.overlap_m);
+    fn = poly_hertz * (kn * in.overlap_m - in.m_eff_kg * gamma_n * g_normal);
+  } else {
+    const auto touching = in.overlap_m > T(0);
+    poly_hertz = sqrt(in.r_eff_m * select(touching, in.overlap_m, T(0)));
     // the other forces at the last evaluation, extrapolated to this one from the one before
     // when the pair took part then: held, they lag the forces of a grain's other contacts
     // by a step (a grain falling onto one resting on the floor lost 12x Verlet's energy error
     // at dt; test_collision_scheme)
-    const T a_other = other_forces_part(in.overlap_m, T(-1) * g_normal, in.xi_ddot_last, in.r_eff_m, in.m_eff_kg, kn, dt_s);
+    a_other = other_forces_part(in.overlap_m, T(-1) * g_normal, in.xi_ddot_last, in.r_eff_m, in.m_eff_kg, kn, dt_s);
     const auto known = in.a_other_last == in.a_other_last;
     const T a_now = select(known, T(2) * a_other - select(known, in.a_other_last, T(0)), a_other);
-    const T fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, a_now, in.r_eff_m, in.m_eff_kg, kn, gamma_n, dt_s);
-    const auto t = resolved_tangential_force(in.overlap_m, T(-1) * g_normal, a_now - fn / in.m_eff_kg, in.n, g_t, shear,
-                                             in.r_eff_m, in.m_eff_kg, kn, kt, gamma_n, gamma_t, mu, dt_s);
-    const T elastic = poly_hertz * T(0.4) * kn * xi * xi + T(0.5) * t.stiffness_pa * dot(shear, shear);
-    return {fn * in.n + t.force, t.force, fn, fn - poly_hertz * kn * xi, a_other, elastic};
-  } else {
-    const T poly_hertz = sqrt(in.r_eff_m * in.overlap_m);
-    const T fn = poly_hertz * (kn * in.overlap_m - in.m_eff_kg * gamma_n * g_normal);
-    // history: integrate, then rotate back into the tangent plane
-    shear = shear + dt_s * g_t;
-    shear = shear - dot(shear, in.n) * in.n;
-    const T damp_t = in.m_eff_kg * gamma_t;
-    Vec3T<T> ft = T(-1) * poly_hertz * (kt * shear + damp_t * g_t);
-    // Coulomb cap: |F_t| <= mu |F_n|; the history is rewritten so that kt s + m gamma_t g_t
-    // scales with the force (LAMMPS's rescaling), which keeps the next step's force on the cone.
-    const T ft_mag = sqrt(dot(ft, ft));
-    const T ft_max = mu * abs(fn);
-    const auto capped = ft_mag > ft_max;
-    const T scale = select(capped, ft_max / select(capped, ft_mag, T(1)), T(1));
-    const T damp_over_kt = select(kt > T(0), damp_t / select(kt > T(0), kt, T(1)), T(0));
-    shear = scale * shear + ((scale - T(1)) * damp_over_kt) * g_t;
-    ft = scale * ft;
-    const T elastic = poly_hertz * (T(0.4) * kn * in.overlap_m * in.overlap_m + T(0.5) * kt * dot(shear, shear));
-    return {fn * in.n + ft, ft, fn, T(0), T(0), elastic};
+    fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, a_now, in.r_eff_m, in.m_eff_kg, kn, gamma_n, dt_s);
   }
+
+  // history: integrate, then rotate back into the tangent plane (a pair out of contact
+  // has poly_hertz = 0: no tangential force, and its history is dropped below)
+  if constexpr (scheme == Collision::resolved) {
+    // over the part of the last step in contact: all of it, or from the onset between the
+    // last sample (overlap xi + dt g.n, apart) and this one. A full step's shear at onset
+    // gave stuck oblique impacts 3.4-3.7x Verlet's error at 3 dt (test_collision_scheme).
+    const T xi_last = in.overlap_m + dt_s * g_normal;
+    const auto began = xi_last < T(0);
+    const T part = select(began, in.overlap_m / select(began, in.overlap_m - xi_last, T(1)), T(1));
+    shear = shear + (dt_s * select(part > T(0), part, T(0))) * g_t;  // in (0, 1] for xi_last < 0 < xi; apart, dropped below
+  } else {
+    shear = shear + dt_s * g_t;
+  }
+  shear = shear - dot(shear, in.n) * in.n;
+  const T damp_t = in.m_eff_kg * gamma_t;
+  const T kt_step = stepped_tangential_stiffness<scheme>(kt, poly_hertz, in.m_eff_kg, dt_s);
+  Vec3T<T> ft = T(-1) * poly_hertz * (kt_step * shear + damp_t * g_t);
+
+  // Coulomb cap: |F_t| <= mu |F_n|; the history is rewritten so that kt s + m gamma_t g_t
+  // scales with the force (LAMMPS's rescaling), which keeps the next step's force on the cone.
+  const T ft_mag = sqrt(dot(ft, ft));
+  const T ft_max = mu * abs(fn);
+  const auto capped = ft_mag > ft_max;
+  const T scale = select(capped, ft_max / select(capped, ft_mag, T(1)), T(1));
+  const T damp_over_kt = select(kt_step > T(0), damp_t / select(kt_step > T(0), kt_step, T(1)), T(0));
+  shear = scale * shear + ((scale - T(1)) * damp_over_kt) * g_t;
+  ft = scale * ft;
+  if constexpr (scheme == Collision::resolved) {
+    const auto touching = in.overlap_m > T(0);
+    shear = Vec3T<T>{select(touching, shear.x, T(0)), select(touching, shear.y, T(0)),
+                     select(touching, shear.z, T(0))};
+  }
+
+  T excess(0), xi = in.overlap_m;
+  if constexpr (scheme == Collision::resolved) {
+    xi = select(in.overlap_m > T(0), in.overlap_m, T(0));
+    excess = fn - poly_hertz * kn * xi;
+  }
+  const T elastic = poly_hertz * (T(0.4) * kn * xi * xi + T(0.5) * kt_step * dot(shear, shear));
+  return {fn * in.n + ft, ft, fn, excess, a_other, elastic};
 }
 
 // The law for a boundary's scalar loop (walls, blade), with the scheme of this step.

@@ -106,11 +106,7 @@ void check_simd_against_scalar(Collision scheme) {
       const double g_max = speed(i) + speed(j);
       const double s_mag = std::sqrt(before.x[q] * before.x[q] + before.y[q] * before.y[q] + before.z[q] * before.z[q]);
       const auto& c = a.coefficients;
-      // apart by more than the pair can close in half a step (the resolved tangential force's
-      // interval, t -+ dt/2) at its relative speed, with 0.1 um for the accelerations' part
-      // (below 1e-7 m at these): no history, no tangential force
-      const double v_rel = std::sqrt(std::pow(g.vx[i] - g.vx[j], 2) + std::pow(g.vy[i] - g.vy[j], 2) + std::pow(g.vz[i] - g.vz[j], 2));
-      if (xi + 0.5 * v_rel * kDt + 1e-7 <= 0) {
+      if (xi <= 0) {  // apart: no history, no tangential force
         ++apart;
         EXPECT_EQ(a.shear.x[q], 0.0); EXPECT_EQ(a.shear.y[q], 0.0); EXPECT_EQ(a.shear.z[q], 0.0);
         EXPECT_EQ(a.list.ux[q], 0.0); EXPECT_EQ(a.list.uy[q], 0.0); EXPECT_EQ(a.list.uz[q], 0.0);
@@ -131,14 +127,11 @@ void check_simd_against_scalar(Collision scheme) {
           << "seed " << seed << " contact " << q;
       worst_force = std::max(worst_force, df / f_scale);
       worst_shear = std::max(worst_shear, ds / s_scale);
-      // contacts at the Coulomb cap: |F_t| = mu |F_n|, with u = n x F_t so |u| = |F_t|; the
-      // resolved scheme caps at each sub-step against the normal force there, so a contact
-      // that slides throughout comes within the normal force's variation over the step (a
-      // few %) of mu times the step's mean
+      // contacts at the Coulomb cap: |F_t| = mu |F_n|, with u = n x F_t so |u| = |F_t|
       const double ut = std::sqrt(a.list.ux[q] * a.list.ux[q] + a.list.uy[q] * a.list.uy[q] + a.list.uz[q] * a.list.uz[q]);
       const double ft = std::sqrt(a.list.fx[q] * a.list.fx[q] + a.list.fy[q] * a.list.fy[q] + a.list.fz[q] * a.list.fz[q]);
       const double fn = std::sqrt(std::max(0.0, ft * ft - ut * ut));
-      if (std::abs(ut - c.mu[m] * fn) < (resolved ? 0.05 : 1e-9) * ft) ++capped;
+      if (std::abs(ut - c.mu[m] * fn) < 1e-9 * ft) ++capped;
     }
   }
   std::printf("%s, SIMD width %zu: worst difference %.2e of the force scale, %.2e of the shear scale; %d capped "
