@@ -201,16 +201,18 @@ constexpr double kNearHorizonSteps = 4;
 constexpr double kNearSpeedMargin_m_s = 0.2;
 // listing a pair a nanometre early makes the test's rounding irrelevant
 constexpr double kNearSlack_m = 1e-9;
+// the distance (m) a grain at speed sqrt(v2) may move before the near lists are made again
+inline double near_budget_m(double v2_m2_s2, double dt_s) {
+  return kNearHorizonSteps * dt_s * (std::sqrt(v2_m2_s2) + kNearSpeedMargin_m_s);
+}
 }  // namespace
 
 void Engine::next_budgets(int p) {
   const GrainState& g = grains_;
-  const double horizon_s = kNearHorizonSteps * settings_.dt_s;
   double budget_max = 0;
   for (const auto& [i0, i1] : parts_[p].owned)
     for (std::size_t i = i0; i < i1; ++i) {
-      const double speed = std::sqrt(g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
-      next_budget_m_[i] = horizon_s * (speed + kNearSpeedMargin_m_s);
+      next_budget_m_[i] = near_budget_m(g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i], settings_.dt_s);
       budget_max = std::max(budget_max, next_budget_m_[i]);
     }
   parts_[p].next_budget_max_m = budget_max;
@@ -472,7 +474,6 @@ void Engine::kick_drift(int p, std::uint64_t step) {
   const double* __restrict nx = near_x_.data(); const double* __restrict ny = near_y_.data();
   const double* __restrict nz = near_z_.data(); const double* __restrict budget = budget_m_.data();
   double* __restrict next_budget = next_budget_m_.data();
-  const double horizon_s = kNearHorizonSteps * dt;
   double moved2 = 0;  // from x_built; the partition keeps the largest since the build
   double sum = 0;     // of every position and velocity: not finite as soon as one is not
   double outrun = -1;  // the largest squared distance from the near lists' position beyond the budget
@@ -490,7 +491,7 @@ void Engine::kick_drift(int p, std::uint64_t step) {
     const double ex = x[i] - nx[i], ey = y[i] - ny[i], ez = z[i] - nz[i];
     const double beyond = ex * ex + ey * ey + ez * ez - budget[i] * budget[i];
     outrun = outrun > beyond ? outrun : beyond;
-    next_budget[i] = horizon_s * (std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) + kNearSpeedMargin_m_s);
+    next_budget[i] = near_budget_m(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i], dt);
     budget_max = budget_max > next_budget[i] ? budget_max : next_budget[i];
   }
   }
