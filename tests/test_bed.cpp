@@ -238,6 +238,16 @@ double norm(const Vec3& v) { return std::sqrt(dot(v, v)); }
 // contact must begin at the step the analytic approach gives (gap / 1 m/s = 33.3 steps, the
 // first overlapping sample at step 34), and the whole collision must be the same as with
 // the list rebuilt every step (one pair, the same terms in the same order: equal to the bit).
+// grains in free space with the grain-grain coefficients, the list rebuilt at every step
+// (every candidate tested: the reference) or by the skin criterion
+Engine free_grains_listed(GrainState g, bool rebuild_every_step) {
+  EngineSettings s = free_space(kDt);
+  s.rebuild_every_step = rebuild_every_step;
+  CoefficientTable table(1);
+  table.set(0, 0, grain_grain());
+  return Engine(std::move(g), table, s);
+}
+
 TEST(NeighborList, FarCandidatesAreTestedOnceTheirGapCanHaveClosed) {
   const double gap = 0.45e-3, v = 0.5;
   const auto pair = [&](bool rebuild_every_step) {
@@ -246,11 +256,7 @@ TEST(NeighborList, FarCandidatesAreTestedOnceTheirGapCanHaveClosed) {
     g.add(kDiameter + gap, 0, 0, kR, grain_mass(), 0);
     g.vx[0] = v;
     g.vx[1] = -v;
-    EngineSettings s = free_space(kDt);
-    s.rebuild_every_step = rebuild_every_step;
-    CoefficientTable table(1);
-    table.set(0, 0, grain_grain());
-    return Engine(std::move(g), table, s);
+    return free_grains_listed(std::move(g), rebuild_every_step);
   };
   Engine skin = pair(false), every = pair(true);
   std::uint64_t first_contact = 0, builds_then = 0;
@@ -285,11 +291,7 @@ TEST(NeighborList, GrainLaunchedByACollisionMeetsAGrainItWasNotListedWith) {
     g.add(0, 0, 0, kR, grain_mass(), 0);
     g.add(kDiameter + 25e-6, 0, 0, kR, grain_mass(), 0);
     g.vx[0] = 0.1;
-    EngineSettings s = free_space(kDt);
-    s.rebuild_every_step = rebuild_every_step;
-    CoefficientTable table(1);
-    table.set(0, 0, grain_grain());
-    return Engine(std::move(g), table, s);
+    return free_grains_listed(std::move(g), rebuild_every_step);
   };
   Engine near = chain(false), every = chain(true);
   const auto touching = [](const Engine& e, GrainId a, GrainId b) {
