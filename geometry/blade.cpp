@@ -65,17 +65,19 @@ void Blade::set_state(double theta_rad, double omega_rad_s) {
   omega_ = omega_rad_s;
 }
 
-void Blade::account_previous(const GrainState& g, double, double dt_s, int part) {
-  double work = 0;
+double Blade::account_previous(const GrainState& g, double, double dt_s, int part) {
+  double work = 0, power = 0;
   for (const Candidate& c : parts_[part].list) {
     if (!c.touching) continue;
     const std::size_t i = c.slot;
     const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
     const Vec3 v_blade{-omega_ * c.point.y, omega_ * c.point.x, 0};  // omega at the half step
-    const Vec3 gv = Vec3{g.vx[i], g.vy[i], g.vz[i]} - g.radius_m[i] * cross(w_i, c.normal) - v_blade;
-    work += 0.5 * dt_s * dot(c.force, gv);
+    const Vec3 v_point = Vec3{g.vx[i], g.vy[i], g.vz[i]} - g.radius_m[i] * cross(w_i, c.normal);
+    power += dot(c.force, v_point);
+    work += 0.5 * dt_s * dot(c.force, v_point - v_blade);
   }
   parts_[part].energy.contact_work_j += work;
+  return power;
 }
 
 void Blade::add_energy(EnergyLedger& ledger) const {

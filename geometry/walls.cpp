@@ -267,10 +267,10 @@ ContactHistory Walls::history() const {
   return out;
 }
 
-void Walls::account_previous(const GrainState& g, double t_mid_s, double dt_s, int part) {
+double Walls::account_previous(const GrainState& g, double t_mid_s, double dt_s, int part) {
   const double vz_mid = motion_.velocity_z(t_mid_s);
   Part& P = parts_[part];
-  double work = 0, wall_work = 0;
+  double work = 0, wall_work = 0, power = 0;
   for (std::size_t q = 0; q < P.tested; ++q) {  // the others touch nothing
     const Candidate& c = P.list[q];
     const std::size_t i = c.slot;
@@ -278,12 +278,15 @@ void Walls::account_previous(const GrainState& g, double t_mid_s, double dt_s, i
     for (int m = 0; m < 2; ++m) {
       if (!c.touching[m]) continue;
       const Vec3 v_point = Vec3{g.vx[i], g.vy[i], g.vz[i]} - g.radius_m[i] * cross(w_i, c.normal[m]);
-      work += 0.5 * dt_s * (dot(c.force[m], v_point) - c.force[m].z * vz_mid);
+      const double on_grain = dot(c.force[m], v_point);
+      power += on_grain;
+      work += 0.5 * dt_s * (on_grain - c.force[m].z * vz_mid);
       wall_work += 0.5 * dt_s * c.force[m].z * vz_mid;
     }
   }
   P.energy.contact_work_j += work;
   P.energy.wall_work_j += wall_work;
+  return power;
 }
 
 void Walls::add_energy(EnergyLedger& ledger) const {

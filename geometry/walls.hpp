@@ -84,7 +84,7 @@ class Walls : public Boundary {
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, const double*& in) override;
   void add_energy(EnergyLedger& ledger) const override;
-  void account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) override;
+  double account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) override;
   void clear_work() override {
     for (auto& part : parts_) part.energy.contact_work_j = part.energy.wall_work_j = 0;
   }

@@ -383,23 +383,19 @@ void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_ne
   for (auto& b : boundaries_) b->add_forces(g, f, t_s, step, p);
 }
 
-// the other half of the last step's contact forces in the budget: against the half-step
-// velocities, at their own normals (EnergyLedger); before any rebuild re-sorts the slots
-void Engine::account_previous(int p, double t_mid_s) {
+// The other half of the last step's contact forces in the budget: against the half-step
+// velocities, at their own normals (EnergyLedger); before any rebuild re-sorts the slots.
+// The grain-grain contacts' power on the relative motion, sum F . g over the pairs, is the
+// power of their forces and torques on the grains, F . v + T . w over the grains (with g the
+// contact point's relative velocity and T = -R n x F_t). So it is what is left of the
+// grains' whole power (kick_drift, in its vectorized loop: a loop over the contacts gathering
+// 14 values each took 6.6 % of the step) once gravity's and the boundaries' are taken out.
+void Engine::account_previous(int p, double t_mid_s, bool drop_half) {
   const GrainState& g = grains_;
   Partition& P = parts_[p];
-  const ContactList& c = P.contacts;
-  double work = 0;
-  for (std::size_t q = 0; q < c.count; ++q) {
-    const auto i = c.i[q], j = c.j[q];
-    const Vec3 n{c.nx[q], c.ny[q], c.nz[q]};
-    const Vec3 w_sum{g.radius_m[i] * g.wx[i] + g.radius_m[j] * g.wx[j], g.radius_m[i] * g.wy[i] + g.radius_m[j] * g.wy[j],
-                     g.radius_m[i] * g.wz[i] + g.radius_m[j] * g.wz[j]};
-    const Vec3 gv = Vec3{g.vx[i] - g.vx[j], g.vy[i] - g.vy[j], g.vz[i] - g.vz[j]} - cross(w_sum, n);
-    work += c.fx[q] * gv.x + c.fy[q] * gv.y + c.fz[q] * gv.z;
-  }
-  P.energy.contact_work_j += 0.5 * settings_.dt_s * work;
-  for (auto& b : boundaries_) b->account_previous(g, t_mid_s, settings_.dt_s, p);
+  double boundaries_w = 0;
+  for (auto& b : boundaries_) boundaries_w += b->account_previous(g, t_mid_s, settings_.dt_s, p);
+  if (!drop_half) P.energy.contact_work_j += 0.5 * settings_.dt_s * (P.previous_power_w - boundaries_w);
 }
 
 void Engine::check_overlaps(int p, std::uint64_t step) {
@@ -478,11 +474,16 @@ void Engine::kick_drift(int p, std::uint64_t step) {
   double sum = 0;     // of every position and velocity: not finite as soon as one is not
   double outrun = -1;  // the largest squared distance from the near lists' position beyond the budget
   double budget_max = 0;
+  double power = 0;  // of the forces but gravity (see account_previous)
+  const Vec3 grav = settings_.gravity_m_s2;
+  const double* __restrict mass = g.mass_kg.data();
   for (const auto& [i0, i1] : P.owned) {
-#pragma omp simd reduction(max : moved2, outrun, budget_max) reduction(+ : sum)
+#pragma omp simd reduction(max : moved2, outrun, budget_max) reduction(+ : sum, power)
   for (std::size_t i = i0; i < i1; ++i) {
     vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
     wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
+    power += (fx[i] - mass[i] * grav.x) * vx[i] + (fy[i] - mass[i] * grav.y) * vy[i] + (fz[i] - mass[i] * grav.z) * vz[i] +
+             tx[i] * wx[i] + ty[i] * wy[i] + tz[i] * wz[i];
     x[i] += dt * vx[i]; y[i] += dt * vy[i]; z[i] += dt * vz[i];
     const double dx = x[i] - xb[i], dy = y[i] - yb[i], dz = z[i] - zb[i];
     const double d2 = dx * dx + dy * dy + dz * dz;
@@ -496,6 +497,7 @@ void Engine::kick_drift(int p, std::uint64_t step) {
   }
   }
   P.max_moved2 = std::max(P.max_moved2, moved2);
+  P.previous_power_w = power;
   P.over_budget = outrun > 0;
   P.next_budget_max_m = budget_max;
   if (!std::isfinite(sum) && P.fault.empty()) {
@@ -512,7 +514,7 @@ void Engine::compute_forces() {
   if (!list_ready_) rebuild_serial();
   for (int p = 0; p < kPartitions; ++p) next_budgets(p);
   ++counters_.near_refreshes;
-  near_stale_ = false;
+  near_stale_ = drop_previous_half_ = false;
   for (int p = 0; p < kPartitions; ++p) {
     partition_forces(p, t, moved_since_build(), true);
     check_overlaps(p, step_);
@@ -532,8 +534,8 @@ void Engine::run(std::uint64_t steps) {
   const double dt = settings_.dt_s;
   const int threads = settings_.threads;
   SpinBarrier<kPartitions> barrier(threads);
-  const bool near_stale = near_stale_;
-  near_stale_ = false;
+  const bool near_stale = near_stale_, drop_previous_half = drop_previous_half_;
+  near_stale_ = drop_previous_half_ = false;
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
     const int tid = omp_get_thread_num(), stride = omp_get_num_threads();
@@ -543,7 +545,7 @@ void Engine::run(std::uint64_t steps) {
       if (tid == 0)
         for (auto& b : boundaries_) b->kick_drift(dt);
       if (stride > 1) barrier.wait(tid);
-      for (int p = tid; p < kPartitions; p += stride) account_previous(p, t - 0.5 * dt);
+      for (int p = tid; p < kPartitions; p += stride) account_previous(p, t - 0.5 * dt, s == 1 && drop_previous_half);
       // every thread reaches the same decision from the partitions' displacements
       bool rebuild = settings_.rebuild_every_step;
       for (const Partition& P : parts_) rebuild = rebuild || P.max_moved2 > rebuild_limit2_;
@@ -606,7 +608,7 @@ double Engine::boundary_kinetic_energy_j() const {
 }
 
 void Engine::rebuild_now() {
-  for (Partition& P : parts_) P.contacts.count = 0;  // see EnergyLedger: the checkpoint's half-term
+  drop_previous_half_ = true;  // see EnergyLedger: the checkpoint's half-term
   force_sort_ = true;
   rebuild_serial();
 }

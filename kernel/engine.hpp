@@ -119,8 +119,10 @@ class Boundary {
   // zero the cumulative work of the ledgers (the engine keeps their sum, see checkpoint())
   virtual void clear_work() = 0;
   // the budget's half of the last forces against the half-step velocities (EnergyLedger),
-  // before the lists are rebuilt; t_mid_s is the half-step time
-  virtual void account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) = 0;
+  // before the lists are rebuilt; t_mid_s is the half-step time. Returns the power (W) of
+  // those forces on the partition's grains, sum F . v_contact_point, which the engine takes
+  // out of its grains' total to leave the grain-grain contacts' (Engine::account_previous).
+  virtual double account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) = 0;
   // kinetic energy of the boundary's own degrees of freedom
   virtual double kinetic_energy_j() const { return 0; }
   // the deepest contact of a partition at the last evaluation, over the grain's radius, and
@@ -242,6 +244,9 @@ class Engine {
     std::string fault;
     std::uint64_t fault_step = 0;
     double max_moved2 = 0;  // largest squared displacement of a grain since the last build
+    // the power (W) of the last evaluated forces and torques but gravity on the partition's
+    // grains against their half-step velocities (kick_drift; see account_previous)
+    double previous_power_w = 0;
     std::uint64_t candidate_tests = 0;
   };
 
@@ -270,7 +275,7 @@ class Engine {
   }
   void kick_drift(int p, std::uint64_t step);
   void check_overlaps(int p, std::uint64_t step);
-  void account_previous(int p, double t_mid_s);
+  void account_previous(int p, double t_mid_s, bool drop_half);
   void throw_if_faulted();
   void add_shares_and_kick(int p, bool kick);
 
@@ -295,6 +300,9 @@ class Engine {
   bool restored_ = false;  // the partitions' saved histories were loaded by restore(): keep them
   bool force_sort_ = false;
   bool near_stale_ = false;  // lists were rebuilt outside the time loop: the near lists refer to the old ones
+  // a checkpoint's rebuild: the next step drops the budget's half-term of the forces before
+  // it (EnergyLedger), as the boundaries' rebuilt lists do
+  bool drop_previous_half_ = false;
 };
 
 }  // namespace vd
