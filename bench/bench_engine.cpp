@@ -143,7 +143,7 @@ void BM_ContactKernel(benchmark::State& state) {
       if (dx * dx + dy * dy + dz * dz < rs * rs) pairs.push_back({static_cast<std::int64_t>(i), static_cast<std::int64_t>(j)});
     }
   const std::size_t n = 4096;
-  list.reserve(n + 8);
+  list.reserve(n + simd_width(scheme));
   for (std::size_t q = 0; q < n; ++q) {
     list.i[q] = pairs[q % pairs.size()][0];
     list.j[q] = pairs[q % pairs.size()][1];
@@ -151,7 +151,7 @@ void BM_ContactKernel(benchmark::State& state) {
     list.m[q] = 0;
   }
   list.count = n;
-  list.pad(simd ? simd_width() : 1);
+  list.pad(simd ? simd_width(scheme) : 1);
   ShearArrays shear;
   shear.assign(n);
   CoefficientArrays c;
@@ -164,7 +164,7 @@ void BM_ContactKernel(benchmark::State& state) {
   }
   state.counters["ns_per_contact"] = benchmark::Counter(static_cast<double>(n) * state.iterations(), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["GFLOP_per_s"] = benchmark::Counter(flops * n * state.iterations() / 1e9, benchmark::Counter::kIsRate);
-  state.SetLabel(fmt::format("{}, {}", simd ? fmt::format("xsimd, {} lanes", simd_width()) : "scalar reference",
+  state.SetLabel(fmt::format("{}, {}", simd ? fmt::format("xsimd, {} lanes", simd_width(scheme)) : "scalar reference",
                              scheme == Collision::resolved ? "resolved" : "verlet"));
 }
 BENCHMARK(BM_ContactKernel)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMicrosecond);

@@ -81,8 +81,10 @@ struct FlatContacts {
 // the law over contacts [0, count) of `c`, with xsimd (padded internally to the width)
 void flat_contact_forces_simd(FlatContacts& c, double dt_s, Collision scheme);
 
-// the SIMD lane count of the build (1 if xsimd has no vector unit for this machine)
-std::size_t simd_width();
+// the lanes contact_forces_simd() takes at a time, to which the list must be padded: the
+// SIMD width of the build (1 if xsimd has no vector unit for this machine), twice that for
+// the resolved scheme (wide.hpp)
+std::size_t simd_width(Collision scheme = Collision::verlet);
 
 void contact_forces_scalar(const GrainState& g, const CoefficientArrays& c, double dt_s,
                            ContactList& list, ShearArrays& shear, Collision scheme = Collision::verlet);

@@ -11,6 +11,7 @@
 #endif
 
 #include "kernel/contact_kernel_impl.hpp"
+#include "kernel/wide.hpp"
 
 namespace vd {
 
@@ -33,9 +34,31 @@ struct SimdOps {
   static void store(const Real& v, double* p) { v.store_aligned(p); }
   static bool all_equal(const Index& i, std::int64_t first) { return xsimd::all(i == Index(first)); }
 };
+
+// two batches at a time (wide.hpp), for the resolved law
+struct WideOps {
+  using Real = Wide<SimdOps::Real>;
+  using Index = Wide<SimdOps::Index>;
+  static constexpr std::size_t width = 2 * SimdOps::width;
+  static Index load_index(const std::int64_t* p) {
+    return {SimdOps::load_index(p), SimdOps::load_index(p + SimdOps::width)};
+  }
+  static Real gather(const double* base, const Index& i) { return {SimdOps::gather(base, i.lo), SimdOps::gather(base, i.hi)}; }
+  static void scatter(const Real& v, double* base, const Index& i) {
+    SimdOps::scatter(v.lo, base, i.lo);
+    SimdOps::scatter(v.hi, base, i.hi);
+  }
+  static void store(const Real& v, double* p) {
+    SimdOps::store(v.lo, p);
+    SimdOps::store(v.hi, p + SimdOps::width);
+  }
+  static bool all_equal(const Index& i, std::int64_t first) {
+    return SimdOps::all_equal(i.lo, first) && SimdOps::all_equal(i.hi, first);
+  }
+};
 }  // namespace
 
-std::size_t simd_width() { return SimdOps::width; }
+std::size_t simd_width(Collision scheme) { return scheme == Collision::resolved ? WideOps::width : SimdOps::width; }
 
 namespace {
 template <Collision scheme>
@@ -80,7 +103,7 @@ void flat_contact_forces_simd(FlatContacts& c, double dt_s, Collision scheme) {
 
 void contact_forces_simd(const GrainState& g, const CoefficientArrays& c, double dt_s,
                          ContactList& list, ShearArrays& shear, Collision scheme) {
-  if (scheme == Collision::resolved) contact_forces_impl<SimdOps, Collision::resolved>(g, c, dt_s, list, shear);
+  if (scheme == Collision::resolved) contact_forces_impl<WideOps, Collision::resolved>(g, c, dt_s, list, shear);
   else contact_forces_impl<SimdOps, Collision::verlet>(g, c, dt_s, list, shear);
 }
 

@@ -283,7 +283,7 @@ void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_ne
   const std::uint32_t* __restrict near = P.near.data();
   const std::size_t nn = P.near.size();
   P.candidate_tests += nn;
-  c.reserve(P.cand_i.size() + simd_width());
+  c.reserve(P.cand_i.size() + simd_width(settings_.collision));
   const int m = coefficients_.materials;
   const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
   const double* __restrict z = g.z.data(); const double* __restrict radius = g.radius_m.data();
@@ -334,7 +334,7 @@ void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_ne
     ci[q] = i; cj[q] = j; cm[q] = material[i] * m + material[j];
   }
   c.count = n;
-  const std::size_t width = settings_.simd ? simd_width() : 1;
+  const std::size_t width = settings_.simd ? simd_width(settings_.collision) : 1;
   c.pad(width);
   if (settings_.simd) contact_forces_simd(g, coefficients_, settings_.dt_s, c, P.shear, settings_.collision);
   else contact_forces_scalar(g, coefficients_, settings_.dt_s, c, P.shear, settings_.collision);

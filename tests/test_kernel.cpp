@@ -89,7 +89,7 @@ void check_simd_against_scalar(Collision scheme) {
     RandomContacts b = a;
     const ShearArrays before = a.shear;
     a.list.pad(1);
-    b.list.pad(simd_width());
+    b.list.pad(simd_width(scheme));
     contact_forces_scalar(a.grains, a.coefficients, kDt, a.list, a.shear, scheme);
     contact_forces_simd(b.grains, b.coefficients, kDt, b.list, b.shear, scheme);
     const GrainState& g = a.grains;
@@ -135,7 +135,7 @@ void check_simd_against_scalar(Collision scheme) {
     }
   }
   std::printf("%s, SIMD width %zu: worst difference %.2e of the force scale, %.2e of the shear scale; %d capped "
-              "contacts, %d apart\n", resolved ? "resolved" : "verlet", simd_width(), worst_force, worst_shear, capped, apart);
+              "contacts, %d apart\n", resolved ? "resolved" : "verlet", simd_width(scheme), worst_force, worst_shear, capped, apart);
   EXPECT_GT(capped, 100);  // the sliding branch ran, beside the sticking one
   if (resolved) {
     EXPECT_GT(apart, 100);
