@@ -5,12 +5,13 @@
 # state is run on by vibrodem (1 and 2 threads, observers off) and, converted by
 # bench/state_to_lammps.py, by LAMMPS (bench/in.container_from_state: one core, two MPI
 # ranks), STEPS steps each; and by vibrodem with the resolved scheme at 2 dt and 3 dt (their
-# errors against Verlet's at dt: bench/results/speed_error_*.md; 2 dt is within it) for the
-# same simulated time, on the runner's pick of 1 or 2 threads (--threads 0: at N = 300 one
-# thread is faster), against the faster LAMMPS run. Prints grain-steps/s and the ratios, and, from the one-core and
-# one-thread runs, the bed's mean height and kinetic energy per grain over the STEPS (the
-# same state, the same physics but for LAMMPS's apex disk: they must agree to within the
-# bed's fluctuations). Needs `lmp` (Debian lammps), mpirun, and an otherwise idle machine.
+# errors against Verlet's at dt: bench/results/speed_error_*.md; 2 dt is at it within the
+# bed's noise) for the same simulated time, on the runner's pick of 1 or 2 threads
+# (--threads 0: at N = 300 one thread is faster), against the faster LAMMPS run. Prints
+# grain-steps/s and the ratios, and, from the one-core and one-thread runs, the bed's mean
+# height and kinetic energy per grain over the STEPS (the same state, the same physics but
+# for LAMMPS's apex disk: they must agree to within the bed's fluctuations). Needs `lmp`
+# (Debian lammps), mpirun, and an otherwise idle machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 N=${1:-2600}; G=${2:-39.8}; STEPS=${3:-20000}

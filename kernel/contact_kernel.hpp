@@ -42,9 +42,9 @@ struct ContactList {
   AlignedVector<std::int64_t> i, j, k, m;
   // outputs per contact: force on i, and n x F_t (torque on grain g is -R_g n x F_t); the
   // overlap (m); the power F . g (W) of the contact force on the relative motion at the
-  // contact (energy budget); the unit normal n, which the next step's budget needs; the
-  // energy stored in the contact (J); and for the resolved scheme the normal force's excess
-  // over its elastic part (ContactLawOutput)
+  // contact (energy budget); the energy stored in the contact (J); and for the resolved
+  // scheme the normal force's excess over its elastic part (ContactLawOutput) and the unit
+  // normal n it acts along
   AlignedVector<double> fx, fy, fz, ux, uy, uz, overlap, power, nx, ny, nz, elastic, excess;
   std::size_t count = 0;
 

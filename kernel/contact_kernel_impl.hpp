@@ -54,9 +54,9 @@ void contact_forces_impl(const GrainState& g, const CoefficientArrays& c, double
     Ops::store(u.x, &l.ux[q]); Ops::store(u.y, &l.uy[q]); Ops::store(u.z, &l.uz[q]);
     Ops::store(in.overlap_m, &l.overlap[q]);  // negative for a resolved pair not yet (or no longer) touching
     Ops::store(dot(out.force, in.g), &l.power[q]);
-    Ops::store(n.x, &l.nx[q]); Ops::store(n.y, &l.ny[q]); Ops::store(n.z, &l.nz[q]);
     Ops::store(out.elastic_j, &l.elastic[q]);
     if constexpr (scheme == Collision::resolved) {
+      Ops::store(n.x, &l.nx[q]); Ops::store(n.y, &l.ny[q]); Ops::store(n.z, &l.nz[q]);
       Ops::store(out.excess_n, &l.excess[q]);
       Ops::scatter(out.a_other, s.a_other.data(), k);
     }

@@ -355,7 +355,7 @@ void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_ne
     }
     f.fx[i] += c.fx[q]; f.fy[i] += c.fy[q]; f.fz[i] += c.fz[q];
     f.tx[i] -= ri * c.ux[q]; f.ty[i] -= ri * c.uy[q]; f.tz[i] -= ri * c.uz[q];
-    const Vec3 n{c.nx[q], c.ny[q], c.nz[q]};
+    const Vec3 n = resolved ? Vec3{c.nx[q], c.ny[q], c.nz[q]} : Vec3{0, 0, 0};  // the excess's direction
     if (resolved) f.add_excess(i, c.excess[q], n);
     if (owner(static_cast<std::size_t>(j)) != p) {  // j belongs to another partition: its share waits
       const double rj = radius[j], e = resolved ? -c.excess[q] : 0.0;
