@@ -37,8 +37,7 @@ World& fluidized(int n, double gamma, Collision scheme = Collision::verlet, int 
     w.engine->run(static_cast<std::uint64_t>(0.3 / s.dt_s));
     if (dt_factor != 1) {
       const double t_s = w.engine->time_s();
-      s.dt_s *= dt_factor;
-      w = make_world(s, w.engine->grains(), t_s);
+      w = make_world(s.with_time_step(dt_factor * s.dt_s), w.engine->grains(), t_s);
     }
     it = cache.emplace(key, std::move(w)).first;
   }

@@ -28,9 +28,12 @@ text = open(sys.argv[1]).read()
 text = re.sub(r"^count = .*$", f'initial_state = "{sys.argv[2]}"', text, count=1, flags=re.M)
 text += '\n[observers]\nrun = ["bed"]\nsample_every_steps = 100\nsnapshot_every_s = 0\n\n[checkpoint]\nevery_s = 0\n'
 open(sys.argv[3], "w").write(text)
-# the same at 2 dt and 3 dt with the resolved scheme
+# the same at 2 dt and 3 dt with the resolved scheme, the skin scaled with the step as
+# Scene::with_time_step does
+skin = float(re.search(r"^skin_m = ([^\s#]+)", text, flags=re.M).group(1))
 for factor in (2, 3):
     resolved = re.sub(r"^dt_s = .*$", f'dt_s = {factor * 1.35e-5!r}\ncollision = "resolved"', text, count=1, flags=re.M)
+    resolved = re.sub(r"^skin_m = .*$", f"skin_m = {factor * skin!r}", resolved, count=1, flags=re.M)
     open(sys.argv[3].replace(".toml", f"_resolved{factor}.toml"), "w").write(resolved)
 PY
 vibro() {

@@ -112,8 +112,7 @@ struct BedRun {
 
 BedRun run_bed(const Scene& s, const GrainState& start, double t0_s, double dt, Collision scheme, double average_s,
                int threads) {
-  Scene scene = s;
-  scene.dt_s = dt;
+  Scene scene = s.with_time_step(dt);
   scene.collision = scheme;
   World w = make_world(scene, start, t0_s);
   Engine& e = *w.engine;

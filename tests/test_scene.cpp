@@ -134,6 +134,19 @@ TEST_F(SceneFiles, CollisionSchemeIsReadFromTheTimeTable) {
             Collision::resolved);
 }
 
+// a larger step takes a proportionally larger skin (the lists then last as many steps); a
+// smaller one keeps the scene's, which already covers its displacements
+TEST_F(SceneFiles, AnotherTimeStepScalesTheSkinOnlyUpwards) {
+  Scene s;
+  s.dt_s = 1.35e-5;
+  s.skin_m = 0.5e-3;
+  const Scene larger = s.with_time_step(3 * 1.35e-5), smaller = s.with_time_step(0.25 * 1.35e-5);
+  EXPECT_DOUBLE_EQ(larger.dt_s, 3 * 1.35e-5);
+  EXPECT_DOUBLE_EQ(larger.skin_m, 1.5e-3);
+  EXPECT_DOUBLE_EQ(smaller.dt_s, 0.25 * 1.35e-5);
+  EXPECT_DOUBLE_EQ(smaller.skin_m, 0.5e-3);
+}
+
 TEST_F(SceneFiles, MissingAndContradictoryKeysAreRejected) {
   expect_error(variant("dt_s = 1.35e-5\n", ""), {"[time] dt_s: missing"});
   expect_error(variant("gamma = 10.0", "gamma = 10.0\namplitude_m = 1e-4"), {"[vibration]", "exactly one of gamma and amplitude_m"});

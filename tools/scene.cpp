@@ -233,6 +233,13 @@ double Scene::gamma() const {
 
 std::uint64_t Scene::steps() const { return static_cast<std::uint64_t>(std::llround(duration_s / dt_s)); }
 
+Scene Scene::with_time_step(double new_dt_s) const {
+  Scene s = *this;
+  s.skin_m = skin_m * std::max(1.0, new_dt_s / dt_s);
+  s.dt_s = new_dt_s;
+  return s;
+}
+
 double rayleigh_time_s(const MaterialDef& m, double radius_m, double density_kg_m3) {
   // t_R = pi R sqrt(2 (1 + nu) rho / Y) / (0.163 nu + 0.8766)
   return M_PI * radius_m * std::sqrt(2 * (1 + m.poisson_ratio) * density_kg_m3 / m.youngs_modulus_pa) /
