@@ -131,9 +131,9 @@ struct Scene {
   double gamma() const;          // peak acceleration of the vibration over |g|
   std::uint64_t steps() const;   // duration_s / dt_s, rounded
   // The scene at another time step, with the skin scaled by it when it grows, so that the
-  // neighbour lists are rebuilt as many steps apart: a list build costs as much as ~20 steps
-  // of a grain's own work, and with the skin held at 0.5 mm the resolved scheme at 3 dt
-  // rebuilt every ~6 steps at N = 300 (bench/results: +16 % at N = 300, +5 % at N = 2600).
+  // neighbour lists are rebuilt as many steps apart: with the skin held at 0.5 mm the
+  // resolved scheme at 3 dt rebuilt every ~6 steps at N = 300, a third of its step
+  // (bench/results: scaled, +15-19 % there, +5-8 % at N = 2600).
   Scene with_time_step(double new_dt_s) const;
 };
 
