@@ -255,4 +255,34 @@ inline PhaseErrors chain_errors(double v, double dt, Collision scheme) {
   return r;
 }
 
+// Newton's cradle: a grain at v onto two at rest and touching, in line, in free space,
+// frictionless and undamped, so that the kinetic energy once the grains are apart again
+// equals the energy in. Each contact's force is the other's "other force" while both last:
+// the case the resolved flows, which hold the other forces over their step, do not make
+// exact. Returns the energy out over in minus one, over kOnsetPhases phases of the first
+// touch; all_over: every gap open again at the end.
+inline PhaseErrors cradle_energy_errors(double v, double dt, Collision scheme) {
+  ContactCoefficients c = grain_grain();
+  c.gamma_n = c.gamma_t = c.mu = 0;
+  PhaseErrors r;
+  for (int k = 0; k < kOnsetPhases; ++k) {
+    const double R = kDiameter / 2, gap = 1e-5 + (k + 0.5) / kOnsetPhases * v * dt;
+    GrainState g;
+    g.add(-(kDiameter + gap), 0, 0, R, grain_mass(), 0);
+    g.vx[0] = v;
+    g.add(0, 0, 0, R, grain_mass(), 0);
+    g.add(kDiameter, 0, 0, R, grain_mass(), 0);
+    Engine e = free_grains(std::move(g), dt, scheme, c);
+    const double e0 = kinetic_energy_j(e.grains());
+    e.run(static_cast<std::uint64_t>((gap / v + 4e-3) / dt));
+    const GrainState& out = e.grains();
+    const double x0 = out.x[out.slot_of_id[0]], x1 = out.x[out.slot_of_id[1]], x2 = out.x[out.slot_of_id[2]];
+    r.all_over = r.all_over && x1 - x0 > kDiameter && x2 - x1 > kDiameter;
+    const double err = kinetic_energy_j(out) / e0 - 1;
+    r.mean += err / kOnsetPhases;
+    r.max_abs = std::max(r.max_abs, std::abs(err));
+  }
+  return r;
+}
+
 }  // namespace vd::testing

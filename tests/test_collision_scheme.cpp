@@ -243,7 +243,8 @@ TEST(ResolvedCollision, StuckObliqueImpactKeepsTheSpringsEnergy) {
 // of Verlet's error at dt (measured 1.6e-4 against 1.6e-3); grain-grain, where friction
 // makes it, the resolved scheme at dt is within Verlet's (6.0e-4 against 1.1e-3) but at 3 dt
 // three times it (3.4e-3: the Coulomb cap's stick-slip transitions at ~3 steps a half period
-// of the tangential spring; the bed's drift at 3 dt is nevertheless within Verlet-at-dt's,
+// of the tangential spring; yet random binary impacts with a bed's spins lose at 3 dt only
+// 7e-4 too much, and what cools the deep bed at 3 dt is its multi-contact impacts,
 // bench/results/speed_error_*.md). Required: the wall's aggregate at 3 dt within 1/4 of
 // Verlet's at dt, grain-grain's at dt within Verlet's.
 TEST(ResolvedCollision, ObliqueLossOverImpactParameters) {
@@ -271,6 +272,27 @@ TEST(ResolvedCollision, ThreeBodyChainFollowsTheOtherContact) {
               verlet.mean, verlet.max_abs, resolved.mean, resolved.max_abs, resolved2.mean, resolved2.max_abs);
   EXPECT_LT(std::abs(resolved.mean), 2 * std::abs(verlet.mean));
   EXPECT_LT(resolved.max_abs, 2 * verlet.max_abs);
+}
+
+// Newton's cradle, frictionless and undamped (tests/phase_impacts.hpp): energy in equals
+// energy out. Verlet conserves a shadow energy, so over the onset phases its error has no
+// mean (measured 6e-7 at dt, with single phases up to 3.6e-4). The resolved flows hold the
+// other contact's force over [t - dt, t + dt], extrapolated from its last two evaluations:
+// the middle grain's two contacts then lose energy to each other, -1.2e-5 at dt, growing as
+// ~dt^5 (-3.7e-4 at 2 dt, -2.5e-3 at 3 dt: the multi-contact loss that cools the deep bed
+// at 3 dt, bench/results/speed_error_*.md). Held without the extrapolation it was -1.2e-4 at
+// dt. Required at dt: Verlet's mean within 2e-5, and every phase of the resolved scheme's
+// within 5e-5.
+TEST(ResolvedCollision, NewtonsCradleKeepsItsEnergy) {
+  const PhaseErrors verlet = cradle_energy_errors(0.1, kDt, Collision::verlet);
+  const PhaseErrors resolved = cradle_energy_errors(0.1, kDt, Collision::resolved);
+  const PhaseErrors resolved2 = cradle_energy_errors(0.1, 2 * kDt, Collision::resolved);
+  const PhaseErrors resolved3 = cradle_energy_errors(0.1, 3 * kDt, Collision::resolved);
+  std::printf("Newton's cradle: energy out error Verlet dt %+.2e (largest %.1e), resolved dt %+.2e (%.1e), 2 dt %+.2e, 3 dt %+.2e\n",
+              verlet.mean, verlet.max_abs, resolved.mean, resolved.max_abs, resolved2.mean, resolved3.mean);
+  EXPECT_TRUE(verlet.all_over && resolved.all_over) << "the grains must be apart again";
+  EXPECT_LT(std::abs(verlet.mean), 2e-5);
+  EXPECT_LT(resolved.max_abs, 5e-5);
 }
 
 // The floor, the bed's only source of energy, moves: z = A sin(2 pi nu t) at Gamma 39.8. In
