@@ -244,8 +244,8 @@ TEST(ResolvedCollision, StuckObliqueImpactKeepsTheSpringsEnergy) {
 // makes it, the resolved scheme at dt is within Verlet's (6.0e-4 against 1.1e-3) but at 3 dt
 // three times it (3.4e-3: the Coulomb cap's stick-slip transitions at ~3 steps a half period
 // of the tangential spring; yet random binary impacts with a bed's spins lose at 3 dt only
-// 7e-4 too much, and what cools the deep bed at 3 dt is its multi-contact impacts,
-// bench/results/speed_error_*.md). Required: the wall's aggregate at 3 dt within 1/4 of
+// 7e-4 too much: what cools the deep bed at 3 dt is the impacts of grains also in a
+// dissipative contact, bench/results/speed_error_*.md). Required: the wall's aggregate at 3 dt within 1/4 of
 // Verlet's at dt, grain-grain's at dt within Verlet's.
 TEST(ResolvedCollision, ObliqueLossOverImpactParameters) {
   const PhaseErrors wall_verlet = oblique_loss_over_impact_parameters(0.1, kDt, Collision::verlet, true);
@@ -279,9 +279,9 @@ TEST(ResolvedCollision, ThreeBodyChainFollowsTheOtherContact) {
 // mean (measured 6e-7 at dt, with single phases up to 3.6e-4). The resolved flows hold the
 // other contact's force over [t - dt, t + dt], extrapolated from its last two evaluations:
 // the middle grain's two contacts then lose energy to each other, -1.2e-5 at dt, growing as
-// ~dt^5 (-3.7e-4 at 2 dt, -2.5e-3 at 3 dt: the multi-contact loss that cools the deep bed
-// at 3 dt, bench/results/speed_error_*.md). Held without the extrapolation it was -1.2e-4 at
-// dt. Required at dt: Verlet's mean within 2e-5, and every phase of the resolved scheme's
+// ~dt^5 (-3.7e-4 at 2 dt, -2.5e-3 at 3 dt; the deep bed's loss at 3 dt is another one, which
+// needs a dissipative partner as well, bench/results/speed_error_*.md). Held without the
+// extrapolation it was -1.2e-4 at dt. Required at dt: Verlet's mean within 2e-5, and every phase of the resolved scheme's
 // within 5e-5.
 TEST(ResolvedCollision, NewtonsCradleKeepsItsEnergy) {
   const PhaseErrors verlet = cradle_energy_errors(0.1, kDt, Collision::verlet);
