@@ -245,8 +245,8 @@ TEST(ResolvedCollision, StuckObliqueImpactKeepsTheSpringsEnergy) {
 // three times it (3.4e-3: the Coulomb cap's stick-slip transitions at ~3 steps a half period
 // of the tangential spring; yet random binary impacts with a bed's spins lose at 3 dt only
 // 7e-4 too much: what cools the deep bed at 3 dt is the impacts of grains also in a
-// dissipative contact, bench/results/speed_error_*.md). Required: the wall's aggregate at 3 dt within 1/4 of
-// Verlet's at dt, grain-grain's at dt within Verlet's.
+// dissipative contact, bench/results/speed_error_*.md). Required: the wall's aggregate at
+// 3 dt within 1/4 of Verlet's at dt, grain-grain's at dt within Verlet's.
 TEST(ResolvedCollision, ObliqueLossOverImpactParameters) {
   const PhaseErrors wall_verlet = oblique_loss_over_impact_parameters(0.1, kDt, Collision::verlet, true);
   const PhaseErrors wall_resolved = oblique_loss_over_impact_parameters(0.1, 3 * kDt, Collision::resolved, true);
