@@ -281,8 +281,8 @@ TEST(ResolvedCollision, ThreeBodyChainFollowsTheOtherContact) {
 // the middle grain's two contacts then lose energy to each other, -1.2e-5 at dt, growing as
 // ~dt^5 (-3.7e-4 at 2 dt, -2.5e-3 at 3 dt; the deep bed's loss at 3 dt is another one, which
 // needs a dissipative partner as well, bench/results/speed_error_*.md). Held without the
-// extrapolation it was -1.2e-4 at dt. Required at dt: Verlet's mean within 2e-5, and every phase of the resolved scheme's
-// within 5e-5.
+// extrapolation it was -1.2e-4 at dt. Required at dt: Verlet's mean within 2e-5, and every
+// phase of the resolved scheme's within 5e-5.
 TEST(ResolvedCollision, NewtonsCradleKeepsItsEnergy) {
   const PhaseErrors verlet = cradle_energy_errors(0.1, kDt, Collision::verlet);
   const PhaseErrors resolved = cradle_energy_errors(0.1, kDt, Collision::resolved);
