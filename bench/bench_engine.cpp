@@ -77,7 +77,7 @@ void BM_EndToEnd(benchmark::State& state) {
 // arguments: N, 10 Gamma, threads, scheme (0 verlet, 1 resolved), dt / the scene's
 BENCHMARK(BM_EndToEnd)
     ->ArgsProduct({{300, 1300, 2600}, {195, 398}, {1, 2}, {0}, {1}})
-    ->ArgsProduct({{2600}, {398}, {1, 2}, {1}, {1, 2, 3}})
+    ->ArgsProduct({{300, 1300, 2600}, {398}, {1, 2}, {1}, {1, 2, 3}})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0)
     ->UseRealTime();

@@ -13,7 +13,9 @@
 //       work| over the wall work (see EnergyLedger), and the drift of the dissipation rate
 //       against the dt/4 reference;
 //   (c) the drift of the bed's time-averaged observables (kinetic energy per grain, mean
-//       height, packing fraction) against a dt/4 reference run from the same state. The bed
+//       height, packing fraction; in a scene with the blade, the probe's mean squared
+//       angular velocity, the temperature of the paper's probe) against a dt/4 reference
+//       run from the same state (the blade's angle and rate with the grains). The bed
 //       is chaotic: a run at another dt, or with another order of summation, is another
 //       trajectory, and a few seconds of averaging leave percent-level differences that are
 //       not time-step errors. So the drifts are the mean over --starts independent starting
@@ -108,22 +110,39 @@ std::pair<double, double> mean_and_sem(const std::vector<double>& v) {
 struct BedRun {
   double throughput, closure, dissipation_w, ke, height, phi;
   double ke_err, height_err, phi_err;  // standard errors of the means (batch means)
+  // the blade's mean squared angular velocity (rad^2/s^2), and the mean square of its change
+  // over a sampling interval (kSampleS): the slow temperature of the probe and the fast
+  // kicks the grains give it
+  double blade_w2 = 0, blade_w2_err = 0, blade_kick2 = 0, blade_kick2_err = 0;
 };
 
-BedRun run_bed(const Scene& s, const GrainState& start, double t0_s, double dt, Collision scheme, double average_s,
-               int threads) {
+// The bed is sampled every 72 steps of 1.35e-5 s, a whole number of steps at every dt
+// factor of the report (1/4 ... 4 but 2.5 and 3.5): the runs then sample at the same times,
+// and the blade's change over one interval is over the same lag in all.
+constexpr double kSampleS = 72 * 1.35e-5;
+
+// a starting state: the grains and, in a scene with a blade, its angle and angular velocity
+struct BedState {
+  GrainState grains;
+  double t0_s = 0;
+  double blade_theta_rad = 0, blade_omega_rad_s = 0;
+};
+
+BedRun run_bed(const Scene& s, const BedState& start, double dt, Collision scheme, double average_s, int threads) {
   Scene scene = s.with_time_step(dt);
   scene.collision = scheme;
-  World w = make_world(scene, start, t0_s);
+  World w = make_world(scene, start.grains, start.t0_s);
+  if (w.blade) w.blade->set_state(start.blade_theta_rad, start.blade_omega_rad_s);
   Engine& e = *w.engine;
   e.set_threads(threads);
   e.compute_forces();
   const double e0 = kinetic_plus_potential(e);
   const EnergyLedger l0 = e.energy();
   const std::uint64_t steps = std::llround(average_s / dt);
-  const std::uint64_t sample = std::max<std::uint64_t>(1, std::llround(1e-3 / dt));  // every ms
+  const std::uint64_t sample = std::max<std::uint64_t>(1, std::llround(kSampleS / dt));
   constexpr int kBatches = 10;
-  std::vector<double> ke_b(kBatches, 0), h_b(kBatches, 0), phi_b(kBatches, 0);
+  std::vector<double> ke_b(kBatches, 0), h_b(kBatches, 0), phi_b(kBatches, 0), w2_b(kBatches, 0), kick2_b(kBatches, 0);
+  double omega_before = w.blade ? w.blade->omega() : 0.0;
   std::vector<int> count(kBatches, 0);
   const auto t_start = std::chrono::steady_clock::now();
   for (std::uint64_t k = 0; k < steps; k += sample) {
@@ -139,6 +158,12 @@ BedRun run_bed(const Scene& s, const GrainState& start, double t0_s, double dt, 
     h /= g.size();
     const int b = std::min<int>(kBatches - 1, static_cast<int>(kBatches * k / steps));
     ke_b[b] += ke; h_b[b] += h; phi_b[b] += packing_fraction(g, *s.container, h); ++count[b];
+    if (w.blade) {
+      const double omega = w.blade->omega();
+      w2_b[b] += omega * omega;
+      kick2_b[b] += (omega - omega_before) * (omega - omega_before);
+      omega_before = omega;
+    }
   }
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   const EnergyLedger l = e.energy();
@@ -156,6 +181,10 @@ BedRun run_bed(const Scene& s, const GrainState& start, double t0_s, double dt, 
   std::tie(r.ke, r.ke_err) = batch_means(ke_b);
   std::tie(r.height, r.height_err) = batch_means(h_b);
   std::tie(r.phi, r.phi_err) = batch_means(phi_b);
+  if (w.blade) {
+    std::tie(r.blade_w2, r.blade_w2_err) = batch_means(w2_b);
+    std::tie(r.blade_kick2, r.blade_kick2_err) = batch_means(kick2_b);
+  }
   return r;
 }
 
@@ -169,7 +198,7 @@ int main(int argc, char** argv) {
   double average_s = 1.0;
   int threads = 2, starts = 1;
   app.add_option("--scene", scene_path, "scene of the bed")->check(CLI::ExistingFile);
-  // ten batches of samples 1 ms apart: below ~20 ms a batch can be empty and its mean NaN
+  // ten batches of samples ~1 ms apart (kSampleS): below ~20 ms a batch can be empty and its mean NaN
   app.add_option("--average-s", average_s, "simulated time averaged at each dt")->check(CLI::Range(0.02, 3600.0));
   app.add_option("--starts", starts, "independent starting states the bed drifts are averaged over")->check(CLI::Range(1, 100));
   app.add_option("--threads", threads, "threads")->check(CLI::Range(1, vd::kPartitions));
@@ -196,8 +225,7 @@ int main(int argc, char** argv) {
   // fluidized states: filled, then 0.5 s of vibration at the paper's dt, and 1 s more
   // between one start and the next
   struct Start {
-    GrainState grains;
-    double t0_s;
+    BedState state;
     BedRun ref;
   };
   std::vector<Start> start;
@@ -206,14 +234,21 @@ int main(int argc, char** argv) {
   const double base = 1.35e-5;
   for (int k = 0; k < starts; ++k) {
     w.engine->run(std::llround((k == 0 ? 0.5 : 1.0) / s.dt_s));
-    start.push_back({w.engine->grains(), w.engine->time_s(), {}});
-    start.back().ref = run_bed(s, start.back().grains, start.back().t0_s, base / 4, Collision::verlet, average_s, threads);
+    BedState state{w.engine->grains(), w.engine->time_s()};
+    if (w.blade) {
+      state.blade_theta_rad = w.blade->theta();
+      state.blade_omega_rad_s = w.blade->omega();
+    }
+    start.push_back({std::move(state), {}});
+    start.back().ref = run_bed(s, start.back().state, base / 4, Collision::verlet, average_s, threads);
   }
-  const std::size_t n = start[0].grains.size();
-  std::vector<double> ref_ke, ref_h, ref_phi, ref_diss;
+  const bool blade = s.blade.has_value();
+  const std::size_t n = start[0].state.grains.size();
+  std::vector<double> ref_ke, ref_h, ref_phi, ref_diss, ref_w2, ref_kick2;
   for (const Start& st : start) {
     ref_ke.push_back(st.ref.ke); ref_h.push_back(st.ref.height); ref_phi.push_back(st.ref.phi);
-    ref_diss.push_back(st.ref.dissipation_w);
+    ref_diss.push_back(st.ref.dissipation_w); ref_w2.push_back(st.ref.blade_w2);
+    ref_kick2.push_back(st.ref.blade_kick2);
   }
   std::printf("# speed against error, %s, N = %zu, Gamma = %.3g, %d threads, averages over %.3g s from %d starting state%s (reference dt/4 = %.4g s)\n",
               s.name.c_str(), n, s.gamma(), threads, average_s, starts, starts > 1 ? "s" : "", base / 4);
@@ -225,13 +260,20 @@ int main(int argc, char** argv) {
   if (starts > 1) std::printf("; their spread as standard errors: %.2g J, %.2g mm, %.2g", rke_e, rh_e * 1e3, rphi_e);
   std::printf("); first start's batch-means errors %.2g J, %.2g mm, %.2g\n", start[0].ref.ke_err, start[0].ref.height_err * 1e3,
               start[0].ref.phi_err);
-  std::printf("| scheme | dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s: mean / max | gg 0.5 m/s: mean / max | gw 0.1 m/s: mean / max | floor KE out 0.3 m/s: mean / max | oblique loss gg 20 deg: mean / max | oblique loss gg over b^2: aggregate / worst angle | chain KE out 0.1 m/s: mean / max | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  if (blade) {
+    const auto [rw2, rw2_e] = mean_and_sem(ref_w2);
+    const auto [rk2, rk2_e] = mean_and_sem(ref_kick2);
+    std::printf("# reference blade: mean squared angular velocity <w^2> %.4g rad^2/s^2, mean squared change over %.3g ms <dw^2> %.4g "
+                "rad^2/s^2 (their spread over the starts as standard errors %.2g, %.2g; first start's batch-means errors %.2g, %.2g)\n",
+                rw2, kSampleS * 1e3, rk2, rw2_e, rk2_e, start[0].ref.blade_w2_err, start[0].ref.blade_kick2_err);
+  }
+  std::printf("| scheme | dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s: mean / max | gg 0.5 m/s: mean / max | gw 0.1 m/s: mean / max | floor KE out 0.3 m/s: mean / max | oblique loss gg 20 deg: mean / max | oblique loss gg over b^2: aggregate / worst angle | chain KE out 0.1 m/s: mean / max | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |%s\n", blade ? " blade <w^2> drift | blade <dw^2> drift |" : "");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|%s\n", blade ? "---|---|" : "");
   std::ofstream csv(csv_path);
   csv << "scheme,dt_factor,dt_s,grain_steps_per_s,sim_s_per_hour,pair_e_err_01_mean,pair_e_err_01_max,pair_e_err_05_mean,"
          "pair_e_err_05_max,wall_e_err_01_mean,wall_e_err_01_max,floor_ke_err_03_mean,floor_ke_err_03_max,"
          "oblique_loss_err_20_mean,oblique_loss_err_20_max,oblique_loss_err_b2_mean,oblique_loss_err_b2_max,chain_ke_err_01_mean,chain_ke_err_01_max,pair_tc_err_01,closure,dissipation_drift,ke_drift,"
-         "height_drift,phi_drift,ke_sem,height_sem,phi_sem\n";
+         "height_drift,phi_drift,ke_sem,height_sem,phi_sem,blade_w2_drift,blade_w2_sem,blade_kick2_drift,blade_kick2_sem\n";
   for (const std::string& run : runs) {
     const std::string name = run.substr(0, run.find(':'));
     const Collision scheme = name == "resolved" ? Collision::resolved : Collision::verlet;
@@ -240,15 +282,19 @@ int main(int argc, char** argv) {
       const double dt = base * f;
       const TwoBody tb = two_body_errors(dt, scheme);
       // each start against its own reference
-      std::vector<double> throughput, closure, dke, dh, dphi, ddiss;
+      std::vector<double> throughput, closure, dke, dh, dphi, ddiss, dw2, dkick2;
       for (const Start& st : start) {
-        const BedRun r = run_bed(s, st.grains, st.t0_s, dt, scheme, average_s, threads);
+        const BedRun r = run_bed(s, st.state, dt, scheme, average_s, threads);
         throughput.push_back(r.throughput);
         closure.push_back(r.closure);
         dke.push_back(r.ke / st.ref.ke - 1);
         dh.push_back(r.height / st.ref.height - 1);
         dphi.push_back(r.phi / st.ref.phi - 1);
         ddiss.push_back(r.dissipation_w / st.ref.dissipation_w - 1);
+        if (blade) {
+          dw2.push_back(r.blade_w2 / st.ref.blade_w2 - 1);
+          dkick2.push_back(r.blade_kick2 / st.ref.blade_kick2 - 1);
+        }
       }
       const double speed = mean_and_sem(throughput).first;
       const double sim_per_hour = speed * dt / n * 3600;
@@ -262,17 +308,21 @@ int main(int argc, char** argv) {
       const auto [h_m, h_e] = drift(dh, start[0].ref.height_err / start[0].ref.height);
       const auto [phi_m, phi_e] = drift(dphi, start[0].ref.phi_err / start[0].ref.phi);
       const double diss_m = mean_and_sem(ddiss).first;
+      const auto [w2_m, w2_e] = blade ? drift(dw2, start[0].ref.blade_w2_err / start[0].ref.blade_w2) : std::pair{0.0, 0.0};
+      const auto [k2_m, k2_e] = blade ? drift(dkick2, start[0].ref.blade_kick2_err / start[0].ref.blade_kick2) : std::pair{0.0, 0.0};
       // 1 - e errors: e_ref - e
       std::printf("| %s | %g | %.3g | %.0f | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.1e / %.1e | %+.2e | %.2e | %+.2e | %+.2e (+-%.1e) | "
-                  "%+.2e (+-%.1e) | %+.2e (+-%.1e) |\n", name.c_str(), f, speed, sim_per_hour,
+                  "%+.2e (+-%.1e) | %+.2e (+-%.1e) |", name.c_str(), f, speed, sim_per_hour,
                   -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs, -tb.wall_01.mean,
                   tb.wall_01.max_abs, tb.floor_03.mean, tb.floor_03.max_abs, tb.oblique_20.mean, tb.oblique_20.max_abs,
                   tb.oblique_b2.mean, tb.oblique_b2.max_abs, tb.chain_01.mean, tb.chain_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, ke_e, h_m, h_e, phi_m, phi_e);
+      if (blade) std::printf(" %+.2e (+-%.1e) | %+.2e (+-%.1e) |", w2_m, w2_e, k2_m, k2_e);
+      std::printf("\n");
       std::fflush(stdout);
-      csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", name, f, dt, speed,
+      csv << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", name, f, dt, speed,
                          sim_per_hour, -tb.pair_01.mean, tb.pair_01.max_abs, -tb.pair_05.mean, tb.pair_05.max_abs,
                          -tb.wall_01.mean, tb.wall_01.max_abs, tb.floor_03.mean, tb.floor_03.max_abs, tb.oblique_20.mean,
-                         tb.oblique_20.max_abs, tb.oblique_b2.mean, tb.oblique_b2.max_abs, tb.chain_01.mean, tb.chain_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, h_m, phi_m, ke_e, h_e, phi_e);
+                         tb.oblique_20.max_abs, tb.oblique_b2.mean, tb.oblique_b2.max_abs, tb.chain_01.mean, tb.chain_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, h_m, phi_m, ke_e, h_e, phi_e, w2_m, w2_e, k2_m, k2_e);
     }
   }
   std::printf("(1-e error: the error of 1 - e, i.e. e_ref - e, mean and largest |.| over 16 onset phases; floor, oblique and chain: relative errors\n"
