@@ -85,7 +85,7 @@ void Blade::add_energy(EnergyLedger& ledger) const {
 }
 
 void Blade::save_state(const GrainState&, std::vector<double>& out) const {
-  out.insert(out.end(), {theta_, omega_, torque_});
+  out.insert(out.end(), {theta_, omega_, torque_, kept_torque_});
   save_history(history(), out);
 }
 
@@ -93,6 +93,7 @@ void Blade::load_state(const GrainState&, const double*& in) {
   theta_ = *in++;
   omega_ = *in++;
   torque_ = *in++;
+  kept_torque_ = *in++;
   load_history(saved_, in);
 }
 
@@ -127,7 +128,8 @@ void Blade::rebuild(const GrainState& g, double, double skin_m, int part, const 
 void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const ContactStep& step, int part) {
   const double dt_s = step.dt_s;
   const double cos_t = std::cos(theta_), sin_t = std::sin(theta_);
-  double torque = 0, work = 0, elastic = 0, deepest = 0;
+  double torque = 0, kept_torque = 0, work = 0, elastic = 0, deepest = 0;
+  const double alpha_kept = kept_torque_ / inertia_;
   std::uint32_t deepest_slot = 0;
   std::uint64_t contacts = 0;
   for (Candidate& c : parts_[part].list) {
@@ -139,6 +141,7 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     if (!step.takes_part(bc.distance_m - radius, speed2)) {  // out of this step's contacts: the history ends
       c.touching = 0;
       c.shear = {0, 0, 0};
+      c.a_other = std::numeric_limits<double>::quiet_NaN();
       continue;
     }
     c.normal = bc.normal;
@@ -154,7 +157,12 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     in.m_eff_kg = g.mass_kg[i];
     in.n = n;
     in.g = Vec3{g.vx[i], g.vy[i], g.vz[i]} - radius * cross(w_i, n) - v_blade;
-    in.xi_ddot_last = -dot(Vec3{g.ax[i], g.ay[i], g.az[i]}, n);  // the blade's own is small: slow, heavy
+    // the grain's kept acceleration less the blade's surface's at c: alpha e_z x c, and the
+    // centripetal -omega^2 c in the plane
+    const Vec3 a_blade{-alpha_kept * bc.point.y - omega_ * omega_ * bc.point.x,
+                       alpha_kept * bc.point.x - omega_ * omega_ * bc.point.y, 0};
+    in.xi_ddot_last = -dot(Vec3{g.ax[i], g.ay[i], g.az[i]} - a_blade, n);
+    in.a_other_last = c.a_other;
     const ContactCoefficients& cc = coefficients_[g.material[i]];
     const auto out = hertz_mindlin(step, in, c.shear, cc);
     if (in.overlap_m > 0) ++contacts;
@@ -164,6 +172,9 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     if (step.scheme == Collision::resolved) f.add_excess(i, out.excess_n, n);
     // the reaction -F acts on the blade at c: torque (c x -F)_z about the axis
     torque -= bc.point.x * out.force.y - bc.point.y * out.force.x;
+    const Vec3 kept = out.force - out.excess_n * n;  // excess_n is 0 for Verlet
+    kept_torque -= bc.point.x * kept.y - bc.point.y * kept.x;
+    c.a_other = out.a_other;
     // grain and blade together: the contact's power on their relative motion (the blade's
     // kinetic energy is part of the system's)
     work += 0.5 * dt_s * dot(out.force, in.g);  // this end's half (EnergyLedger)
@@ -173,6 +184,7 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
   }
   parts_[part].torque = torque;
+  parts_[part].kept_torque = kept_torque;
   parts_[part].energy.contact_work_j += work;
   parts_[part].energy.elastic_j = elastic;
   parts_[part].deepest = {deepest, deepest_slot};
@@ -187,8 +199,11 @@ void Blade::kick_drift(double dt_s) {
 
 void Blade::finish_step(double half_dt_s) {
   // partition 0 then 1, whatever thread computed them: the sum is the same for any thread count
-  torque_ = 0;
-  for (const Part& part : parts_) torque_ += part.torque;
+  torque_ = kept_torque_ = 0;
+  for (const Part& part : parts_) {
+    torque_ += part.torque;
+    kept_torque_ += part.kept_torque;
+  }
   omega_ += half_dt_s * torque_ / inertia_;
 }
 

@@ -12,10 +12,14 @@
 // flat, infinitely massive body (R_eff = R_i, m_eff = m_i, as the walls; SPEC.md section 2).
 // The blade's surface velocity omega e_z x c at the contact point c enters the relative
 // velocity; the reaction -(c x F)_z on the blade is summed per partition and collected in a
-// fixed order, so 1 and 2 threads give bitwise-identical results.
+// fixed order, so 1 and 2 threads give bitwise-identical results. For the resolved scheme a
+// contact's other forces are those of a wall's: the grain's kept acceleration less the
+// blade's at the contact point (from its kept torque, with the resolved contacts' elastic
+// parts, as the grains'), extrapolated from the contact's last two evaluations.
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "kernel/contact_history.hpp"
@@ -93,11 +97,15 @@ class Blade : public Boundary {
     std::uint8_t touching;
     Vec3 shear;
     Vec3 force{}, normal{}, point{};  // of the last evaluation, for the energy budget
+    // resolved: the other forces' part of the overlap's acceleration at the last evaluation
+    // (ContactLawOutput::a_other); NaN if the grain did not take part then
+    double a_other = std::numeric_limits<double>::quiet_NaN();
   };
   // aligned to a cache line: each thread writes its part every step (see Engine::Partition)
   struct alignas(64) Part {
     std::vector<Candidate> list;
     double torque = 0;  // this partition's reaction on the blade, summed in list order
+    double kept_torque = 0;  // the same with the resolved contacts' elastic force for their force
     std::uint64_t contacts = 0;
     EnergyLedger energy;
     std::pair<double, std::uint32_t> deepest{0.0, 0};
@@ -107,6 +115,9 @@ class Blade : public Boundary {
   double inertia_;
   std::vector<ContactCoefficients> coefficients_;
   double theta_ = 0, omega_ = 0, torque_ = 0;
+  // the torque at the last evaluation with each resolved contact's elastic force in place of
+  // the force it applied (GrainState::excess_f*): the resolved law's other forces
+  double kept_torque_ = 0;
   Part parts_[kPartitions];
   ContactHistory saved_;  // shears in transit across a rebuild
   std::uint64_t last_step_ = 0;

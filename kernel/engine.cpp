@@ -623,9 +623,10 @@ void Engine::rebuild_serial() {
 
 namespace {
 // checkpoint layout: a tag and version, then sections in a fixed order
-// "vd" checkpoint, version 2 (version 1 lacked the resolved scheme's excess forces)
+// "vd" checkpoint, version 3 (version 1 lacked the resolved scheme's excess forces, version
+// 2 the blade's kept torque)
 constexpr double kCheckpointBase = 7.0440e6;
-constexpr int kCheckpointVersion = 2;
+constexpr int kCheckpointVersion = 3;
 constexpr double kCheckpointTag = kCheckpointBase + kCheckpointVersion;
 void put_key(std::vector<double>& out, PairKey k) {
   out.push_back(static_cast<double>(k >> 32));

@@ -1,8 +1,9 @@
 // The blade probe against contact mechanics: static contacts on its faces, edges and corners
 // against the Hertz force and the lever arm; a grain on the turning blade against the
 // direction of friction; the angular momentum of a grain-blade impact against the exact
-// accounting of the LAMMPS torque convention; and 1 against 2 threads on a bed poured
-// around the blade.
+// accounting of the LAMMPS torque convention; the resolved scheme's other forces at the
+// blade (a chain on its top face against the same chain on the floor, a grain pressed
+// against it as it turns away); and 1 against 2 threads on a bed poured around the blade.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 #include "geometry/blade.hpp"
+#include "tests/phase_impacts.hpp"
 #include "tests/scenes_for_tests.hpp"
 #include "tools/scene.hpp"
 #include "tools/world.hpp"
@@ -233,6 +235,87 @@ TEST(BladeImpact, AngularMomentumIsConservedUpToTheOverlapLeverArm) {
               L0, b.moment_of_inertia() * b.omega(), b.moment_of_inertia() * b.omega() / L0, dL, dL / L0, predicted,
               std::abs(dL - predicted), 1e-12 * std::abs(L0), bound_ft, xi_max * grain_wall().mu * impulse,
               contact_steps, xi_max);
+}
+
+// ---------------------------------------------------------------------------------------
+// (c') Three-body chains against the blade: grain B comes at v onto grain A, which rests
+// against the blade (no gravity, A 1 um clear of it), so that B's impact drives A into the
+// blade while both contacts last. Under the resolved scheme each contact's force is the
+// other's "other force" (tests/phase_impacts.hpp, the chain on the floor). Returns the
+// kinetic energy out (the grains' and the blade's) over in; B's first touch at `phase` of
+// a step. A at p_a (lab frame), the blade's surface normal there n.
+double blade_chain_energy_ratio(const Vec3& p_a, const Vec3& n, double v, double dt, Collision scheme, double phase) {
+  GrainState g;
+  g.add(p_a.x, p_a.y, p_a.z, kR, grain_mass(), 0);
+  const Vec3 p_b = p_a + (kDiameter + 1e-4 + phase * v * dt) * n;
+  g.add(p_b.x, p_b.y, p_b.z, kR, grain_mass(), 0);
+  g.vx[1] = -v * n.x; g.vy[1] = -v * n.y; g.vz[1] = -v * n.z;
+  Engine e = free_grains(std::move(g), dt, scheme);
+  auto blade = std::make_shared<Blade>(kShape, kInertia, std::vector<ContactCoefficients>{grain_wall()});
+  e.add_boundary(blade);
+  const double e0 = kinetic_energy_j(e.grains());
+  e.run(static_cast<std::uint64_t>(3e-3 / dt));  // every contact is over by then
+  return (kinetic_energy_j(e.grains()) + e.boundary_kinetic_energy_j()) / e0;
+}
+
+// On the blade's top face, on its axis, every force is along z and the blade feels no
+// torque: it is a wall, and the chain's energy out must be the same chain's on a static
+// floor of the blade's material, for both schemes and every onset phase, to the round-off
+// of the two geometries (an ulp of the 2 cm coordinates, 3.5e-18 m, is 3.5e-12 of the
+// ~1 um overlaps; 1e-11 here). The resolved scheme's floor contact takes its other
+// forces from the grain's kept acceleration, extrapolated from the contact's last two
+// evaluations; the blade's contacts, which held them, were off by up to 1.6e-3 at dt, and
+// the paper's probe in the N = 2600 bed was 8 % too cold at 2 dt and 3 dt.
+TEST(BladeChain, OnTheTopFaceIsTheChainOnTheFloor) {
+  const Vec3 top{0, 0, kShape.z_bottom_m + kShape.height_m + kR + 1e-6};
+  double worst = 0;
+  for (Collision scheme : {Collision::verlet, Collision::resolved})
+    for (double dt : {kDt, 3 * kDt})
+      for (int k = 0; k < kOnsetPhases; ++k) {
+        const double phase = (k + 0.5) / kOnsetPhases;
+        const double on_blade = blade_chain_energy_ratio(top, {0, 0, 1}, 0.1, dt, scheme, phase);
+        const double on_floor = chain_energy_ratio(0.1, dt, scheme, phase);
+        worst = std::max(worst, std::abs(on_blade - on_floor));
+        EXPECT_NEAR(on_blade, on_floor, 1e-11) << (scheme == Collision::resolved ? "resolved" : "verlet") << " at "
+                                               << dt / kDt << " dt, phase " << phase;
+      }
+  std::printf("chain on the blade's top face against the floor: largest difference of the energy out %.1e\n", worst);
+}
+
+// ---------------------------------------------------------------------------------------
+// (c'') A grain pressed by a force along y (gravity turned, 9.81 m/s^2) against the blade's side
+// face 10 mm from the axis, both at rest at the static Hertz overlap: the torque turns the
+// blade away under it, the pair accelerates together (alpha ~ -69 rad/s^2 here, the face
+// ~0.69 m/s^2 away from the grain), and the grain settles at the smaller overlap of that
+// motion (F = m (g - a_face), 0.953 of the static one). The resolved contact's other forces
+// must include the blade's acceleration, as a wall's include the floor's: held out, the
+// overlap after 20 ms was 4.5e-4 too small at dt and 1.4e-3 at 3 dt. Required: within 5e-5
+// of the converged one (Verlet at dt / 16) at dt and 3 dt; Verlet's own error is 1.2e-5 at
+// 3 dt.
+double overlap_pressed_against_turning_blade(double dt, Collision scheme) {
+  const double m = grain_mass(), xi_static = std::pow(m * 9.81 / (grain_wall().kn_pa * std::sqrt(kR)), 2.0 / 3);
+  GrainState g;
+  g.add(0.010, kHy + kR - xi_static, kZCentre, kR, m, 0);
+  EngineSettings settings = free_space(dt);
+  settings.collision = scheme;
+  settings.gravity_m_s2 = {0, -9.81, 0};
+  Engine e(std::move(g), CoefficientTable(1), settings);
+  auto blade = std::make_shared<Blade>(kShape, kInertia, std::vector<ContactCoefficients>{grain_wall()});
+  e.add_boundary(blade);
+  e.run(static_cast<std::uint64_t>(0.02 / dt));
+  const GrainState& s = e.grains();
+  return kR - blade_contact(kShape, blade->theta(), {s.x[0], s.y[0], s.z[0]}).distance_m;
+}
+
+TEST(BladeContact, GrainPressedAgainstTheTurningBladeFollowsItsAcceleration) {
+  const double ref = overlap_pressed_against_turning_blade(kDt / 16, Collision::verlet);
+  for (double f : {1.0, 3.0}) {
+    const double verlet = overlap_pressed_against_turning_blade(f * kDt, Collision::verlet) / ref - 1;
+    const double resolved = overlap_pressed_against_turning_blade(f * kDt, Collision::resolved) / ref - 1;
+    std::printf("pressed against the turning blade, %g dt: overlap error Verlet %+.2e, resolved %+.2e (overlap %.5e m)\n", f,
+                verlet, resolved, ref);
+    EXPECT_LT(std::abs(resolved), 5e-5) << f << " dt";
+  }
 }
 
 // ---------------------------------------------------------------------------------------

@@ -223,15 +223,15 @@ void check_resume(Collision scheme) {
   // a checkpoint of another engine is refused
   Engine small = two_grains(0.1, kDt, grain_grain());
   EXPECT_THROW(small.restore(state), std::invalid_argument);
-  // and one of an older format, with a message that says so (version 1 lacked the excess
-  // forces the resolved scheme keeps)
+  // and one of an older format, with a message that says so (version 2 lacked the blade's
+  // kept torque)
   std::vector<double> older = state;
   older[0] -= 1;
   try {
     b.restore(older);
     ADD_FAILURE() << "an older checkpoint was accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("format version 1; this build reads version 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("format version 2; this build reads version 3"), std::string::npos) << e.what();
   }
 }
 
