@@ -163,6 +163,9 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
                        alpha_kept * bc.point.x - omega_ * omega_ * bc.point.y, 0};
     in.xi_ddot_last = -dot(Vec3{g.ax[i], g.ay[i], g.az[i]} - a_blade, n);
     in.a_other_last = c.a_other;
+    // the blade turns away under the contact: its inertia at c along n is I / lambda^2
+    const double lambda = bc.point.x * n.y - bc.point.y * n.x;  // (c x n)_z
+    in.m_motion_kg = 1 / (1 / g.mass_kg[i] + lambda * lambda / inertia_);
     const ContactCoefficients& cc = coefficients_[g.material[i]];
     const auto out = hertz_mindlin(step, in, c.shear, cc);
     if (in.overlap_m > 0) ++contacts;

@@ -53,6 +53,10 @@ struct ContactLawInput {
   // resolved: the other forces' part of it one evaluation earlier (ContactLawOutput::a_other),
   // NaN if the pair did not take part then
   T a_other_last = T(std::numeric_limits<double>::quiet_NaN());
+  // resolved: the mass of the pair's own normal motion, m_eff where 0. A body that turns
+  // away under the contact (the blade) adds its recoil: 1 / (1 / m_i + lambda^2 / I). The
+  // law's damping keeps m_eff (SPEC.md section 2).
+  T m_motion_kg = T(0);
 };
 
 template <class T>
@@ -89,14 +93,14 @@ inline T hertz_normal_force(const T& xi, const T& xi_dot, const T& r_eff, const 
 }
 
 // What the other forces did to the overlap at the last evaluation: xi_ddot_last +
-// E(xi - dt xi_dot_half)/m, where the engine keeps the accelerations with each resolved
+// E(xi - dt xi_dot_half)/m (m the mass of the pair's normal motion), where the engine keeps the accelerations with each resolved
 // contact's elastic part E = k_n sqrt(R xi) xi at its sample in place of the force it applied
 // (ContactLawOutput::excess_n), so that a binary impact has none exactly and a grain resting
 // under a load keeps its static overlap.
 template <class T>
-inline T other_forces_part(const T& xi, const T& xi_dot_half, const T& xi_ddot_last, const T& r_eff, const T& m_eff,
+inline T other_forces_part(const T& xi, const T& xi_dot_half, const T& xi_ddot_last, const T& r_eff, const T& m_motion,
                            const T& kn, const T& dt_s) {
-  return xi_ddot_last + hertz_normal_force(xi - dt_s * xi_dot_half, T(0), r_eff, m_eff, kn, T(0)) / m_eff;
+  return xi_ddot_last + hertz_normal_force(xi - dt_s * xi_dot_half, T(0), r_eff, m_motion, kn, T(0)) / m_motion;
 }
 
 // The normal force that makes velocity Verlet step the pair's one-dimensional normal motion
@@ -111,12 +115,12 @@ inline T other_forces_part(const T& xi, const T& xi_dot_half, const T& xi_ddot_l
 // correction took the grain-grain restitution bias at 3 dt from 2e-4 to 4e-6). The motion
 // feels the pair's own force and, held constant over the step, a_other: what the other forces
 // do to the overlap (other_forces_part() at the last evaluation, extrapolated to t by
-// hertz_mindlin() from the one before).
+// hertz_mindlin() from the one before). Its inertia is m_motion; the damping's mass m_eff.
 template <class T>
 inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& a_other, const T& r_eff,
-                               const T& m_eff, const T& kn, const T& gamma_n, const T& dt_s) {
+                               const T& m_eff, const T& m_motion, const T& kn, const T& gamma_n, const T& dt_s) {
   using std::abs;
-  const T inv_m = T(1) / m_eff;
+  const T inv_m = T(1) / m_motion;
   const T f_sample = hertz_normal_force(xi, xi_dot_half, r_eff, m_eff, kn, gamma_n);
   const T rate = xi_dot_half + T(0.5) * dt_s * (a_other - inv_m * f_sample);
   const auto f_sample_at = [&](const T& u) { return hertz_normal_force(xi, u, r_eff, m_eff, kn, gamma_n); };
@@ -158,7 +162,7 @@ inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& a_oth
   const T slope = select(abs(raw_slope + dt_s) < T(0.5) * dt_s, raw_slope, T(-1) * dt_s);
   const T u2 = u1 - (d1 - back) / slope;
   const T second_difference = e1 + (u2 - u1) * select(u1 != rate, (e1 - e0) / du, dt_s) + back;
-  return select(touched > T(0), m_eff * (a_other - second_difference / dt2), T(0));
+  return select(touched > T(0), m_motion * (a_other - second_difference / dt2), T(0));
 }
 
 // How a step evaluates its contacts: the scheme, and for `resolved` the gap (m) below which a
@@ -230,10 +234,11 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
     // when the pair took part then: held, they lag the forces of a grain's other contacts
     // by a step (a grain falling onto one resting on the floor lost 12x Verlet's energy error
     // at dt; test_collision_scheme)
-    a_other = other_forces_part(in.overlap_m, T(-1) * g_normal, in.xi_ddot_last, in.r_eff_m, in.m_eff_kg, kn, dt_s);
+    const T m_motion = select(in.m_motion_kg > T(0), in.m_motion_kg, in.m_eff_kg);
+    a_other = other_forces_part(in.overlap_m, T(-1) * g_normal, in.xi_ddot_last, in.r_eff_m, m_motion, kn, dt_s);
     const auto known = in.a_other_last == in.a_other_last;
     const T a_now = select(known, T(2) * a_other - select(known, in.a_other_last, T(0)), a_other);
-    fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, a_now, in.r_eff_m, in.m_eff_kg, kn, gamma_n, dt_s);
+    fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, a_now, in.r_eff_m, in.m_eff_kg, m_motion, kn, gamma_n, dt_s);
   }
 
   // history: integrate, then rotate back into the tangent plane (a pair out of contact

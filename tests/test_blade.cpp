@@ -3,7 +3,8 @@
 // direction of friction; the angular momentum of a grain-blade impact against the exact
 // accounting of the LAMMPS torque convention; the resolved scheme's other forces at the
 // blade (a chain on its top face against the same chain on the floor, a grain pressed
-// against it as it turns away); and 1 against 2 threads on a bed poured around the blade.
+// against it as it turns away, the kick at every lever arm); and 1 against 2 threads on a
+// bed poured around the blade.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -315,6 +316,43 @@ TEST(BladeContact, GrainPressedAgainstTheTurningBladeFollowsItsAcceleration) {
     std::printf("pressed against the turning blade, %g dt: overlap error Verlet %+.2e, resolved %+.2e (overlap %.5e m)\n", f,
                 verlet, resolved, ref);
     EXPECT_LT(std::abs(resolved), 5e-5) << f << " dt";
+  }
+}
+
+// A grain at 0.2 m/s onto the side face, head-on, at lever arm x: the blade's angular
+// velocity after the impact, mean over kOnsetPhases onset phases. The blade turns away under
+// the contact, so the pair's normal motion has the mass 1 / (1 / m + x^2 / I), 0.82 m at
+// x = 16 mm. Flows that took the grain's mass alone (the blade as a wall) gave kicks off by
+// -2.9e-3 at 2 dt and -4.8e-3 at 3 dt there, more than Verlet's -2.8e-3 at dt; with the
+// recoil, 7e-5 and 2e-4. Required at 5 and 16 mm: within 1e-3 of the converged kick (the
+// resolved scheme at dt / 32) at 2 dt and 3 dt.
+double blade_kick_rad_s(double x, double dt, Collision scheme) {
+  const double v = 0.2;
+  double sum = 0;
+  for (int k = 0; k < kOnsetPhases; ++k) {
+    const double phase = (k + 0.5) / kOnsetPhases;
+    GrainState g;
+    g.add(x, -kHy - kR - 1e-4 - phase * v * dt, kZCentre, kR, grain_mass(), 0);
+    g.vy[0] = v;
+    Engine e = free_grains(std::move(g), dt, scheme);
+    auto blade = std::make_shared<Blade>(kShape, kInertia, std::vector<ContactCoefficients>{grain_wall()});
+    e.add_boundary(blade);
+    e.run(static_cast<std::uint64_t>(4e-3 / dt));  // the grain has left the blade by then
+    sum += blade->omega() / kOnsetPhases;
+  }
+  return sum;
+}
+
+TEST(BladeImpact, KickAtEveryLeverArmIsTheConvergedOne) {
+  for (double x : {0.005, 0.016}) {
+    const double ref = blade_kick_rad_s(x, kDt / 32, Collision::resolved);
+    const double verlet = blade_kick_rad_s(x, kDt, Collision::verlet) / ref - 1;
+    const double resolved2 = blade_kick_rad_s(x, 2 * kDt, Collision::resolved) / ref - 1;
+    const double resolved3 = blade_kick_rad_s(x, 3 * kDt, Collision::resolved) / ref - 1;
+    std::printf("kick at %g mm (%.4f rad/s): error Verlet dt %+.2e, resolved 2 dt %+.2e, 3 dt %+.2e\n", x * 1e3, ref, verlet,
+                resolved2, resolved3);
+    EXPECT_LT(std::abs(resolved2), 1e-3) << x;
+    EXPECT_LT(std::abs(resolved3), 1e-3) << x;
   }
 }
 
