@@ -93,10 +93,10 @@ inline T hertz_normal_force(const T& xi, const T& xi_dot, const T& r_eff, const 
 }
 
 // What the other forces did to the overlap at the last evaluation: xi_ddot_last +
-// E(xi - dt xi_dot_half)/m (m the mass of the pair's normal motion), where the engine keeps the accelerations with each resolved
-// contact's elastic part E = k_n sqrt(R xi) xi at its sample in place of the force it applied
-// (ContactLawOutput::excess_n), so that a binary impact has none exactly and a grain resting
-// under a load keeps its static overlap.
+// E(xi - dt xi_dot_half)/m, with m the mass of the pair's normal motion, where the engine
+// keeps the accelerations with each resolved contact's elastic part E = k_n sqrt(R xi) xi at
+// its sample in place of the force it applied (ContactLawOutput::excess_n), so that a binary
+// impact has none exactly and a grain resting under a load keeps its static overlap.
 template <class T>
 inline T other_forces_part(const T& xi, const T& xi_dot_half, const T& xi_ddot_last, const T& r_eff, const T& m_motion,
                            const T& kn, const T& dt_s) {
@@ -238,7 +238,8 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
     a_other = other_forces_part(in.overlap_m, T(-1) * g_normal, in.xi_ddot_last, in.r_eff_m, m_motion, kn, dt_s);
     const auto known = in.a_other_last == in.a_other_last;
     const T a_now = select(known, T(2) * a_other - select(known, in.a_other_last, T(0)), a_other);
-    fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, a_now, in.r_eff_m, in.m_eff_kg, m_motion, kn, gamma_n, dt_s);
+    fn = resolved_normal_force(in.overlap_m, T(-1) * g_normal, a_now, in.r_eff_m, in.m_eff_kg, m_motion, kn, gamma_n,
+                               dt_s);
   }
 
   // history: integrate, then rotate back into the tangent plane (a pair out of contact

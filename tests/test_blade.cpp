@@ -239,7 +239,9 @@ TEST(BladeImpact, AngularMomentumIsConservedUpToTheOverlapLeverArm) {
 }
 
 // ---------------------------------------------------------------------------------------
-// (c') Three-body chains against the blade: grain B comes at v onto grain A, which rests
+// (c') The resolved scheme at the blade: its other forces and its recoil.
+//
+// Three-body chains against the blade: grain B comes at v onto grain A, which rests
 // against the blade (no gravity, A 1 um clear of it), so that B's impact drives A into the
 // blade while both contacts last. Under the resolved scheme each contact's force is the
 // other's "other force" (tests/phase_impacts.hpp, the chain on the floor). Returns the
@@ -265,8 +267,7 @@ double blade_chain_energy_ratio(const Vec3& p_a, const Vec3& n, double v, double
 // of the two geometries (an ulp of the 2 cm coordinates, 3.5e-18 m, is 3.5e-12 of the
 // ~1 um overlaps; 1e-11 here). The resolved scheme's floor contact takes its other
 // forces from the grain's kept acceleration, extrapolated from the contact's last two
-// evaluations; the blade's contacts, which held them, were off by up to 1.6e-3 at dt, and
-// the paper's probe in the N = 2600 bed was 8 % too cold at 2 dt and 3 dt.
+// evaluations; the blade's contacts, which held them, were off by up to 4.2e-3.
 TEST(BladeChain, OnTheTopFaceIsTheChainOnTheFloor) {
   const Vec3 top{0, 0, kShape.z_bottom_m + kShape.height_m + kR + 1e-6};
   double worst = 0;
@@ -283,8 +284,7 @@ TEST(BladeChain, OnTheTopFaceIsTheChainOnTheFloor) {
   std::printf("chain on the blade's top face against the floor: largest difference of the energy out %.1e\n", worst);
 }
 
-// ---------------------------------------------------------------------------------------
-// (c'') A grain pressed by a force along y (gravity turned, 9.81 m/s^2) against the blade's side
+// A grain pressed by a force along y (gravity turned, 9.81 m/s^2) against the blade's side
 // face 10 mm from the axis, both at rest at the static Hertz overlap: the torque turns the
 // blade away under it, the pair accelerates together (alpha ~ -69 rad/s^2 here, the face
 // ~0.69 m/s^2 away from the grain), and the grain settles at the smaller overlap of that
