@@ -14,8 +14,9 @@
 //       against the dt/4 reference;
 //   (c) the drift of the bed's time-averaged observables (kinetic energy per grain, mean
 //       height, packing fraction; in a scene with the blade, the probe's mean squared
-//       angular velocity, the temperature of the paper's probe) against a dt/4 reference
-//       run from the same state (the blade's angle and rate with the grains). The bed
+//       angular velocity, its temperature, and the mean square of its change over one
+//       sampling interval, its kicks) against a dt/4 reference run from the same state (the
+//       blade's angle and rate with the grains). The bed
 //       is chaotic: a run at another dt, or with another order of summation, is another
 //       trajectory, and a few seconds of averaging leave percent-level differences that are
 //       not time-step errors. So the drifts are the mean over --starts independent starting

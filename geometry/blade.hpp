@@ -15,7 +15,9 @@
 // fixed order, so 1 and 2 threads give bitwise-identical results. For the resolved scheme a
 // contact's other forces are those of a wall's: the grain's kept acceleration less the
 // blade's at the contact point (from its kept torque, with the resolved contacts' elastic
-// parts, as the grains'), extrapolated from the contact's last two evaluations.
+// parts, as the grains'), extrapolated from the contact's last two evaluations; and the
+// pair's normal motion has the blade's recoil in its mass, 1 / (1 / m_i + lambda^2 / I) with
+// lambda = (c x n)_z (the law's damping keeps m_i).
 #pragma once
 
 #include <cstdint>
