@@ -42,6 +42,7 @@
 #include <vector>
 
 #include "tests/phase_impacts.hpp"
+#include "tools/runner.hpp"
 #include "tools/scene.hpp"
 #include "tools/world.hpp"
 
@@ -189,6 +190,24 @@ BedRun run_bed(const Scene& s, const BedState& start, double dt, Collision schem
   return r;
 }
 
+// A line on stderr after each bed run: the report takes up to half an hour, nearly all of it
+// in the bed runs. The ETA assumes every step costs the same, which the reference's (more,
+// cheaper steps) and the resolved scheme's (costlier steps) bend either way.
+class Progress {
+ public:
+  explicit Progress(double total_steps) : total_steps_(total_steps) {}
+  void done(double steps, const std::string& what) {
+    done_steps_ += steps;
+    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+    fmt::print(stderr, "speed_error: {} | {:.0f} % of the steps | wall {} | ETA {}\n", what, 100 * done_steps_ / total_steps_,
+               human_seconds(wall_s), human_seconds(wall_s * std::max(0.0, total_steps_ - done_steps_) / done_steps_));
+  }
+
+ private:
+  double total_steps_, done_steps_ = 0;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+};
+
 }  // namespace
 }  // namespace vd
 
@@ -230,11 +249,15 @@ int main(int argc, char** argv) {
     BedRun ref;
   };
   std::vector<Start> start;
+  const double base = 1.35e-5;
+  double total_steps = (0.5 + (starts - 1)) / s.dt_s + starts * average_s / (base / 4);
+  for (const std::string& run : runs) total_steps += starts * average_s / (base * std::stod(run.substr(run.find(':') + 1)));
+  Progress progress(total_steps);
   World w = fill(s, nullptr);
   w.engine->set_threads(threads);
-  const double base = 1.35e-5;
   for (int k = 0; k < starts; ++k) {
-    w.engine->run(std::llround((k == 0 ? 0.5 : 1.0) / s.dt_s));
+    const double vibrate_s = k == 0 ? 0.5 : 1.0;
+    w.engine->run(std::llround(vibrate_s / s.dt_s));
     BedState state{w.engine->grains(), w.engine->time_s()};
     if (w.blade) {
       state.blade_theta_rad = w.blade->theta();
@@ -242,6 +265,7 @@ int main(int argc, char** argv) {
     }
     start.push_back({std::move(state), {}});
     start.back().ref = run_bed(s, start.back().state, base / 4, Collision::verlet, average_s, threads);
+    progress.done(vibrate_s / s.dt_s + average_s / (base / 4), fmt::format("start {} / {} and its reference", k + 1, starts));
   }
   const bool blade = s.blade.has_value();
   const std::size_t n = start[0].state.grains.size();
@@ -286,6 +310,7 @@ int main(int argc, char** argv) {
       std::vector<double> throughput, closure, dke, dh, dphi, ddiss, dw2, dkick2;
       for (const Start& st : start) {
         const BedRun r = run_bed(s, st.state, dt, scheme, average_s, threads);
+        progress.done(average_s / dt, fmt::format("{} from start {} / {}", run, &st - start.data() + 1, starts));
         throughput.push_back(r.throughput);
         closure.push_back(r.closure);
         dke.push_back(r.ke / st.ref.ke - 1);

@@ -19,6 +19,13 @@
 
 namespace vd {
 
+std::string human_seconds(double s) {
+  if (!std::isfinite(s)) return "?";
+  if (s < 120) return fmt::format("{:.0f} s", s);
+  if (s < 7200) return fmt::format("{:.1f} min", s / 60);
+  return fmt::format("{:.2f} h", s / 3600);
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -51,13 +58,6 @@ class StopSignals {
   bool installed_;
   struct sigaction old_int_ {}, old_term_ {};
 };
-
-std::string human_seconds(double s) {
-  if (!std::isfinite(s)) return "?";
-  if (s < 120) return fmt::format("{:.0f} s", s);
-  if (s < 7200) return fmt::format("{:.1f} min", s / 60);
-  return fmt::format("{:.2f} h", s / 3600);
-}
 
 
 // the runner's own counters, in run steps (0 .. steps), saved with every checkpoint

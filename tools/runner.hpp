@@ -44,6 +44,9 @@ ObserverConfig observer_config(const Scene& s);
 std::string output_path(const Scene& s, const RunOptions& o);
 std::string checkpoint_path(const Scene& s, const std::string& out);
 
+// a wall-clock duration for progress lines: "42 s", "3.5 min", "1.25 h" ("?" if not finite)
+std::string human_seconds(double s);
+
 // Runs (or resumes) the scene. Returns 0 when the run is complete, kExitInterrupted or
 // kExitTerminated when it stopped on a signal (or on stop_after_steps) after writing a
 // checkpoint. Throws SceneError for bad input and std::runtime_error for a checkpoint that
