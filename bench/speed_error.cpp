@@ -222,7 +222,7 @@ int main(int argc, char** argv) {
   app.add_option("--average-s", average_s, "simulated time averaged at each dt")->check(CLI::Range(0.02, 3600.0));
   app.add_option("--starts", starts, "independent starting states the bed drifts are averaged over")->check(CLI::Range(1, 100));
   app.add_option("--threads", threads, "threads")->check(CLI::Range(1, vd::kPartitions));
-  app.add_option("--csv", csv_path, "CSV output");
+  app.add_option("--csv", csv_path, "CSV output (and each start's drifts in FILE_starts.csv)");
   std::vector<std::string> runs = {"verlet:0.5", "verlet:1", "verlet:2", "verlet:3",
                                    "resolved:0.5", "resolved:1", "resolved:2", "resolved:3"};
   app.add_option("--runs", runs, "scheme:dt-factor pairs to measure (dt in units of 1.35e-5 s)")
@@ -295,6 +295,11 @@ int main(int argc, char** argv) {
   std::printf("| scheme | dt / 1.35e-5 s | grain-steps/s | simulated s per hour | 1-e error gg 0.1 m/s: mean / max | gg 0.5 m/s: mean / max | gw 0.1 m/s: mean / max | floor KE out 0.3 m/s: mean / max | oblique loss gg 20 deg: mean / max | oblique loss gg over b^2: aggregate / worst angle | chain KE out 0.1 m/s: mean / max | t_c error gg | energy closure | dissipation drift | KE drift | height drift | packing drift |%s\n", blade ? " blade <w^2> drift | blade <dw^2> drift |" : "");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|%s\n", blade ? "---|---|" : "");
   std::ofstream csv(csv_path);
+  // each start's drifts, for differences between runs paired by start (their reference's
+  // scatter cancels): FILE_starts.csv beside FILE.csv
+  const std::string starts_path = csv_path.substr(0, csv_path.rfind(".csv")) + "_starts.csv";
+  std::ofstream starts_csv(starts_path);
+  starts_csv << "scheme,dt_factor,start,ke_drift,height_drift,phi_drift,blade_w2_drift,blade_kick2_drift\n";
   csv << "scheme,dt_factor,dt_s,grain_steps_per_s,sim_s_per_hour,pair_e_err_01_mean,pair_e_err_01_max,pair_e_err_05_mean,"
          "pair_e_err_05_max,wall_e_err_01_mean,wall_e_err_01_max,floor_ke_err_03_mean,floor_ke_err_03_max,"
          "oblique_loss_err_20_mean,oblique_loss_err_20_max,oblique_loss_err_b2_mean,oblique_loss_err_b2_max,chain_ke_err_01_mean,chain_ke_err_01_max,pair_tc_err_01,closure,dissipation_drift,ke_drift,"
@@ -321,6 +326,8 @@ int main(int argc, char** argv) {
           dw2.push_back(r.blade_w2 / st.ref.blade_w2 - 1);
           dkick2.push_back(r.blade_kick2 / st.ref.blade_kick2 - 1);
         }
+        starts_csv << fmt::format("{},{},{},{},{},{},{},{}\n", name, f, &st - start.data() + 1, dke.back(), dh.back(), dphi.back(),
+                                  blade ? dw2.back() : 0.0, blade ? dkick2.back() : 0.0);
       }
       const double speed = mean_and_sem(throughput).first;
       const double sim_per_hour = speed * dt / n * 3600;
