@@ -251,7 +251,9 @@ int main(int argc, char** argv) {
   std::vector<Start> start;
   const double base = 1.35e-5;
   double total_steps = (0.5 + (starts - 1)) / s.dt_s + starts * average_s / (base / 4);
-  for (const std::string& run : runs) total_steps += starts * average_s / (base * std::stod(run.substr(run.find(':') + 1)));
+  // the --runs pairs, checked above
+  const auto factor_of = [](const std::string& run) { return std::stod(run.substr(run.find(':') + 1)); };
+  for (const std::string& run : runs) total_steps += starts * average_s / (base * factor_of(run));
   Progress progress(total_steps);
   World w = fill(s, nullptr);
   w.engine->set_threads(threads);
@@ -307,15 +309,16 @@ int main(int argc, char** argv) {
   for (const std::string& run : runs) {
     const std::string name = run.substr(0, run.find(':'));
     const Collision scheme = name == "resolved" ? Collision::resolved : Collision::verlet;
-    const double f = std::stod(run.substr(run.find(':') + 1));
+    const double f = factor_of(run);
     {
       const double dt = base * f;
       const TwoBody tb = two_body_errors(dt, scheme);
       // each start against its own reference
       std::vector<double> throughput, closure, dke, dh, dphi, ddiss, dw2, dkick2;
-      for (const Start& st : start) {
+      for (int k = 0; k < starts; ++k) {
+        const Start& st = start[k];
         const BedRun r = run_bed(s, st.state, dt, scheme, average_s, threads);
-        progress.done(average_s / dt, fmt::format("{} from start {} / {}", run, &st - start.data() + 1, starts));
+        progress.done(average_s / dt, fmt::format("{} from start {} / {}", run, k + 1, starts));
         throughput.push_back(r.throughput);
         closure.push_back(r.closure);
         dke.push_back(r.ke / st.ref.ke - 1);
@@ -326,7 +329,7 @@ int main(int argc, char** argv) {
           dw2.push_back(r.blade_w2 / st.ref.blade_w2 - 1);
           dkick2.push_back(r.blade_kick2 / st.ref.blade_kick2 - 1);
         }
-        starts_csv << fmt::format("{},{},{},{},{},{},{},{}\n", name, f, &st - start.data() + 1, dke.back(), dh.back(), dphi.back(),
+        starts_csv << fmt::format("{},{},{},{},{},{},{},{}\n", name, f, k + 1, dke.back(), dh.back(), dphi.back(),
                                   blade ? dw2.back() : 0.0, blade ? dkick2.back() : 0.0);
       }
       const double speed = mean_and_sem(throughput).first;
