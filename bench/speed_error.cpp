@@ -250,7 +250,8 @@ int main(int argc, char** argv) {
   };
   std::vector<Start> start;
   const double base = 1.35e-5;
-  double total_steps = (0.5 + (starts - 1)) / s.dt_s + starts * average_s / (base / 4);
+  constexpr double kFirstVibrateS = 0.5, kBetweenStartsS = 1.0;
+  double total_steps = (kFirstVibrateS + (starts - 1) * kBetweenStartsS) / s.dt_s + starts * average_s / (base / 4);
   // the --runs pairs, checked above
   const auto factor_of = [](const std::string& run) { return std::stod(run.substr(run.find(':') + 1)); };
   for (const std::string& run : runs) total_steps += starts * average_s / (base * factor_of(run));
@@ -258,7 +259,7 @@ int main(int argc, char** argv) {
   World w = fill(s, nullptr);
   w.engine->set_threads(threads);
   for (int k = 0; k < starts; ++k) {
-    const double vibrate_s = k == 0 ? 0.5 : 1.0;
+    const double vibrate_s = k == 0 ? kFirstVibrateS : kBetweenStartsS;
     w.engine->run(std::llround(vibrate_s / s.dt_s));
     BedState state{w.engine->grains(), w.engine->time_s()};
     if (w.blade) {
