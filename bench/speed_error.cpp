@@ -27,7 +27,9 @@
 // nowhere in the engine.
 //
 //   speed_error [--scene FILE] [--average-s T] [--starts S] [--threads K] [--runs verlet:1 resolved:2 ...] [--csv FILE]
-// prints a Markdown table; the CSV feeds bench/plot_speed_error.py.
+// prints a Markdown table, and under it, when the runs include verlet:1 and there are two
+// starts or more, each run's drifts minus Verlet-at-dt's, paired by start; the CSV feeds
+// bench/plot_speed_error.py.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -208,6 +210,36 @@ class Progress {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
+// Whether a step holds at LAMMPS's error is a difference between two runs' drifts. Both
+// drift against the same reference from the same start, so the reference's scatter over the
+// starts cancels in the difference taken start by start, which is resolved two to three
+// times better than the difference of the two means (fourteenth session's runs).
+template <class Drifts>
+void print_paired(const std::vector<Drifts>& by_start, bool blade) {
+  const auto base = std::find_if(by_start.begin(), by_start.end(), [](const Drifts& d) {
+    return d.run.substr(0, d.run.find(':')) == "verlet" && std::stod(d.run.substr(d.run.find(':') + 1)) == 1.0;
+  });
+  if (base == by_start.end() || base->ke.size() < 2 || by_start.size() < 2) return;
+  // the heights drift by hundredths of a per cent, the rest by tenths or more
+  const auto paired = [](const std::vector<double>& a, const std::vector<double>& b, int decimals = 2) {
+    std::vector<double> d(a.size());
+    for (std::size_t k = 0; k < a.size(); ++k) d[k] = a[k] - b[k];
+    const auto [m, e] = mean_and_sem(d);
+    return fmt::format("{:+.{}f} +- {:.{}f} %", 100 * m, decimals, 100 * e, decimals);
+  };
+  fmt::print("\nminus Verlet at dt (LAMMPS's scheme and step), paired by start over {} starts:\n\n", base->ke.size());
+  fmt::print("| scheme:dt factor | KE drift | height drift | packing drift |{}\n", blade ? " blade <w^2> drift | blade <dw^2> drift |" : "");
+  fmt::print("|---|---|---|---|{}\n", blade ? "---|---|" : "");
+  for (const Drifts& d : by_start) {
+    if (&d == &*base) continue;
+    fmt::print("| {} | {} | {} | {} |", d.run, paired(d.ke, base->ke), paired(d.height, base->height, 3), paired(d.phi, base->phi, 3));
+    if (blade) fmt::print(" {} | {} |", paired(d.w2, base->w2), paired(d.kick2, base->kick2));
+    fmt::print("\n");
+  }
+  fmt::print("\n");
+  std::fflush(stdout);
+}
+
 }  // namespace
 }  // namespace vd
 
@@ -307,6 +339,12 @@ int main(int argc, char** argv) {
          "pair_e_err_05_max,wall_e_err_01_mean,wall_e_err_01_max,floor_ke_err_03_mean,floor_ke_err_03_max,"
          "oblique_loss_err_20_mean,oblique_loss_err_20_max,oblique_loss_err_b2_mean,oblique_loss_err_b2_max,chain_ke_err_01_mean,chain_ke_err_01_max,pair_tc_err_01,closure,dissipation_drift,ke_drift,"
          "height_drift,phi_drift,ke_sem,height_sem,phi_sem,blade_w2_drift,blade_w2_sem,blade_kick2_drift,blade_kick2_sem\n";
+  // each run's drifts by start, for the paired differences against LAMMPS's scheme and step
+  struct StartDrifts {
+    std::string run;
+    std::vector<double> ke, height, phi, w2, kick2;
+  };
+  std::vector<StartDrifts> by_start;
   for (const std::string& run : runs) {
     const std::string name = run.substr(0, run.find(':'));
     const Collision scheme = name == "resolved" ? Collision::resolved : Collision::verlet;
@@ -333,6 +371,7 @@ int main(int argc, char** argv) {
         starts_csv << fmt::format("{},{},{},{},{},{},{},{}\n", name, f, k + 1, dke.back(), dh.back(), dphi.back(),
                                   blade ? dw2.back() : 0.0, blade ? dkick2.back() : 0.0);
       }
+      by_start.push_back({run, dke, dh, dphi, dw2, dkick2});
       const double speed = mean_and_sem(throughput).first;
       const double sim_per_hour = speed * dt / n * 3600;
       const double worst_closure = *std::max_element(closure.begin(), closure.end());
@@ -362,6 +401,7 @@ int main(int argc, char** argv) {
                          tb.oblique_20.max_abs, tb.oblique_b2.mean, tb.oblique_b2.max_abs, tb.chain_01.mean, tb.chain_01.max_abs, tb.pair_tc_err_01, worst_closure, diss_m, ke_m, h_m, phi_m, ke_e, h_e, phi_e, w2_m, w2_e, k2_m, k2_e);
     }
   }
+  print_paired(by_start, blade);
   std::printf("(1-e error: the error of 1 - e, i.e. e_ref - e, mean and largest |.| over 16 onset phases; floor, oblique and chain: relative errors\n"
               " against the converged outcome (resolved at dt/16 or dt/32, Verlet at dt/64), over 32 floor phases and 16 onset phases (over b^2: 8 angles, the aggregate of the loss and the worst angle's mean); drifts relative to the dt/4 reference\n"
               " from the same state, mean over the starts with its standard error beside it (one start: the reference's batch-means error);\n"
