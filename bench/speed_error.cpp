@@ -210,15 +210,19 @@ class Progress {
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
 };
 
+// each run's drifts start by start, for the paired differences below
+struct StartDrifts {
+  std::string scheme;
+  double dt_factor;
+  std::vector<double> ke, height, phi, w2, kick2;
+};
+
 // Whether a step holds at LAMMPS's error is a difference between two runs' drifts. Both
 // drift against the same reference from the same start, so the reference's scatter over the
-// starts cancels in the difference taken start by start, which is resolved two to three
-// times better than the difference of the two means (fourteenth session's runs).
-template <class Drifts>
-void print_paired(const std::vector<Drifts>& by_start, bool blade) {
-  const auto base = std::find_if(by_start.begin(), by_start.end(), [](const Drifts& d) {
-    return d.run.substr(0, d.run.find(':')) == "verlet" && std::stod(d.run.substr(d.run.find(':') + 1)) == 1.0;
-  });
+// starts cancels in the difference taken start by start; what is left is the two runs' own.
+void print_paired(const std::vector<StartDrifts>& by_start, bool blade) {
+  const auto base = std::find_if(by_start.begin(), by_start.end(),
+                                 [](const StartDrifts& d) { return d.scheme == "verlet" && d.dt_factor == 1.0; });
   if (base == by_start.end() || base->ke.size() < 2 || by_start.size() < 2) return;
   // the heights drift by hundredths of a per cent, the rest by tenths or more
   const auto paired = [](const std::vector<double>& a, const std::vector<double>& b, int decimals = 2) {
@@ -228,11 +232,11 @@ void print_paired(const std::vector<Drifts>& by_start, bool blade) {
     return fmt::format("{:+.{}f} +- {:.{}f} %", 100 * m, decimals, 100 * e, decimals);
   };
   fmt::print("\nminus Verlet at dt (LAMMPS's scheme and step), paired by start over {} starts:\n\n", base->ke.size());
-  fmt::print("| scheme:dt factor | KE drift | height drift | packing drift |{}\n", blade ? " blade <w^2> drift | blade <dw^2> drift |" : "");
-  fmt::print("|---|---|---|---|{}\n", blade ? "---|---|" : "");
-  for (const Drifts& d : by_start) {
+  fmt::print("| scheme | dt / 1.35e-5 s | KE drift | height drift | packing drift |{}\n", blade ? " blade <w^2> drift | blade <dw^2> drift |" : "");
+  fmt::print("|---|---|---|---|---|{}\n", blade ? "---|---|" : "");
+  for (const StartDrifts& d : by_start) {
     if (&d == &*base) continue;
-    fmt::print("| {} | {} | {} | {} |", d.run, paired(d.ke, base->ke), paired(d.height, base->height, 3), paired(d.phi, base->phi, 3));
+    fmt::print("| {} | {:g} | {} | {} | {} |", d.scheme, d.dt_factor, paired(d.ke, base->ke), paired(d.height, base->height, 3), paired(d.phi, base->phi, 3));
     if (blade) fmt::print(" {} | {} |", paired(d.w2, base->w2), paired(d.kick2, base->kick2));
     fmt::print("\n");
   }
@@ -339,11 +343,6 @@ int main(int argc, char** argv) {
          "pair_e_err_05_max,wall_e_err_01_mean,wall_e_err_01_max,floor_ke_err_03_mean,floor_ke_err_03_max,"
          "oblique_loss_err_20_mean,oblique_loss_err_20_max,oblique_loss_err_b2_mean,oblique_loss_err_b2_max,chain_ke_err_01_mean,chain_ke_err_01_max,pair_tc_err_01,closure,dissipation_drift,ke_drift,"
          "height_drift,phi_drift,ke_sem,height_sem,phi_sem,blade_w2_drift,blade_w2_sem,blade_kick2_drift,blade_kick2_sem\n";
-  // each run's drifts by start, for the paired differences against LAMMPS's scheme and step
-  struct StartDrifts {
-    std::string run;
-    std::vector<double> ke, height, phi, w2, kick2;
-  };
   std::vector<StartDrifts> by_start;
   for (const std::string& run : runs) {
     const std::string name = run.substr(0, run.find(':'));
@@ -371,7 +370,7 @@ int main(int argc, char** argv) {
         starts_csv << fmt::format("{},{},{},{},{},{},{},{}\n", name, f, k + 1, dke.back(), dh.back(), dphi.back(),
                                   blade ? dw2.back() : 0.0, blade ? dkick2.back() : 0.0);
       }
-      by_start.push_back({run, dke, dh, dphi, dw2, dkick2});
+      by_start.push_back({name, f, dke, dh, dphi, dw2, dkick2});
       const double speed = mean_and_sem(throughput).first;
       const double sim_per_hour = speed * dt / n * 3600;
       const double worst_closure = *std::max_element(closure.begin(), closure.end());
