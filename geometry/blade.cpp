@@ -67,7 +67,9 @@ void Blade::set_state(double theta_rad, double omega_rad_s) {
 
 double Blade::account_previous(const GrainState& g, double, double dt_s, int part) {
   double work = 0, power = 0;
-  for (const Candidate& c : parts_[part].list) {
+  const Part& P = parts_[part];
+  for (std::size_t q = 0; q < P.tested; ++q) {  // the others touch nothing
+    const Candidate& c = P.list[q];
     if (!c.touching) continue;
     const std::size_t i = c.slot;
     const Vec3 w_i{g.wx[i], g.wy[i], g.wz[i]};
@@ -107,8 +109,11 @@ void Blade::save_histories(const GrainState&) {
 void Blade::rebuild(const GrainState& g, double, double skin_m, int part, const SlotRanges& owned) {
   const double reach = shape_.reach_m();
   const double z0 = shape_.z_bottom_m, z1 = shape_.z_bottom_m + shape_.height_m;
-  std::vector<Candidate>& list = parts_[part].list;
-  list.clear();
+  const double cos_t = std::cos(theta_), sin_t = std::sin(theta_);
+  Part& P = parts_[part];
+  std::vector<Candidate> list;
+  std::vector<std::uint8_t> bucket;
+  P.gaps.set_range(skin_m);  // gaps beyond share the last bucket, tested only past the skin
   for (const auto& [i0, i1] : owned)
     for (std::size_t i = i0; i < i1; ++i) {
       // distance from the centre to the swept cylinder (zero inside it)
@@ -116,23 +121,42 @@ void Blade::rebuild(const GrainState& g, double, double skin_m, int part, const 
       const double dz = std::max({z0 - g.z[i], g.z[i] - z1, 0.0});
       const double margin = g.radius_m[i] + 0.5 * skin_m;
       if (dr * dr + dz * dz >= margin * margin) continue;
+      const double gap_m = closest_point(shape_, cos_t, sin_t, {g.x[i], g.y[i], g.z[i]}).distance_m - g.radius_m[i];
       Candidate c{static_cast<std::uint32_t>(i), g.id[i], 0, {0, 0, 0}};
-      if (const Vec3* s = saved_.find(history_key(g.id[i]))) {
+      const Vec3* s = gap_m < 0 ? saved_.find(history_key(g.id[i])) : nullptr;  // apart: the history has ended
+      if (s) {
         c.shear = *s;
         c.touching = 1;
       }
       list.push_back(c);
+      bucket.push_back(static_cast<std::uint8_t>(P.gaps.bucket(gap_m < 0, gap_m)));
     }
+  // Ordered by gap: a gap closes by at most the grain's displacement and the box's since the
+  // build, and no point of the box moves further than reach |theta - theta_built| (the
+  // chord of its arc), so add_forces evaluates only the candidates that can have closed
+  // theirs; most of the swept cylinder's grains are far from the box itself.
+  const std::vector<std::uint32_t> perm = P.gaps.order(bucket);
+  P.list.resize(list.size());
+  for (std::size_t q = 0; q < list.size(); ++q) P.list[q] = list[perm[q]];
+  P.theta_built_rad = theta_;
+  P.turn_rad = 0;
+  P.tested = 0;
 }
 
 void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const ContactStep& step, int part) {
   const double dt_s = step.dt_s;
   const double cos_t = std::cos(theta_), sin_t = std::sin(theta_);
-  double torque = 0, kept_torque = 0, work = 0, elastic = 0, deepest = 0;
   const double alpha_kept = kept_torque_ / inertia_;
-  std::uint32_t deepest_slot = 0;
-  std::uint64_t contacts = 0;
-  for (Candidate& c : parts_[part].list) {
+  Part& P = parts_[part];
+  P.turn_rad = std::max(P.turn_rad, std::abs(theta_ - P.theta_built_rad));
+  P.tested = P.gaps.tested(step.grain_moved_m + shape_.reach_m() * P.turn_rad + step.reach_m);
+  // the contacts to evaluate, then the law over all of them (SIMD lanes: one resolved contact
+  // at a time is latency-bound, FlatContacts), then their forces and ledgers in the same order
+  FlatContacts& batch = P.batch;
+  batch.clear();
+  P.pending.clear();
+  for (std::size_t q = 0; q < P.tested; ++q) {
+    Candidate& c = P.list[q];
     const std::size_t i = c.slot;
     const double radius = g.radius_m[i];
     const BladeContact bc = closest_point(shape_, cos_t, sin_t, {g.x[i], g.y[i], g.z[i]});
@@ -166,32 +190,43 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     // the blade turns away under the contact: its inertia at c along n is I / lambda^2
     const double lambda = bc.point.x * n.y - bc.point.y * n.x;  // (c x n)_z
     in.m_motion_kg = 1 / (1 / g.mass_kg[i] + lambda * lambda / inertia_);
-    const ContactCoefficients& cc = coefficients_[g.material[i]];
-    const auto out = hertz_mindlin(step, in, c.shear, cc);
-    if (in.overlap_m > 0) ++contacts;
-    const Vec3 t_unit = cross(n, out.tangential);
-    f.fx[i] += out.force.x; f.fy[i] += out.force.y; f.fz[i] += out.force.z;
+    batch.push(in, c.shear, coefficients_[g.material[i]]);
+    P.pending.push_back(static_cast<std::uint32_t>(q));
+  }
+  flat_contact_forces_simd(batch, dt_s, step.scheme);
+  double torque = 0, kept_torque = 0, work = 0, elastic = 0, deepest = 0;
+  std::uint32_t deepest_slot = 0;
+  std::uint64_t contacts = 0;
+  for (std::size_t b = 0; b < batch.count; ++b) {
+    Candidate& c = P.list[P.pending[b]];
+    const std::size_t i = c.slot;
+    const double radius = g.radius_m[i], xi = batch.overlap[b];
+    const Vec3& n = c.normal;
+    const Vec3 force = batch.force(b), g_rel{batch.gx[b], batch.gy[b], batch.gz[b]};
+    c.shear = batch.shear(b);
+    c.a_other = batch.a_other[b];
+    if (xi > 0) ++contacts;
+    const Vec3 t_unit = cross(n, batch.tangential(b));
+    f.fx[i] += force.x; f.fy[i] += force.y; f.fz[i] += force.z;
     f.tx[i] -= radius * t_unit.x; f.ty[i] -= radius * t_unit.y; f.tz[i] -= radius * t_unit.z;
-    if (step.scheme == Collision::resolved) f.add_excess(i, out.excess_n, n);
+    if (step.scheme == Collision::resolved) f.add_excess(i, batch.excess[b], n);
     // the reaction -F acts on the blade at c: torque (c x -F)_z about the axis
-    torque -= bc.point.x * out.force.y - bc.point.y * out.force.x;
-    const Vec3 kept = out.force - out.excess_n * n;  // excess_n is 0 for Verlet
-    kept_torque -= bc.point.x * kept.y - bc.point.y * kept.x;
-    c.a_other = out.a_other;
+    torque -= c.point.x * force.y - c.point.y * force.x;
+    const Vec3 kept = force - batch.excess[b] * n;  // the excess is 0 for Verlet
+    kept_torque -= c.point.x * kept.y - c.point.y * kept.x;
     // grain and blade together: the contact's power on their relative motion (the blade's
     // kinetic energy is part of the system's)
-    work += 0.5 * dt_s * dot(out.force, in.g);  // this end's half (EnergyLedger)
-    c.force = out.force;
-    elastic += out.elastic_j;
-    const double xi = in.overlap_m;
+    work += 0.5 * dt_s * dot(force, g_rel);  // this end's half (EnergyLedger)
+    c.force = force;
+    elastic += batch.elastic[b];
     if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
   }
-  parts_[part].torque = torque;
-  parts_[part].kept_torque = kept_torque;
-  parts_[part].energy.contact_work_j += work;
-  parts_[part].energy.elastic_j = elastic;
-  parts_[part].deepest = {deepest, deepest_slot};
-  parts_[part].contacts = contacts;
+  P.torque = torque;
+  P.kept_torque = kept_torque;
+  P.energy.contact_work_j += work;
+  P.energy.elastic_j = elastic;
+  P.deepest = {deepest, deepest_slot};
+  P.contacts = contacts;
   if (part == 0) last_step_ = static_cast<std::uint64_t>(std::llround(t_s / dt_s));
 }
 

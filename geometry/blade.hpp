@@ -25,7 +25,9 @@
 #include <vector>
 
 #include "kernel/contact_history.hpp"
+#include "kernel/contact_kernel.hpp"
 #include "kernel/engine.hpp"
+#include "kernel/gap_buckets.hpp"
 #include "kernel/hertz_mindlin.hpp"
 
 namespace vd {
@@ -105,7 +107,14 @@ class Blade : public Boundary {
   };
   // aligned to a cache line: each thread writes its part every step (see Engine::Partition)
   struct alignas(64) Part {
-    std::vector<Candidate> list;
+    std::vector<Candidate> list;  // in order of gap to the box at the build (see rebuild())
+    GapBuckets gaps;
+    double theta_built_rad = 0;  // the blade's angle at the build
+    double turn_rad = 0;         // largest |theta - theta_built| since
+    std::size_t tested = 0;      // candidates evaluated at the last step: list[0, tested)
+    // the step's evaluations: the law's batch, and the candidate each one belongs to
+    FlatContacts batch;
+    std::vector<std::uint32_t> pending;
     double torque = 0;  // this partition's reaction on the blade, summed in list order
     double kept_torque = 0;  // the same with the resolved contacts' elastic force for their force
     std::uint64_t contacts = 0;

@@ -64,7 +64,7 @@ struct ContactList {
 // contact at a time it cost 174 ns, against 32 in the pairs' kernel).
 struct FlatContacts {
   // per contact: the law's input, its coefficients, and the shear history (in and out)
-  AlignedVector<double> overlap, r_eff, m_eff, nx, ny, nz, gx, gy, gz, xi_ddot_last, a_other_last;
+  AlignedVector<double> overlap, r_eff, m_eff, m_motion, nx, ny, nz, gx, gy, gz, xi_ddot_last, a_other_last;
   AlignedVector<double> kn, kt, gamma_n, gamma_t, mu, sx, sy, sz;
   // out: the force on the grain, its tangential part, the energy stored in the contact, the
   // normal force's excess and the other forces' part (resolved)

@@ -25,12 +25,12 @@ void ContactList::reserve(std::size_t n) {
 void FlatContacts::push(const ContactLawInput<double>& in, const Vec3& shear, const ContactCoefficients& c) {
   if (count == overlap.size()) {  // room for a whole batch more, padding included
     const std::size_t n = 2 * count + 16;
-    for (auto* a : {&overlap, &r_eff, &m_eff, &nx, &ny, &nz, &gx, &gy, &gz, &xi_ddot_last, &a_other_last, &kn, &kt,
+    for (auto* a : {&overlap, &r_eff, &m_eff, &m_motion, &nx, &ny, &nz, &gx, &gy, &gz, &xi_ddot_last, &a_other_last, &kn, &kt,
                     &gamma_n, &gamma_t, &mu, &sx, &sy, &sz, &fx, &fy, &fz, &ftx, &fty, &ftz, &elastic, &excess, &a_other})
       a->resize(n);
   }
   const std::size_t k = count++;
-  overlap[k] = in.overlap_m; r_eff[k] = in.r_eff_m; m_eff[k] = in.m_eff_kg;
+  overlap[k] = in.overlap_m; r_eff[k] = in.r_eff_m; m_eff[k] = in.m_eff_kg; m_motion[k] = in.m_motion_kg;
   nx[k] = in.n.x; ny[k] = in.n.y; nz[k] = in.n.z;
   gx[k] = in.g.x; gy[k] = in.g.y; gz[k] = in.g.z;
   xi_ddot_last[k] = in.xi_ddot_last;

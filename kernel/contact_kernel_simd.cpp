@@ -67,7 +67,7 @@ void flat_contacts_impl(FlatContacts& c, double dt_s) {
   constexpr std::size_t w = SimdOps::width;
   // pad to the width with copies of the last contact: the lanes compute, nothing reads them
   const std::size_t padded = (c.count + w - 1) / w * w;
-  for (auto* a : {&c.overlap, &c.r_eff, &c.m_eff, &c.nx, &c.ny, &c.nz, &c.gx, &c.gy, &c.gz, &c.xi_ddot_last,
+  for (auto* a : {&c.overlap, &c.r_eff, &c.m_eff, &c.m_motion, &c.nx, &c.ny, &c.nz, &c.gx, &c.gy, &c.gz, &c.xi_ddot_last,
                   &c.a_other_last, &c.kn, &c.kt, &c.gamma_n, &c.gamma_t, &c.mu, &c.sx, &c.sy, &c.sz})
     for (std::size_t k = c.count; k < padded; ++k) (*a)[k] = (*a)[c.count - 1];
   const auto load = [](const AlignedVector<double>& a, std::size_t k) { return B::load_aligned(&a[k]); };
@@ -77,6 +77,7 @@ void flat_contacts_impl(FlatContacts& c, double dt_s) {
     in.overlap_m = load(c.overlap, k);
     in.r_eff_m = load(c.r_eff, k);
     in.m_eff_kg = load(c.m_eff, k);
+    in.m_motion_kg = load(c.m_motion, k);
     in.n = {load(c.nx, k), load(c.ny, k), load(c.nz, k)};
     in.g = {load(c.gx, k), load(c.gy, k), load(c.gz, k)};
     in.xi_ddot_last = load(c.xi_ddot_last, k);

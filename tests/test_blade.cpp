@@ -356,6 +356,33 @@ TEST(BladeImpact, KickAtEveryLeverArmIsTheConvergedOne) {
   }
 }
 
+// (f) A grain at rest in free space, 1 mm in front of the turning blade's face: the grains
+// never move before the hit, so no rebuild comes and the gap closes by the box's turn alone,
+// which the step must count (Blade::add_forces). The face meets the grain when it has
+// turned by the gap over the lever arm, and pushes it: the first contact is at that angle,
+// within a step's turn, and the grain leaves faster than the face.
+TEST(BladeContact, TheTurningFaceMeetsAGrainAtRest) {
+  const double r = 0.012, gap = 1e-3, omega = 10;
+  Probe p = grain_and_blade(to_lab(0, {r, kHy + kR + gap, 0}), {}, {}, 0, omega);
+  p.blade->set_state(0, omega);
+  // in the blade's frame the centre (r, a) turns by -theta, and touches the face y = kHy when
+  // a cos(theta) - r sin(theta) = kHy + R
+  const double a = kHy + kR + gap;
+  const double theta_touch = std::acos((kHy + kR) / std::hypot(a, r)) - std::atan2(r, a);
+  double theta_first = -1;
+  for (int step = 0; step < 2000 && theta_first < 0; ++step) {
+    p.engine.run(1);
+    if (p.blade->contacts_last_step() > 0) theta_first = p.blade->theta();
+  }
+  ASSERT_GT(theta_first, 0) << "the face passed through the grain";
+  const double turn_per_step = omega * kDt;
+  EXPECT_GE(theta_first, theta_touch);
+  EXPECT_LT(theta_first, theta_touch + 1.01 * turn_per_step);
+  p.engine.run(300);
+  const GrainState& g = p.engine.grains();
+  EXPECT_GT(std::hypot(g.vx[0], g.vy[0]), omega * r);
+}
+
 // ---------------------------------------------------------------------------------------
 // (d) 1 and 2 threads on a bed poured around the blade: each partition sums its own
 // reaction torque and finish_step() adds them in partition order, so the thread count may
@@ -448,6 +475,40 @@ TEST(BladeBed, OneAndTwoThreadsAreBitwiseIdentical) {
   EXPECT_EQ(one.torque, two.torque);
   std::printf("bed of %zu around the blade: theta %.6e rad, omega %.6e rad/s, torque %.3e N m, up to %llu blade contacts\n",
               bed.size(), one.theta, one.omega, one.torque, static_cast<unsigned long long>(one.max_contacts));
+}
+
+// (e) The step evaluates only the candidates whose gap to the box can have closed since the
+// list was built (Blade::rebuild): the grain's displacement plus the box's own, reach times
+// the turn. On the poured bed with the blade set spinning fast (its tip at 0.36 m/s, so that
+// it turns through several bucket widths between builds, and heavy, so that the bed does
+// not stop it), the contacts of every step are those of testing every grain against the box.
+TEST(BladeBed, StepContactsAreThoseOfTestingEveryGrain) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("vd_blade_all_" + std::to_string(::getpid()) + ".toml")).string();
+  std::string text = kBladeScene;
+  text.replace(text.find("[blade]\n"), 8, "[blade]\nmoment_of_inertia_kg_m2 = 1.0\n");
+  std::ofstream(path) << text;
+  const Scene s = load_scene(path);
+  std::filesystem::remove(path);
+  const World filled = fill(s, nullptr);
+  World w = make_world(s, filled.engine->grains(), 0.0);
+  w.blade->set_state(filled.blade->theta(), 20.0);
+  const double theta0 = w.blade->theta();
+  std::uint64_t touching_steps = 0, contacts = 0;
+  for (int step = 0; step < 1500; ++step) {
+    w.engine->run(1);
+    const GrainState& g = w.engine->grains();
+    std::uint64_t all = 0;
+    for (std::size_t i = 0; i < g.size(); ++i)
+      all += g.radius_m[i] > blade_contact(w.blade->shape(), w.blade->theta(), {g.x[i], g.y[i], g.z[i]}).distance_m;
+    ASSERT_EQ(w.blade->contacts_last_step(), all) << "step " << step;
+    touching_steps += all > 0;
+    contacts += all;
+  }
+  std::printf("blade turned %.3f rad in 1500 steps, %llu builds; %llu contacts over %llu steps with any\n",
+              w.blade->theta() - theta0, static_cast<unsigned long long>(w.engine->counters().list_builds),
+              static_cast<unsigned long long>(contacts), static_cast<unsigned long long>(touching_steps));
+  EXPECT_GT(touching_steps, 1000u) << "the blade touched too little for the test to prove anything";
+  EXPECT_GT(std::abs(w.blade->theta() - theta0), 0.1);
 }
 
 }  // namespace

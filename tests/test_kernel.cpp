@@ -145,6 +145,68 @@ void check_simd_against_scalar(Collision scheme) {
 TEST(ContactKernel, SimdMatchesScalarReference) { check_simd_against_scalar(Collision::verlet); }
 TEST(ContactKernel, SimdMatchesScalarReferenceResolved) { check_simd_against_scalar(Collision::resolved); }
 
+// The flat bodies' lanes (walls, blade: FlatContacts) against the same law one contact at a
+// time, over random contacts of a grain with a flat body, touching or (resolved) up to a few
+// micrometres apart, with the blade's recoil in the normal motion's mass for half of them
+// (m_motion below m_eff) and the last evaluation's other forces known or not (NaN). The
+// error scale is the pairs' one above with R_eff = R and no second grain.
+void check_flat_simd_against_scalar(Collision scheme) {
+  const bool resolved = scheme == Collision::resolved;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const ContactCoefficients c = grain_wall();
+  FlatContacts batch;
+  std::vector<ContactLawInput<double>> inputs;
+  std::vector<Vec3> shears;
+  for (int q = 0; q < 203; ++q) {  // not a multiple of the width
+    const double radius = 0.002 * (1 + 0.2 * u(rng)), mass = grain_mass() * std::pow(radius / 0.002, 3);
+    ContactLawInput<double> in;
+    in.overlap_m = radius * (resolved ? 0.006 * u(rng) + 0.004 : 0.005 * (1 + u(rng)));
+    in.r_eff_m = radius;
+    in.m_eff_kg = mass;
+    in.m_motion_kg = q % 2 ? 1 / (1 / mass + 0.3 * (1 + u(rng)) / mass) : 0.0;
+    Vec3 n{u(rng), u(rng), u(rng)};
+    in.n = (1 / std::sqrt(dot(n, n))) * n;
+    in.g = {u(rng), u(rng), u(rng)};
+    in.xi_ddot_last = 500 * u(rng);
+    in.a_other_last = q % 3 ? 500 * u(rng) : std::numeric_limits<double>::quiet_NaN();
+    const double scale = std::pow(10.0, -8 + 4 * (0.5 + 0.5 * u(rng)));
+    const Vec3 shear{scale * u(rng), scale * u(rng), scale * u(rng)};
+    batch.push(in, shear, c);
+    inputs.push_back(in);
+    shears.push_back(shear);
+  }
+  flat_contact_forces_simd(batch, kDt, scheme);
+  double worst = 0;
+  for (std::size_t q = 0; q < inputs.size(); ++q) {
+    const ContactLawInput<double>& in = inputs[q];
+    Vec3 shear = shears[q];
+    const auto out = resolved ? hertz_mindlin<Collision::resolved>(in, shear, kDt, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu)
+                              : hertz_mindlin(in, shear, kDt, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
+    const double g_max = std::sqrt(dot(in.g, in.g)), s_mag = std::sqrt(dot(shears[q], shears[q]));
+    const double xi_scale = std::abs(in.overlap_m) + g_max * kDt;
+    const double f_scale = std::sqrt(in.r_eff_m * xi_scale) * (c.kn_pa * in.r_eff_m + in.m_eff_kg * c.gamma_n * g_max +
+                                                               c.kt_pa * (s_mag + g_max * kDt) + in.m_eff_kg * c.gamma_t * g_max);
+    const double s_scale = s_mag + g_max * kDt;
+    const Vec3 df = batch.force(q) - out.force, dft = batch.tangential(q) - out.tangential, ds = batch.shear(q) - shear;
+    const double f_err = std::max(std::sqrt(dot(df, df)), std::sqrt(dot(dft, dft)));
+    EXPECT_LE(f_err, 1e-13 * f_scale) << "contact " << q;
+    EXPECT_LE(std::sqrt(dot(ds, ds)), 1e-13 * s_scale) << "contact " << q;
+    EXPECT_LE(std::abs(batch.excess[q] - out.excess_n), 1e-13 * f_scale) << "contact " << q;
+    EXPECT_LE(std::abs(batch.elastic[q] - out.elastic_j), 1e-13 * f_scale * (xi_scale + s_scale)) << "contact " << q;
+    if (resolved) {
+      // a_other is an acceleration: the force scale over the motion's mass
+      const double m = in.m_motion_kg > 0 ? in.m_motion_kg : in.m_eff_kg;
+      EXPECT_LE(std::abs(batch.a_other[q] - out.a_other), 1e-13 * (f_scale / m + std::abs(in.xi_ddot_last))) << "contact " << q;
+    }
+    worst = std::max(worst, f_err / f_scale);
+  }
+  std::printf("flat contacts, %s: worst force difference %.2e of its scale\n", resolved ? "resolved" : "verlet", worst);
+}
+
+TEST(ContactKernel, FlatSimdMatchesScalarReference) { check_flat_simd_against_scalar(Collision::verlet); }
+TEST(ContactKernel, FlatSimdMatchesScalarReferenceResolved) { check_flat_simd_against_scalar(Collision::resolved); }
+
 // A vibrated bed in the funnel container: grains fall from a lattice into the floor at
 // Gamma = 39.8 and collide for 20000 steps, across neighbour rebuilds, Morton sorts, wall
 // and pair histories. One and two threads must give the same bits.
