@@ -284,12 +284,4 @@ inline ContactLawOutput<T> hertz_mindlin(const ContactLawInput<T>& in, Vec3T<T>&
   return {fn * in.n + ft, ft, fn, excess, a_other, elastic};
 }
 
-// The law for a boundary's scalar loop (walls, blade), with the scheme of this step.
-inline ContactLawOutput<double> hertz_mindlin(const ContactStep& step, const ContactLawInput<double>& in,
-                                              Vec3& shear, const ContactCoefficients& c) {
-  if (step.scheme == Collision::resolved)
-    return hertz_mindlin<Collision::resolved>(in, shear, step.dt_s, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
-  return hertz_mindlin(in, shear, step.dt_s, c.kn_pa, c.kt_pa, c.gamma_n, c.gamma_t, c.mu);
-}
-
 }  // namespace vd
