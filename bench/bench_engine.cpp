@@ -23,15 +23,16 @@
 namespace vd {
 namespace {
 
-// the fluidized bed of a paper scene, prepared once per (N, Gamma, collision scheme, time
-// step as a multiple of the scene's): filled and vibrated for 0.3 s at the scene's step, then
-// continued at the asked one
-World& fluidized(int n, double gamma, Collision scheme = Collision::verlet, int dt_factor = 1) {
-  static std::map<std::tuple<int, double, Collision, int>, World> cache;
-  const auto key = std::make_tuple(n, gamma, scheme, dt_factor);
+// the fluidized bed of a paper scene (blade-free, or with the blade), prepared once per (N,
+// Gamma, collision scheme, time step as a multiple of the scene's): filled and vibrated for
+// 0.3 s at the scene's step, then continued at the asked one
+World& fluidized(int n, double gamma, Collision scheme = Collision::verlet, int dt_factor = 1, bool blade = false) {
+  static std::map<std::tuple<int, double, Collision, int, bool>, World> cache;
+  const auto key = std::make_tuple(n, gamma, scheme, dt_factor, blade);
   auto it = cache.find(key);
   if (it == cache.end()) {
-    Scene s = load_scene(fmt::format("{}/scenes/paper/blade-free_N{}_G{}.toml", VD_SOURCE_DIR, n, gamma));
+    Scene s = load_scene(blade ? fmt::format("{}/scenes/paper-blade/blade_N{}_G{}.toml", VD_SOURCE_DIR, n, gamma)
+                               : fmt::format("{}/scenes/paper/blade-free_N{}_G{}.toml", VD_SOURCE_DIR, n, gamma));
     s.collision = scheme;
     World w = fill(s, nullptr);
     w.engine->run(static_cast<std::uint64_t>(0.3 / s.dt_s));
@@ -50,7 +51,8 @@ void BM_EndToEnd(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(2));
   const Collision scheme = state.range(3) == 1 ? Collision::resolved : Collision::verlet;
   const int dt_factor = static_cast<int>(state.range(4));
-  World& w = fluidized(n, gamma, scheme, dt_factor);
+  const bool blade = state.range(5) == 1;
+  World& w = fluidized(n, gamma, scheme, dt_factor, blade);
   w.engine->set_threads(threads);
   // 100 steps an iteration: one OpenMP region per run() call, as in the runner
   constexpr int kSteps = 100;
@@ -71,13 +73,19 @@ void BM_EndToEnd(benchmark::State& state) {
   // the paper's simulated time an hour of this would run
   state.counters["sim_s_per_hour"] = benchmark::Counter(kSteps * state.iterations() * w.engine->settings().dt_s * 3600,
                                                         benchmark::Counter::kIsRate);
-  state.SetLabel(fmt::format("N={} Gamma={} threads={} {} dt={}x", n, gamma, threads,
-                             scheme == Collision::resolved ? "resolved" : "verlet", dt_factor));
+  state.SetLabel(fmt::format("N={} Gamma={} threads={} {} dt={}x{}", n, gamma, threads,
+                             scheme == Collision::resolved ? "resolved" : "verlet", dt_factor, blade ? " blade" : ""));
 }
-// arguments: N, 10 Gamma, threads, scheme (0 verlet, 1 resolved), dt / the scene's
+// arguments: N, 10 Gamma, threads, scheme (0 verlet, 1 resolved), dt / the scene's, blade (0
+// the blade-free scene, 1 the blade's); with the blade, each cell at the step the README's
+// table gives it (the paper's production runs)
 BENCHMARK(BM_EndToEnd)
-    ->ArgsProduct({{300, 1300, 2600}, {195, 398}, {1, 2}, {0}, {1}})
-    ->ArgsProduct({{300, 1300, 2600}, {398}, {1, 2}, {1}, {1, 2, 3}})
+    ->ArgsProduct({{300, 1300, 2600}, {195, 398}, {1, 2}, {0}, {1}, {0}})
+    ->ArgsProduct({{300, 1300, 2600}, {398}, {1, 2}, {1}, {1, 2, 3}, {0}})
+    ->ArgsProduct({{1300}, {195, 398}, {1, 2}, {1}, {3}, {1}})
+    ->ArgsProduct({{1600}, {195}, {1, 2}, {1}, {2}, {1}})
+    ->ArgsProduct({{1600}, {398}, {1, 2}, {1}, {3}, {1}})
+    ->ArgsProduct({{2600}, {195, 398}, {1, 2}, {0}, {1}, {1}})
     ->Unit(benchmark::kMillisecond)
     ->MinTime(2.0)
     ->UseRealTime();
