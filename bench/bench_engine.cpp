@@ -38,7 +38,9 @@ World& fluidized(int n, double gamma, Collision scheme = Collision::verlet, int 
     w.engine->run(static_cast<std::uint64_t>(0.3 / s.dt_s));
     if (dt_factor != 1) {
       const double t_s = w.engine->time_s();
-      w = make_world(s.with_time_step(dt_factor * s.dt_s), w.engine->grains(), t_s);
+      World at_step = make_world(s.with_time_step(dt_factor * s.dt_s), w.engine->grains(), t_s);
+      if (w.blade) at_step.blade->set_state(w.blade->theta(), w.blade->omega());  // the grains sit around it
+      w = std::move(at_step);
     }
     it = cache.emplace(key, std::move(w)).first;
   }
