@@ -56,7 +56,9 @@ BladeContact blade_contact(const BladeShape& shape, double theta_rad, const Vec3
 // cylinder the box sweeps as it turns (radius reach_m(), the box's z span). The blade never
 // leaves that cylinder and a grain moves at most half the skin between rebuilds, so the
 // bound holds whatever omega does; a bound on the blade's own travel would need the time to
-// the next rebuild, which nobody knows in advance.
+// the next rebuild, which nobody knows in advance. Each step then tests only those whose
+// gap to the box can have closed since the build, by the grain's displacement and the box's
+// turn until then (rebuild()).
 class Blade : public Boundary {
  public:
   // coefficients[m]: grain-blade coefficients for grain material m
