@@ -3,8 +3,9 @@
 // direction of friction; the angular momentum of a grain-blade impact against the exact
 // accounting of the LAMMPS torque convention; the resolved scheme's other forces at the
 // blade (a chain on its top face against the same chain on the floor, a grain pressed
-// against it as it turns away, the kick at every lever arm); and 1 against 2 threads on a
-// bed poured around the blade.
+// against it as it turns away, the kick at every lever arm); the gap bound (a grain at rest
+// met by the turning face, a bed's contacts against testing every grain); and 1 against 2
+// threads on a bed poured around the blade.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -356,7 +357,7 @@ TEST(BladeImpact, KickAtEveryLeverArmIsTheConvergedOne) {
   }
 }
 
-// (f) A grain at rest in free space, 1 mm in front of the turning blade's face: the grains
+// (d) A grain at rest in free space, 1 mm in front of the turning blade's face: the grains
 // never move before the hit, so no rebuild comes and the gap closes by the box's turn alone,
 // which the step must count (Blade::add_forces). The face meets the grain when it has
 // turned by the gap over the lever arm, and pushes it: the first contact is at that angle,
@@ -384,7 +385,7 @@ TEST(BladeContact, TheTurningFaceMeetsAGrainAtRest) {
 }
 
 // ---------------------------------------------------------------------------------------
-// (d) 1 and 2 threads on a bed poured around the blade: each partition sums its own
+// (e) 1 and 2 threads on a bed poured around the blade: each partition sums its own
 // reaction torque and finish_step() adds them in partition order, so the thread count may
 // not change a bit of the state.
 
@@ -477,11 +478,13 @@ TEST(BladeBed, OneAndTwoThreadsAreBitwiseIdentical) {
               bed.size(), one.theta, one.omega, one.torque, static_cast<unsigned long long>(one.max_contacts));
 }
 
-// (e) The step evaluates only the candidates whose gap to the box can have closed since the
+// (f) The step evaluates only the candidates whose gap to the box can have closed since the
 // list was built (Blade::rebuild): the grain's displacement plus the box's own, reach times
 // the turn. On the poured bed with the blade set spinning fast (its tip at 0.36 m/s, so that
 // it turns through several bucket widths between builds, and heavy, so that the bed does
-// not stop it), the contacts of every step are those of testing every grain against the box.
+// not stop it), the contacts of every step are those of testing every grain against the box,
+// across rebuilds, re-sorts and histories. (Here the vibrated grains move faster than the
+// box's tip, so their displacement covers its turn; (d) tests the turn alone.)
 TEST(BladeBed, StepContactsAreThoseOfTestingEveryGrain) {
   const std::string path = (std::filesystem::temp_directory_path() / ("vd_blade_all_" + std::to_string(::getpid()) + ".toml")).string();
   std::string text = kBladeScene;
