@@ -111,7 +111,8 @@ void Blade::rebuild(const GrainState& g, double, double skin_m, int part, const 
   const double z0 = shape_.z_bottom_m, z1 = shape_.z_bottom_m + shape_.height_m;
   const double cos_t = std::cos(theta_), sin_t = std::sin(theta_);
   Part& P = parts_[part];
-  std::vector<Candidate> list;
+  std::vector<Candidate>& list = P.list;
+  list.clear();
   std::vector<std::uint8_t> bucket;
   P.gaps.set_range(skin_m);  // gaps beyond share the last bucket, tested only past the skin
   for (const auto& [i0, i1] : owned)
@@ -135,9 +136,7 @@ void Blade::rebuild(const GrainState& g, double, double skin_m, int part, const 
   // build, and no point of the box moves further than reach |theta - theta_built| (the
   // chord of its arc), so add_forces evaluates only the candidates that can have closed
   // theirs; most of the swept cylinder's grains are far from the box itself.
-  const std::vector<std::uint32_t> perm = P.gaps.order(bucket);
-  P.list.resize(list.size());
-  for (std::size_t q = 0; q < list.size(); ++q) P.list[q] = list[perm[q]];
+  P.gaps.sort(list, bucket);
   P.theta_built_rad = theta_;
   P.turn_rad = 0;
   P.tested = 0;

@@ -120,10 +120,7 @@ void Walls::rebuild(const GrainState& g, double t_s, double skin_m, int part,
   P.gaps.set_range(margin);
   std::vector<std::uint8_t> bucket(list.size());
   for (std::size_t q = 0; q < list.size(); ++q) bucket[q] = static_cast<std::uint8_t>(P.gaps.bucket(list[q].gap_m < 0, list[q].gap_m));
-  const std::vector<std::uint32_t> perm = P.gaps.order(bucket);
-  std::vector<Candidate> ordered(list.size());
-  for (std::size_t q = 0; q < list.size(); ++q) ordered[q] = list[perm[q]];
-  list = std::move(ordered);
+  P.gaps.sort(list, bucket);
 }
 
 // The funnel's two apex contacts are labelled near and far from the grain's own radial

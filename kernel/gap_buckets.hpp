@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace vd {
@@ -33,6 +34,14 @@ class GapBuckets {
     std::vector<std::uint32_t> perm(bucket.size());
     for (std::size_t k = 0; k < bucket.size(); ++k) perm[start[bucket[k]]++] = static_cast<std::uint32_t>(k);
     return perm;
+  }
+  // `items` in that order (the boundaries' candidates, whole)
+  template <class T>
+  void sort(std::vector<T>& items, const std::vector<std::uint8_t>& bucket) {
+    const std::vector<std::uint32_t> perm = order(bucket);
+    std::vector<T> sorted(items.size());
+    for (std::size_t q = 0; q < items.size(); ++q) sorted[q] = items[perm[q]];
+    items = std::move(sorted);
   }
   // candidates touching at the build: the first ones
   std::size_t touching() const { return end_[0]; }
