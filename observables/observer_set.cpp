@@ -32,7 +32,8 @@ struct ObserverSet::Parts {
   std::optional<GrainAngles> angles;
   std::optional<SlowComponent> slow_c, slow_probe;
   std::optional<MultiTauMsd> msd_probe, msd_theta_c, msd_theta_s, msd_theta_i, msd_het;
-  std::optional<Covariance> cov;
+  std::optional<Covariance> cov, cov_far;
+  std::optional<FarCollective> far;
   std::optional<RunningVariance> omega_var;
   std::optional<Spectrum> spec_c, spec_s;
   std::optional<DisplacementHistogram> disp_c, disp_i;
@@ -75,6 +76,10 @@ ObserverSet::ObserverSet(const ObserverConfig& config, const GrainState& first)
   if (g.covariance && probe) {
     p_->cov.emplace();
     p_->omega_var.emplace();
+    if (cfg_.probe_reach.r_max_m > 0) {
+      p_->far.emplace(cfg_.probe_reach);
+      p_->cov_far.emplace();
+    }
   }
   if (g.spectra) {
     p_->spec_c.emplace(Spectrum::log_spaced(dt, cfg_.duration_s, cfg_.spectrum_frequencies));
@@ -180,6 +185,14 @@ void ObserverSet::sample(const GrainState& grains, std::uint64_t step, double t_
     if (p.disp_c) p.disp_c->add(theta_c);
     if (p.disp_i) p.disp_i->add(theta_i.data());
     if (p.cov && probe) p.cov->add(theta_c, probe->theta_rad);
+    if (p.far && probe) {
+      p.far->sample(grains, p.angles->thetadot_by_id(), t_s);
+      const double omega_far = p.far->omega_far(), theta_far = p.far->theta_far(), in_reach = p.far->grains_in_reach();
+      out("omega_c_far", step, t_s, &omega_far, 1, "rad s-1");
+      out("theta_c_far", step, t_s, &theta_far, 1, "rad");
+      out("grains_in_probe_reach", step, t_s, &in_reach, 1, "1");
+      p.cov_far->add(theta_far, probe->theta_rad);
+    }
   }
   if (probe) {
     if (g.probe) {
@@ -271,6 +284,10 @@ std::vector<ResultDataset> ObserverSet::results() const {
         "C(Theta_c, theta) = 1 - <(x' - y')^2> / (<x'^2> + <y'^2>), x' = x - <x>, over the whole run");
     add("covariance", "omega_variance", {p.omega_var->variance()}, 1, "rad2 s-2", "<omega^2> - <omega>^2 of the probe");
     add("covariance", "omega_mean", {p.omega_var->mean()}, 1, "rad s-1", "<omega> of the probe");
+    if (p.cov_far)
+      add("covariance", "C_thetafar_theta", {p.cov_far->coefficient()}, 1, "1",
+          "C(Theta_far, theta): as C_thetac_theta with Theta_far, the collective angle of the grains outside the "
+          "probe's reach (its swept cylinder grown by one grain diameter)");
   }
   if (cfg_.groups.bed && cfg_.container_radius_m > 0)
     add("definitions", "packing_fraction", {2.0}, 1, "1", packing_fraction_definition());
@@ -293,6 +310,7 @@ void ObserverSet::save(std::vector<double>& out) const {
   for (const auto* m : {&p.msd_probe, &p.msd_theta_c, &p.msd_theta_s, &p.msd_theta_i, &p.msd_het})
     if (*m) (*m)->save(out);
   if (p.cov) p.cov->save(out), p.omega_var->save(out);
+  if (p.far) p.far->save(out), p.cov_far->save(out);
   for (const auto* s : {&p.spec_c, &p.spec_s})
     if (*s) (*s)->save(out);
   for (const auto* h : {&p.disp_c, &p.disp_i})
@@ -318,6 +336,7 @@ void ObserverSet::load(const std::vector<double>& in) {
   for (auto* m : {&p.msd_probe, &p.msd_theta_c, &p.msd_theta_s, &p.msd_theta_i, &p.msd_het})
     if (*m) (*m)->load(c);
   if (p.cov) p.cov->load(c), p.omega_var->load(c);
+  if (p.far) p.far->load(c), p.cov_far->load(c);
   for (auto* s : {&p.spec_c, &p.spec_s})
     if (*s) (*s)->load(c);
   for (auto* h : {&p.disp_c, &p.disp_i})

@@ -41,6 +41,7 @@
 
 #include "kernel/grains.hpp"
 #include "observables/crystal_order.hpp"
+#include "observables/far_collective.hpp"
 
 namespace vd {
 
@@ -51,6 +52,7 @@ struct ObserverGroups {
   bool msd = true;            // multi-tau msd of theta, Theta_c, Theta_s, theta_i, heterogeneity
   bool spectra = true;        // S(f) of Omega_c and Omega_s
   bool covariance = true;     // C(Theta_c, theta) and <omega^2> - <omega>^2 (needs a probe)
+                              // and Omega_far, the grains outside the probe's reach
   bool displacements = true;  // distributions of Theta_c and theta_i displacements
   bool bed = true;            // kinetic energy, mean height, packing fraction
   bool crystal = true;        // crystalline fraction on snapshots
@@ -70,6 +72,7 @@ struct ObserverConfig {
   std::vector<std::uint64_t> displacement_lags_samples = {1, 10, 100, 1000};
   int spectrum_frequencies = 200;
   CrystalOrderParams crystal;
+  ProbeReach probe_reach;     // the blade's swept cylinder grown by a grain diameter
   double gravity_z_m_s2 = -9.81;
   // the container, for the packing fraction and the heterogeneity points (radius 0: none)
   double container_radius_m = 0, container_height_m = 0, funnel_depth_m = 0;

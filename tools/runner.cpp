@@ -187,6 +187,10 @@ ObserverConfig observer_config(const Scene& s) {
   c.heterogeneity_grains = o.heterogeneity_grains;
   c.crystal.cutoff = o.crystal_cutoff_diameters;
   c.gravity_z_m_s2 = s.gravity_m_s2.z;
+  if (s.blade) {  // the blade's swept cylinder grown by one grain diameter
+    const double d = s.grains.diameter_m;
+    c.probe_reach = {s.blade->length_m / 2 + d, s.blade->z_bottom_m - d, s.blade->z_bottom_m + s.blade->height_m + d};
+  }
   if (s.container) {
     c.container_radius_m = s.container->radius_m;
     c.container_height_m = s.container->height_m;
@@ -375,6 +379,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
       say(fmt::format("  t = {:.4f} s ({:.1f} %) | wall {} | ETA {} | {:.3g} grain-steps/s | contacts: {} grain-grain, {} wall",
                       e.time_s(), 100.0 * c.done / steps, human_seconds(wall), human_seconds((steps - c.done) * n / rate), rate,
                       e.counters().pair_contacts_last_step, w.walls ? w.walls->contacts_last_step() : 0));
+      if (o.on_progress) o.on_progress({c.done, steps, e.grains().size(), rate});
     }
     if (std::chrono::duration<double>(now - last_flush).count() >= kFlushEveryWallS) {
       writer->flush();
