@@ -9,8 +9,12 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Release, Debug, RelWithDebInfo or Sanitize" FORCE)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O3 -march=native -DNDEBUG")
-set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -march=native -g -DNDEBUG")
+# The instruction set the build targets: native for this machine. A cluster whose compute
+# nodes differ from the build host takes a portable level, e.g. -DVIBRODEM_ARCH=x86-64-v3
+# (AVX2) or x86-64-v4 (AVX-512), which xsimd then uses as its batch width (docs/cluster.md).
+set(VIBRODEM_ARCH "native" CACHE STRING "the -march the build targets: native, x86-64-v3, x86-64-v4, ...")
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -march=${VIBRODEM_ARCH} -DNDEBUG")
+set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -march=${VIBRODEM_ARCH} -g -DNDEBUG")
 # tests under address and undefined-behaviour sanitizers: cmake -DCMAKE_BUILD_TYPE=Sanitize
 set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined")
 set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined")
@@ -42,3 +46,9 @@ add_subdirectory(tools)
 enable_testing()
 add_subdirectory(tests)
 add_subdirectory(bench)
+
+# cmake --install build --prefix PREFIX: PREFIX/bin/vibrodem, the plotting tools and scenes in
+# PREFIX/share/vibrodem
+install(TARGETS vibrodem RUNTIME DESTINATION bin)
+install(PROGRAMS tools/plot.py DESTINATION share/vibrodem/tools)
+install(DIRECTORY scenes sweeps DESTINATION share/vibrodem)

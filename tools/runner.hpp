@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "observables/observer_set.hpp"
@@ -23,6 +24,12 @@
 #include "tools/world.hpp"
 
 namespace vd {
+
+// where a run stands, at each progress line (for a sweep's progress)
+struct RunProgress {
+  std::uint64_t steps_done = 0, steps = 0, grains = 0;
+  double grain_steps_per_s = 0;
+};
 
 struct RunOptions {
   std::string out;            // output file; empty: the scene's stem + ".h5" in the current directory
@@ -32,6 +39,7 @@ struct RunOptions {
   // tests: stop as on SIGINT at the first chunk boundary at or after this many steps of the run
   std::uint64_t stop_after_steps = 0;
   bool handle_signals = true; // install the SIGINT / SIGTERM handlers for the loop
+  std::function<void(const RunProgress&)> on_progress;  // optional, with each progress line
 };
 
 inline constexpr int kExitInterrupted = 130;  // SIGINT, as a shell reports it

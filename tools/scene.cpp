@@ -265,10 +265,12 @@ std::vector<std::pair<double, double>> diameter_distribution(const GrainsDef& g)
   return out;
 }
 
-Scene load_scene(const std::string& path) {
+Scene load_scene(const std::string& path) { return load_scene_text(slurp(path), path); }
+
+Scene load_scene_text(const std::string& text, const std::string& path) {
   Scene s;
   s.file = path;
-  s.text = slurp(path);
+  s.text = text;
   toml::table root;
   try {
     root = toml::parse(s.text, path);

@@ -139,6 +139,8 @@ struct Scene {
 
 // Reads and validates a scene; throws SceneError.
 Scene load_scene(const std::string& path);
+// the same for a scene's text, read as if it were the file `path` (relative paths, messages)
+Scene load_scene_text(const std::string& text, const std::string& path);
 
 // Rayleigh time of a material for spheres of radius r (SPEC.md section 1)
 double rayleigh_time_s(const MaterialDef& m, double radius_m, double density_kg_m3);

@@ -3,6 +3,10 @@
 //   vibrodem run SCENE.toml [--out FILE.h5] [--threads 0|1|2] [--duration-s T] [--resume]
 //   vibrodem fill SCENE.toml --out FILLED.h5
 //   vibrodem check SCENE.toml
+//   vibrodem sweep SWEEP.toml --out DIR [--jobs K] [--backend local|slurm] [--submit] [--dry-run]
+//   vibrodem sweep --status DIR
+//   vibrodem run-point DIR/points/POINT [--threads T]     (what a sweep's workers run)
+//   vibrodem summary DIR
 //
 // Input errors are reported in one line naming file, key and allowed range, before any
 // output exists. `run` writes its H5MD output while it goes (tools/runner.hpp: readable up to
@@ -21,6 +25,8 @@
 #include "observables/h5.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
+#include "tools/summary.hpp"
+#include "tools/sweep.hpp"
 #include "tools/world.hpp"
 #include "vibrodem_version.hpp"
 
@@ -110,6 +116,68 @@ int cmd_run(const std::string& scene_path, const RunOptions& o) {
   return run_scene(s, o, say);
 }
 
+std::string self_executable() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string("vibrodem") : p.string();
+}
+
+int cmd_status(const std::string& dir) {
+  const auto slurm = slurm_states(dir);
+  std::size_t counts[4] = {0, 0, 0, 0};
+  for (const PointStatus& p : sweep_status(dir)) {
+    ++counts[static_cast<int>(p.state)];
+    std::string detail = p.cause;
+    if (p.state == PointState::kRunning && p.steps)
+      detail = fmt::format("{:.1f} % at {:.3g} grain-steps/s", 100.0 * p.steps_done / p.steps, p.grain_steps_per_s);
+    if (slurm.count(p.name)) detail += (detail.empty() ? "" : "; ") + std::string("slurm: ") + slurm.at(p.name);
+    say(fmt::format("{:<10} {}{}", to_string(p.state), p.name, detail.empty() ? "" : "  (" + detail + ")"));
+  }
+  say(fmt::format("{} done, {} running, {} pending, {} failed", counts[2], counts[1], counts[0], counts[3]));
+  return 0;
+}
+
+struct SweepCli {
+  std::string file, out, backend = "local", status_dir;
+  int jobs = 0, threads = 0;
+  bool submit = false, dry_run = false, retry_failed = false;
+  double grain_steps_per_s = 2e7;
+};
+
+int cmd_sweep(const SweepCli& c) {
+  if (!c.status_dir.empty()) return cmd_status(c.status_dir);
+  if (c.file.empty() || c.out.empty()) throw SceneError("sweep: give SWEEP.toml and --out DIR (or --status DIR)");
+  const Sweep s = load_sweep(c.file);
+  write_sweep(s, c.out);
+  SweepOptions o;
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  // two one-thread points at a time sweep faster than one two-thread point here
+  // (bench/results/sweep_throughput_*.md)
+  o.jobs = c.jobs > 0 ? c.jobs : cores;
+  o.threads_per_point = c.threads > 0 ? c.threads : std::max(1, cores / o.jobs);
+  o.retry_failed = c.retry_failed;
+  o.self = self_executable();
+  o.grain_steps_per_s = c.grain_steps_per_s;
+  say(fmt::format("sweep {}: {} points written under {}/points", s.name, s.points.size(), c.out));
+  if (c.backend == "slurm") {
+    const std::string script = write_slurm_script(s, c.out, o);
+    say(fmt::format("slurm: job array script {}", script));
+    if (c.dry_run || !c.submit) {
+      if (!c.submit) say(fmt::format("submit it with: sbatch {} (or rerun with --submit)", script));
+      return 0;
+    }
+    say(fmt::format("slurm: submitted job {}; follow it with: vibrodem sweep --status {}", submit_slurm(c.out), c.out));
+    return 0;
+  }
+  if (c.dry_run) {
+    for (const SweepPoint& p : s.points) say("  " + p.name);
+    return 0;
+  }
+  const int code = run_sweep_local(s, c.out, o, say);
+  if (code == 0) write_summary(c.out, say);
+  return code;
+}
+
 }  // namespace
 }  // namespace vd
 
@@ -135,11 +203,37 @@ int main(int argc, char** argv) {
   auto* check = app.add_subcommand("check", "validate a scene and print what it implies");
   check->add_option("scene", scene, "scene file (TOML)")->required()->check(CLI::ExistingFile);
 
+  vd::SweepCli sc;
+  auto* sweep = app.add_subcommand("sweep", "run a grid of scenes (local pool or Slurm job array); resumable");
+  sweep->add_option("sweep", sc.file, "sweep file (TOML)")->check(CLI::ExistingFile);
+  sweep->add_option("--out", sc.out, "sweep directory (made, or continued)");
+  sweep->add_option("--status", sc.status_dir, "list the points of a sweep directory: pending, running, done or failed");
+  sweep->add_option("--jobs", sc.jobs, "points at a time (local; default: one per core)")->check(CLI::PositiveNumber);
+  sweep->add_option("--threads", sc.threads, "threads per point (default: cores / jobs)")->check(CLI::Range(1, vd::kPartitions));
+  sweep->add_option("--backend", sc.backend, "local (a pool of worker processes) or slurm (a job array)")->check(CLI::IsMember({"local", "slurm"}));
+  sweep->add_flag("--submit", sc.submit, "slurm: sbatch the script");
+  sweep->add_flag("--dry-run", sc.dry_run, "write and validate the points, list them, run nothing");
+  sweep->add_flag("--retry-failed", sc.retry_failed, "run failed points again");
+  sweep->add_option("--grain-steps-per-s", sc.grain_steps_per_s, "slurm: a task's throughput, for its time limit (default 2e7)")->check(CLI::PositiveNumber);
+
+  std::string point;
+  int point_threads = 1;
+  auto* run_point = app.add_subcommand("run-point", "run one point of a sweep directory (what the sweep's workers call)");
+  run_point->add_option("point", point, "DIR/points/POINT")->required()->check(CLI::ExistingDirectory);
+  run_point->add_option("--threads", point_threads, "threads")->check(CLI::Range(0, vd::kPartitions));
+
+  std::string summary_dir;
+  auto* summary = app.add_subcommand("summary", "summarize a sweep: DIR/summary.csv and DIR/summary.h5");
+  summary->add_option("dir", summary_dir, "sweep directory")->required()->check(CLI::ExistingDirectory);
+
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run) return vd::cmd_run(scene, ro);
     if (*fill) return vd::cmd_fill(scene, out);
     if (*check) return vd::cmd_check(scene);
+    if (*sweep) return vd::cmd_sweep(sc);
+    if (*run_point) return vd::run_point(point, point_threads);
+    if (*summary) return vd::write_summary(summary_dir, vd::say);
   } catch (const vd::SceneError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;

@@ -1,0 +1,204 @@
+// Sweeps: the points are the product of the axes less the excluded ones, each a complete,
+// valid scene; [[when]] rules apply where they match; an axis into a table a base lacks does
+// not apply to it; a bad point is refused before anything is written; a sweep directory may
+// only gain points; a run-point run is resumable, and a done point is never rerun; the
+// summary reads what the runs wrote.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "observables/h5.hpp"
+#include "tests/scene_text.hpp"
+#include "tools/runner.hpp"
+#include "tools/scene.hpp"
+#include "tools/summary.hpp"
+#include "tools/sweep.hpp"
+
+namespace vd {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBlade = R"(
+[scene]
+name = "small"
+seed = 1
+
+[container]
+radius_m = 0.02
+height_m = 0.04
+funnel_depth_m = 0.005
+material = "plexiglas"
+
+[vibration]
+frequency_hz = 200.0
+gamma = 30.0
+
+[blade]
+z_bottom_m = 0.006
+
+[grains]
+count = 60
+diameter_m = 0.004
+density_kg_m3 = 8057.2
+material = "steel"
+
+)" + testing::kSteelInPlexiglas + R"(
+[time]
+dt_s = 1.35e-5
+duration_s = 0.05
+
+[observers]
+snapshot_every_s = 0.0
+)";
+
+struct SweepDir : ::testing::Test {
+  fs::path dir;
+  void SetUp() override {
+    dir = fs::temp_directory_path() / fmt_name();
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    write("blade.toml", kBlade);
+    std::string free = kBlade;
+    free.erase(free.find("[blade]"), std::string("[blade]\nz_bottom_m = 0.006\n").size());
+    write("free.toml", free);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  static std::string fmt_name() {
+    return std::string("vd_sweep_") + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  }
+  std::string write(const std::string& name, const std::string& text) const {
+    std::ofstream(dir / name) << text;
+    return (dir / name).string();
+  }
+};
+
+const std::string kGrid = R"(
+[sweep]
+name = "grid"
+base = { blade = "blade.toml", free = "free.toml" }
+order = ["base", "grains.count"]
+
+[axes]
+"grains.count" = [40, 60]
+"blade.z_bottom_m" = [0.006, 0.012]
+"scene.seed" = [1, 2]
+
+[set]
+"time.duration_s" = 0.03
+
+[[when]]
+match = { "grains.count" = 60 }
+set = { "time.collision" = "resolved", "time.dt_s" = 2.7e-5 }
+
+[[exclude]]
+base = "free"
+"scene.seed" = 2
+)";
+
+TEST_F(SweepDir, PointsAreTheProductLessTheExcludedAndTheAxesThatDoNotApply) {
+  const Sweep s = load_sweep(write("grid.toml", kGrid));
+  // blade: 2 counts x 2 heights x 2 seeds; free: 2 counts x 1 seed, the height not applying
+  ASSERT_EQ(s.points.size(), 10u);
+  EXPECT_EQ(s.points.front().name, "base=blade,count=40,z_bottom_m=0.006,seed=1");
+  EXPECT_EQ(s.points.back().name, "base=free,count=60,seed=1");
+  std::set<std::string> names;
+  for (const SweepPoint& p : s.points) {
+    names.insert(p.name);
+    const Scene sc = load_scene_text(p.scene_text, (dir / "x.toml").string());
+    EXPECT_EQ(sc.name, p.name);
+    EXPECT_EQ(sc.duration_s, 0.03);
+    EXPECT_EQ(sc.blade.has_value(), p.name.find("base=blade") == 0) << p.name;
+    if (sc.grains.count == 60) {
+      EXPECT_EQ(sc.collision, Collision::resolved) << p.name;
+      EXPECT_EQ(sc.dt_s, 2.7e-5);
+    } else {
+      EXPECT_EQ(sc.collision, Collision::verlet) << p.name;
+      EXPECT_EQ(sc.dt_s, 1.35e-5);
+    }
+    if (p.name.find("z_bottom_m=0.012") != std::string::npos) {
+      EXPECT_EQ(sc.blade->z_bottom_m, 0.012);
+    }
+  }
+  EXPECT_EQ(names.size(), s.points.size());
+}
+
+TEST_F(SweepDir, ABadPointIsNamedBeforeAnythingIsWritten) {
+  std::string bad = kGrid;
+  bad.replace(bad.find("[40, 60]"), 8, "[40, -5]");
+  try {
+    load_sweep(write("bad.toml", bad));
+    FAIL() << "a negative count was accepted";
+  } catch (const SceneError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("point base=blade,count=-5"), std::string::npos) << m;
+    EXPECT_NE(m.find("[grains] count"), std::string::npos) << m;
+  }
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  std::string unknown = kGrid;
+  unknown.replace(unknown.find("[[exclude]]"), 11, "[[excluded]]");
+  EXPECT_THROW(load_sweep(write("unknown.toml", unknown)), SceneError);
+}
+
+TEST_F(SweepDir, ADirectoryMayOnlyGainPoints) {
+  const std::string out = (dir / "out").string();
+  write_sweep(load_sweep(write("grid.toml", kGrid)), out);
+  std::string more = kGrid;
+  more.replace(more.find("\"scene.seed\" = [1, 2]"), 21, "\"scene.seed\" = [1, 2, 3]");
+  EXPECT_NO_THROW(write_sweep(load_sweep(write("more.toml", more)), out));
+  EXPECT_EQ(sweep_status(out).size(), 16u);  // blade 2 x 2 x 3, free 2 x seeds 1 and 3
+  std::string changed = more;
+  changed.replace(changed.find("0.03"), 4, "0.04");  // every point's scene changes
+  EXPECT_THROW(write_sweep(load_sweep(write("changed.toml", changed)), out), SceneError);
+  EXPECT_THROW(write_sweep(load_sweep(write("grid2.toml", kGrid)), out), SceneError);  // drops seed 3
+}
+
+TEST_F(SweepDir, APointInterruptedResumesAndADonePointIsSummarized) {
+  const std::string sweep = R"(
+[sweep]
+name = "one"
+base = "blade.toml"
+[axes]
+"scene.seed" = [3]
+[set]
+"checkpoint.every_s" = 0.01
+)";
+  const std::string out = (dir / "out").string();
+  const Sweep s = load_sweep(write("one.toml", sweep));
+  write_sweep(s, out);
+  const std::string point = (fs::path(out) / "points" / s.points[0].name).string();
+  // interrupted at a checkpoint: the status says so, and the next run resumes
+  {
+    const Scene sc = load_scene((fs::path(point) / "scene.toml").string());
+    RunOptions o;
+    o.out = (fs::path(point) / "run.h5").string();
+    o.stop_after_steps = sc.steps() / 2;
+    o.handle_signals = false;
+    ASSERT_EQ(run_scene(sc, o, nullptr), kExitInterrupted);
+  }
+  ASSERT_TRUE(fs::exists(fs::path(point) / "run.h5.checkpoint"));
+  EXPECT_EQ(sweep_status(out)[0].state, PointState::kPending);
+  ASSERT_EQ(run_point(point, 1), 0);
+  std::ifstream log(fs::path(point) / "status");
+  std::string status;
+  std::getline(log, status);
+  EXPECT_EQ(status, "done");
+  EXPECT_EQ(sweep_status(out)[0].state, PointState::kDone);
+  EXPECT_FALSE(fs::exists(fs::path(point) / "run.h5.checkpoint"));
+
+  ASSERT_EQ(write_summary(out, nullptr), 0);
+  std::ifstream csv(fs::path(out) / "summary.csv");
+  std::string header, row;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  EXPECT_NE(header.find("C_thetac_theta"), std::string::npos);
+  EXPECT_EQ(row.rfind("seed=3,done,1,60,30,0.006,3,", 0), 0u) << row;
+  h5::Handle f = h5::open_file_read((fs::path(out) / "summary.h5").string());
+  EXPECT_TRUE(h5::exists(f.id(), "points/seed=3/msd/theta/msd"));
+  EXPECT_TRUE(h5::exists(f.id(), "points/seed=3/series/probe_theta"));
+}
+
+}  // namespace
+}  // namespace vd

@@ -1,0 +1,340 @@
+// `vibrodem summary DIR`: the paper's observables of every finished point, from its H5MD
+// output, as one CSV row a point and the curves in one small HDF5 file.
+//
+// Averages of the bed (packing fraction, kinetic energies, mean height, crystalline fraction)
+// leave out the first min(10 s, a tenth of the run), while the bed leaves the settled state of
+// the pour. The run-long quantities (C, the msd, the spectra) are the observers' own.
+#include "tools/summary.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "observables/h5.hpp"
+#include "tools/sweep.hpp"
+
+namespace vd {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// the lags of the increments' correlation and the msd's exponent windows (s)
+constexpr double kIncrementLags[] = {0.01, 0.1, 1.0, 10.0};
+struct LagWindow {
+  double lo, hi;
+  const char* name;
+};
+constexpr LagWindow kMsdWindows[] = {{0.002, 0.02, "0.002-0.02s"}, {0.02, 0.2, "0.02-0.2s"}, {0.2, 2, "0.2-2s"},
+                                     {2, 20, "2-20s"}, {20, 200, "20-200s"}};
+constexpr double kCovarianceWindowS = 50;   // C over windows of this length, for its spread
+constexpr std::size_t kThinnedRows = 1500;  // series rows kept in summary.h5
+
+struct Series {
+  std::vector<double> t, v;  // one column
+};
+
+Series read_series(hid_t f, const std::string& name, std::size_t column = 0) {
+  Series s;
+  if (!h5::exists(f, "observables/" + name + "/value")) return s;
+  std::size_t rows = 0, cols = 0;
+  const std::vector<double> v = h5::read_dataset(f, "observables/" + name + "/value", rows, cols);
+  std::size_t trows = 0, tcols = 0;
+  s.t = h5::read_dataset(f, "observables/" + name + "/time", trows, tcols);
+  s.v.resize(rows);
+  for (std::size_t i = 0; i < rows; ++i) s.v[i] = v[i * cols + column];
+  s.t.resize(std::min(trows, rows));
+  s.v.resize(s.t.size());
+  return s;
+}
+
+double mean_after(const Series& s, double t0) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < s.v.size(); ++i)
+    if (s.t[i] >= t0 && std::isfinite(s.v[i])) sum += s.v[i], ++n;
+  return n ? sum / static_cast<double>(n) : kNaN;
+}
+
+// C(x, y) = 2 <x'y'> / (<x'^2> + <y'^2>) over samples [a, b)
+double covariance_c(const std::vector<double>& x, const std::vector<double>& y, std::size_t a, std::size_t b) {
+  if (b <= a + 1) return kNaN;
+  double mx = 0, my = 0;
+  for (std::size_t i = a; i < b; ++i) mx += x[i] - x[a], my += y[i] - y[a];
+  const double n = static_cast<double>(b - a);
+  mx /= n, my /= n;
+  double sxx = 0, syy = 0, sxy = 0;
+  for (std::size_t i = a; i < b; ++i) {
+    const double dx = x[i] - x[a] - mx, dy = y[i] - y[a] - my;
+    sxx += dx * dx, syy += dy * dy, sxy += dx * dy;
+  }
+  return sxx + syy > 0 ? 2 * sxy / (sxx + syy) : kNaN;
+}
+
+// Pearson correlation of the increments x(t + lag) - x(t) and y(t + lag) - y(t), all t
+double increment_correlation(const Series& x, const Series& y, double lag_s) {
+  const std::size_t n = std::min(x.v.size(), y.v.size());
+  if (n < 3) return kNaN;
+  const double dt = (x.t[n - 1] - x.t[0]) / static_cast<double>(n - 1);
+  const auto m = static_cast<std::size_t>(std::llround(lag_s / dt));
+  if (m < 1 || m * 10 > n) return kNaN;  // at least ten lags in the run
+  double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  const double k = static_cast<double>(n - m);
+  for (std::size_t i = 0; i + m < n; ++i) {
+    const double a = x.v[i + m] - x.v[i], b = y.v[i + m] - y.v[i];
+    sx += a, sy += b, sxx += a * a, syy += b * b, sxy += a * b;
+  }
+  const double cxx = sxx / k - (sx / k) * (sx / k), cyy = syy / k - (sy / k) * (sy / k), cxy = sxy / k - (sx / k) * (sy / k);
+  return cxx > 0 && cyy > 0 ? cxy / std::sqrt(cxx * cyy) : kNaN;
+}
+
+// least-squares slope of log msd against log lag over the lags in [lo, hi]
+double msd_exponent(const std::vector<double>& lag, const std::vector<double>& msd, double lo, double hi) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < std::min(lag.size(), msd.size()); ++i)
+    if (lag[i] >= lo && lag[i] <= hi && msd[i] > 0) {
+      const double x = std::log(lag[i]), y = std::log(msd[i]);
+      sx += x, sy += y, sxx += x * x, sxy += x * y, ++n;
+    }
+  if (n < 3) return kNaN;
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+double scalar_result(hid_t f, const std::string& path) {
+  if (!h5::exists(f, path)) return kNaN;
+  std::size_t r = 0, c = 0;
+  const auto v = h5::read_dataset(f, path, r, c);
+  return v.empty() ? kNaN : v[0];
+}
+
+// a float32 dataset, deflated: the curves need no more digits than a figure shows
+void write_f32(hid_t parent, const std::string& name, const std::vector<double>& data, std::size_t rows, std::size_t cols) {
+  if (rows == 0) return;
+  std::vector<float> f(data.begin(), data.end());
+  const hsize_t dims[2] = {rows, cols};
+  const int rank = cols > 1 ? 2 : 1;
+  h5::Handle space(H5Screate_simple(rank, dims, nullptr), H5Sclose, "dataspace");
+  h5::Handle plist(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "dataset properties");
+  H5Pset_chunk(plist.id(), rank, dims);
+  H5Pset_deflate(plist.id(), 6);
+  h5::Handle set(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F32LE, space.id(), H5P_DEFAULT, plist.id(), H5P_DEFAULT),
+                 H5Dclose, "creating " + name);
+  if (H5Dwrite(set.id(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, f.data()) < 0)
+    throw h5::Error("HDF5: writing " + name + " failed");
+}
+
+// every k-th row, at most kThinnedRows
+std::vector<std::size_t> thinned_rows(std::size_t n) {
+  std::vector<std::size_t> rows;
+  const std::size_t step = std::max<std::size_t>(1, (n + kThinnedRows - 1) / kThinnedRows);
+  for (std::size_t i = 0; i < n; i += step) rows.push_back(i);
+  return rows;
+}
+
+// a scene's value at a dotted key, as text ("" if absent)
+std::string scene_value(const toml::table& t, const std::string& key) {
+  const toml::node* n = t.at_path(key).node();
+  if (!n) return "";
+  if (n->is_floating_point()) return fmt::format("{}", n->value<double>().value());
+  if (n->is_integer()) return fmt::format("{}", n->value<std::int64_t>().value());
+  return n->value<std::string>().value_or("");
+}
+
+std::string cell(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; }
+
+}  // namespace
+
+int write_summary(const std::string& dir, const std::function<void(const std::string&)>& say) {
+  const std::vector<PointStatus> points = sweep_status(dir);
+  std::vector<std::string> header = {"point", "state", "blade", "N", "gamma", "blade_z_bottom_m", "seed", "duration_s", "dt_s",
+                                     "collision", "phi", "ke_translational_per_grain_j", "ke_rotational_per_grain_j",
+                                     "mean_height_m", "crystalline_fraction", "probe_omega_variance_rad2_s2",
+                                     "C_thetac_theta", "C_thetafar_theta", "C_50s_mean", "C_50s_std", "C_50s_min", "C_50s_max"};
+  for (double lag : kIncrementLags) header.push_back(fmt::format("increments_corr_{}s", lag));
+  for (double lag : kIncrementLags) header.push_back(fmt::format("increments_corr_far_{}s", lag));
+  for (const char* v : {"theta", "theta_c"})
+    for (const LagWindow& w : kMsdWindows) header.push_back(fmt::format("msd_exponent_{}_{}", v, w.name));
+  for (const char* c : {"omega_s_reversals", "t_coll_s", "grains_in_probe_reach", "grain_steps_per_s", "loop_wall_s"})
+    header.push_back(c);
+
+  const std::string csv_path = (fs::path(dir) / "summary.csv").string(), h5_path = (fs::path(dir) / "summary.h5").string();
+  std::ostringstream csv;
+  for (std::size_t i = 0; i < header.size(); ++i) csv << (i ? "," : "") << header[i];
+  csv << "\n";
+  h5::Handle out = h5::create_file(h5_path + ".part");
+  h5::write_attribute(out.id(), "description",
+                      std::string("vibrodem summary of a sweep: /points/POINT holds each finished point's curves "
+                                  "(msd, spectra, displacement distributions, thinned series); summary.csv its numbers"));
+  h5::Handle all = h5::create_group(out.id(), "points");
+  std::size_t done = 0;
+  for (const PointStatus& p : points) {
+    toml::table scene;
+    try {
+      scene = toml::parse_file((fs::path(p.dir) / "scene.toml").string());
+    } catch (const toml::parse_error&) {
+    }
+    std::map<std::string, std::string> row;
+    row["point"] = p.name;
+    row["state"] = to_string(p.state);
+    row["blade"] = scene.contains("blade") ? "1" : "0";
+    row["N"] = scene_value(scene, "grains.count");
+    row["gamma"] = scene_value(scene, "vibration.gamma");
+    row["blade_z_bottom_m"] = scene_value(scene, "blade.z_bottom_m");
+    row["seed"] = scene_value(scene, "scene.seed");
+    row["duration_s"] = scene_value(scene, "time.duration_s");
+    row["dt_s"] = scene_value(scene, "time.dt_s");
+    row["collision"] = scene.at_path("time.collision") ? scene_value(scene, "time.collision") : "verlet";
+    const fs::path run = fs::path(p.dir) / "run.h5";
+    if (p.state == PointState::kDone && fs::exists(run)) {
+      h5::Handle f = h5::open_file_read(run.string());
+      const Series theta_c = read_series(f.id(), "theta_c"), theta = read_series(f.id(), "probe_theta");
+      const Series theta_far = read_series(f.id(), "theta_c_far"), omega_s = read_series(f.id(), "omega_s");
+      const double duration = theta_c.t.empty() ? 0 : theta_c.t.back();
+      const double skip = std::min(10.0, 0.1 * duration);
+      row["phi"] = cell(mean_after(read_series(f.id(), "packing_fraction"), skip));
+      row["ke_translational_per_grain_j"] = cell(mean_after(read_series(f.id(), "kinetic_energy", 0), skip));
+      row["ke_rotational_per_grain_j"] = cell(mean_after(read_series(f.id(), "kinetic_energy", 1), skip));
+      row["mean_height_m"] = cell(mean_after(read_series(f.id(), "mean_height"), skip));
+      row["crystalline_fraction"] = cell(mean_after(read_series(f.id(), "crystalline_fraction"), skip));
+      row["probe_omega_variance_rad2_s2"] = cell(scalar_result(f.id(), "results/covariance/omega_variance"));
+      row["C_thetac_theta"] = cell(scalar_result(f.id(), "results/covariance/C_thetac_theta"));
+      row["C_thetafar_theta"] = cell(scalar_result(f.id(), "results/covariance/C_thetafar_theta"));
+      if (!theta.v.empty() && theta.v.size() == theta_c.v.size()) {
+        const double dt = duration / static_cast<double>(theta_c.v.size() - 1);
+        const auto w = static_cast<std::size_t>(std::llround(kCovarianceWindowS / dt));
+        std::vector<double> cs;
+        for (std::size_t a = 0; w > 1 && a + w <= theta_c.v.size(); a += w) cs.push_back(covariance_c(theta_c.v, theta.v, a, a + w));
+        if (!cs.empty()) {
+          double m = 0, s = 0;
+          for (double c : cs) m += c;
+          m /= static_cast<double>(cs.size());
+          for (double c : cs) s += (c - m) * (c - m);
+          row["C_50s_mean"] = cell(m);
+          row["C_50s_std"] = cell(cs.size() > 1 ? std::sqrt(s / static_cast<double>(cs.size() - 1)) : kNaN);
+          row["C_50s_min"] = cell(*std::min_element(cs.begin(), cs.end()));
+          row["C_50s_max"] = cell(*std::max_element(cs.begin(), cs.end()));
+        }
+        for (double lag : kIncrementLags) {
+          row[fmt::format("increments_corr_{}s", lag)] = cell(increment_correlation(theta, theta_c, lag));
+          row[fmt::format("increments_corr_far_{}s", lag)] = cell(increment_correlation(theta, theta_far, lag));
+        }
+      }
+      for (const char* v : {"theta", "theta_c"}) {
+        const std::string g = std::string("results/msd/") + v;
+        if (!h5::exists(f.id(), g + "/lag_s")) continue;
+        std::size_t r = 0, c = 0;
+        const auto lag = h5::read_dataset(f.id(), g + "/lag_s", r, c), msd = h5::read_dataset(f.id(), g + "/msd", r, c);
+        for (const LagWindow& w : kMsdWindows)
+          row[fmt::format("msd_exponent_{}_{}", v, w.name)] = cell(msd_exponent(lag, msd, w.lo, w.hi));
+      }
+      // reversals of Omega_s: its sign at every tau (non-overlapping windows)
+      const double tau = scalar_result(f.id(), "results/definitions/slow_components");
+      if (!omega_s.v.empty() && tau > 0) {
+        const double dt = duration / static_cast<double>(omega_s.v.size() - 1);
+        const auto w = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(tau / dt)));
+        int reversals = 0, last = 0;
+        double first_t = kNaN, last_t = kNaN;
+        for (std::size_t i = 0; i < omega_s.v.size(); i += w) {
+          if (!std::isfinite(omega_s.v[i]) || omega_s.v[i] == 0) continue;
+          const int sign = omega_s.v[i] > 0 ? 1 : -1;
+          if (last != 0 && sign != last) ++reversals;
+          last = sign;
+          if (!std::isfinite(first_t)) first_t = omega_s.t[i];
+          last_t = omega_s.t[i];
+        }
+        row["omega_s_reversals"] = fmt::format("{}", reversals);
+        row["t_coll_s"] = cell(reversals > 0 ? (last_t - first_t) / reversals : kNaN);
+      }
+      row["grains_in_probe_reach"] = cell(mean_after(read_series(f.id(), "grains_in_probe_reach"), skip));
+      if (h5::exists(f.id(), "run")) {
+        h5::Handle r = h5::open_group(f.id(), "run");
+        row["grain_steps_per_s"] = cell(h5::read_double_attribute(r.id(), "grain_steps_per_s"));
+        row["loop_wall_s"] = cell(h5::read_double_attribute(r.id(), "loop_wall_s"));
+      }
+
+      // the curves
+      h5::Handle g = h5::create_group(all.id(), p.name);
+      for (const char* key : {"N", "gamma", "blade", "blade_z_bottom_m", "seed", "duration_s", "dt_s", "collision"})
+        h5::write_attribute(g.id(), key, row[key]);
+      for (const char* v : {"theta", "theta_c", "theta_s", "theta_i", "heterogeneity"}) {
+        const std::string src = std::string("results/msd/") + v;
+        if (!h5::exists(f.id(), src + "/lag_s")) continue;
+        h5::Handle m = h5::require_group(g.id(), std::string("msd/") + v);
+        std::size_t r = 0, c = 0;
+        write_f32(m.id(), "lag_s", h5::read_dataset(f.id(), src + "/lag_s", r, c), r, 1);
+        write_f32(m.id(), "msd", h5::read_dataset(f.id(), src + "/msd", r, c), r, 1);
+        if (h5::exists(f.id(), src + "/msd_per_grain")) {
+          const auto per = h5::read_dataset(f.id(), src + "/msd_per_grain", r, c);
+          write_f32(m.id(), "msd_per_grain", per, r, c);
+        }
+      }
+      for (const char* v : {"omega_c", "omega_s"}) {
+        const std::string src = std::string("results/spectrum/") + v;
+        if (!h5::exists(f.id(), src + "/power")) continue;
+        h5::Handle m = h5::require_group(g.id(), std::string("spectrum/") + v);
+        std::size_t r = 0, c = 0;
+        write_f32(m.id(), "frequency_hz", h5::read_dataset(f.id(), src + "/frequency_hz", r, c), r, 1);
+        write_f32(m.id(), "power", h5::read_dataset(f.id(), src + "/power", r, c), r, 1);
+      }
+      if (h5::exists(f.id(), "results/displacements")) {
+        h5::Handle src = h5::open_group(f.id(), "results/displacements");
+        for (const std::string& d : h5::members(src.id())) {
+          h5::Handle m = h5::require_group(g.id(), "displacements/" + d);
+          for (const char* k : {"u", "density", "moments"}) {
+            std::size_t r = 0, c = 0;
+            write_f32(m.id(), k, h5::read_dataset(src.id(), d + "/" + k, r, c), r, 1);
+          }
+        }
+      }
+      h5::Handle s = h5::create_group(g.id(), "series");
+      const std::vector<std::size_t> keep = thinned_rows(theta_c.t.size());
+      const auto thin = [&](const Series& x) {
+        std::vector<double> v;
+        for (std::size_t i : keep) v.push_back(i < x.v.size() ? x.v[i] : kNaN);
+        return v;
+      };
+      write_f32(s.id(), "time_s", thin(theta_c).empty() ? std::vector<double>{} : [&] {
+        std::vector<double> t;
+        for (std::size_t i : keep) t.push_back(theta_c.t[i]);
+        return t;
+      }(), keep.size(), 1);
+      for (const auto& [name, x] : {std::pair<const char*, const Series*>{"theta_c", &theta_c}, {"probe_theta", &theta},
+                                    {"theta_c_far", &theta_far}, {"omega_s", &omega_s}})
+        if (!x->v.empty()) write_f32(s.id(), name, thin(*x), keep.size(), 1);
+      const Series theta_s = read_series(f.id(), "theta_s");
+      if (!theta_s.v.empty()) write_f32(s.id(), "theta_s", thin(theta_s), keep.size(), 1);
+      const Series crystal = read_series(f.id(), "crystalline_fraction");
+      if (!crystal.v.empty()) {
+        write_f32(s.id(), "crystalline_fraction_time_s", crystal.t, crystal.t.size(), 1);
+        write_f32(s.id(), "crystalline_fraction", crystal.v, crystal.v.size(), 1);
+      }
+      ++done;
+    }
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      const std::string& v = row[header[i]];
+      csv << (i ? "," : "") << (v.find(',') != std::string::npos ? "\"" + v + "\"" : v);
+    }
+    csv << "\n";
+  }
+  out = h5::Handle();
+  fs::rename(h5_path + ".part", h5_path);
+  {
+    std::ofstream o(csv_path + ".part", std::ios::trunc);
+    o << csv.str();
+  }
+  fs::rename(csv_path + ".part", csv_path);
+  if (say) say(fmt::format("summary: {} of {} points done; wrote {} and {}", done, points.size(), csv_path, h5_path));
+  return 0;
+}
+
+}  // namespace vd
