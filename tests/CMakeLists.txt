@@ -33,3 +33,7 @@ target_compile_definitions(test_runner PRIVATE VD_RUNNER="$<TARGET_FILE:vibrodem
 add_dependencies(test_runner vibrodem)
 vd_test(test_sweep unit test_sweep.cpp)
 target_link_libraries(test_sweep PRIVATE vd_tools)
+# the Slurm backend against a real one-node Slurm (root, slurm-wlm and munge: tools/setup.sh
+# --slurm); run alone with ctest -L slurm, left out of the default run with -LE slurm
+add_test(NAME slurm_sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_sweep.sh $<TARGET_FILE:vibrodem>)
+set_tests_properties(slurm_sweep PROPERTIES LABELS slurm TIMEOUT 900)

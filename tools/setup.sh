@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # Installs what a fresh Debian 12 machine lacks to build and test vibrodem (run as root).
-# The python3-* packages serve tools/plot.py and the H5MD check (tests/check_h5md.py).
+# The python3-* packages serve tools/plot.py, tools/paper_figures.py and the H5MD check
+# (tests/check_h5md.py). With --slurm, also Slurm and munge, for the Slurm test suite
+# (ctest -L slurm), which starts a one-node Slurm on loopback.
 set -euo pipefail
 packages=(g++ cmake make libgtest-dev libgmock-dev libbenchmark-dev
           libeigen3-dev libxsimd-dev libhdf5-dev libtomlplusplus-dev libcli11-dev libfmt-dev
           python3-h5py python3-mdanalysis python3-matplotlib)
+[ "${1:-}" = --slurm ] && packages+=(slurm-wlm munge)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -92,8 +92,9 @@ int run_sweep_local(const Sweep& s, const std::string& dir, const SweepOptions& 
 
 // The Slurm backend: DIR/slurm/sweep.sbatch, one array task per point not yet done, with its
 // --cpus-per-task and a time limit from the largest point's grain-steps at
-// o.grain_steps_per_s (x 1.5, + 10 min); a task warned of its limit (SIGTERM 5 min before)
-// checkpoints and requeues itself. Returns the script's path.
+// o.grain_steps_per_s (x 1.5, + 10 min). The point runs as a job step (srun), so that a
+// SIGTERM from Slurm (5 min before the limit, preemption, scancel --signal=TERM) reaches it:
+// it checkpoints and requeues its task. Returns the script's path.
 std::string write_slurm_script(const Sweep& s, const std::string& dir, const SweepOptions& o);
 // sbatch the script; returns the job id (also kept in DIR/slurm/job_id)
 std::string submit_slurm(const std::string& dir);

@@ -166,7 +166,7 @@ std::string write_slurm_script(const Sweep& s, const std::string& dir, const Swe
      << fmt::format("#SBATCH --time={}:{:02d}:00\n", minutes / 60, minutes % 60)
      << "#SBATCH --requeue\n"
      << "#SBATCH --open-mode=append\n"
-     << "#SBATCH --signal=B:TERM@300\n"
+     << "#SBATCH --signal=TERM@300\n"
      << "#SBATCH --output=" << (sdir / "task-%A_%a.out").string() << "\n"
      << "# largest point: " << fmt::format("{:.3g}", largest) << " grain-steps at "
      << fmt::format("{:.3g}", o.grain_steps_per_s) << " grain-steps/s, x 1.5 + 10 min\n"
@@ -174,12 +174,9 @@ std::string write_slurm_script(const Sweep& s, const std::string& dir, const Swe
   for (const std::string& t : tasks) sh << "  '" << t << "'\n";
   sh << ")\n"
      << "dir='" << fs::absolute(fs::path(dir) / "points").string() << "'/\"${points[$SLURM_ARRAY_TASK_ID]}\"\n"
-     << "'" << o.self << "' run-point \"$dir\" --threads " << o.threads_per_point << " >> \"$dir/log.txt\" 2>&1 &\n"
-     << "pid=$!\n"
-     << "trap 'kill -TERM $pid' TERM\n"
-     << "wait $pid; rc=$?\n"
-     << "while kill -0 $pid 2>/dev/null; do wait $pid; rc=$?; done  # a trapped signal ends the first wait early\n"
-     << "exit $rc\n";
+     << "# a job step, so that Slurm's signals (the time limit's warning, scancel --signal) reach it\n"
+     << "exec srun --ntasks=1 --cpus-per-task=" << o.threads_per_point << " '" << o.self << "' run-point \"$dir\" --threads "
+     << o.threads_per_point << " >> \"$dir/log.txt\" 2>&1\n";
   const std::string path = (sdir / "sweep.sbatch").string();
   {
     std::ofstream out(path, std::ios::trunc);
