@@ -50,5 +50,5 @@ add_subdirectory(bench)
 # cmake --install build --prefix PREFIX: PREFIX/bin/vibrodem, the plotting tools and scenes in
 # PREFIX/share/vibrodem
 install(TARGETS vibrodem RUNTIME DESTINATION bin)
-install(PROGRAMS tools/plot.py DESTINATION share/vibrodem/tools)
+install(PROGRAMS tools/plot.py tools/paper_figures.py DESTINATION share/vibrodem/tools)
 install(DIRECTORY scenes sweeps DESTINATION share/vibrodem)

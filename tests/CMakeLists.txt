@@ -37,3 +37,7 @@ target_link_libraries(test_sweep PRIVATE vd_tools)
 # --slurm); run alone with ctest -L slurm, left out of the default run with -LE slurm
 add_test(NAME slurm_sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm_sweep.sh $<TARGET_FILE:vibrodem>)
 set_tests_properties(slurm_sweep PROPERTIES LABELS slurm TIMEOUT 900)
+# the paper's figures from a small real sweep (tools/paper_figures.py)
+add_test(NAME paper_figures COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_paper_figures.sh $<TARGET_FILE:vibrodem>
+         ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/paper_figures)
+set_tests_properties(paper_figures PROPERTIES LABELS unit TIMEOUT 300)

@@ -125,6 +125,32 @@ TEST_F(SweepDir, PointsAreTheProductLessTheExcludedAndTheAxesThatDoNotApply) {
   EXPECT_EQ(names.size(), s.points.size());
 }
 
+TEST_F(SweepDir, VariantsAreAnAxisOfNamedKeySets) {
+  const Sweep s = load_sweep(write("variants.toml", R"(
+[sweep]
+name = "variants"
+base = "free.toml"
+[axes]
+"vibration.gamma" = [20.0, 30.0]
+[variants]
+reference = {}
+damped = { "contact.0.gamma_n_per_s_m" = 3e5, "contact.0.gamma_t_per_s_m" = 1e5 }
+light = { "grains.density_kg_m3" = 4000.0 }
+[[exclude]]
+"vibration.gamma" = 20.0
+variant = ["damped", "light"]
+)"));
+  ASSERT_EQ(s.points.size(), 4u);  // gamma 20: reference; gamma 30: all three
+  for (const SweepPoint& p : s.points) {
+    const Scene sc = load_scene_text(p.scene_text, (dir / "x.toml").string());
+    const int steel = sc.material_id("steel");
+    const double gamma_n = sc.contact(steel, steel).gamma_n;
+    EXPECT_EQ(gamma_n, p.name.find("damped") != std::string::npos ? 3e5 : 3e4) << p.name;
+    EXPECT_EQ(sc.grains.density_kg_m3, p.name.find("light") != std::string::npos ? 4000.0 : 8057.2) << p.name;
+  }
+  EXPECT_EQ(s.points.front().name, "gamma=20,variant=reference");
+}
+
 TEST_F(SweepDir, ABadPointIsNamedBeforeAnythingIsWritten) {
   std::string bad = kGrid;
   bad.replace(bad.find("[40, 60]"), 8, "[40, -5]");
@@ -196,7 +222,8 @@ base = "blade.toml"
   EXPECT_NE(header.find("C_thetac_theta"), std::string::npos);
   EXPECT_EQ(row.rfind("seed=3,done,1,60,30,0.006,3,", 0), 0u) << row;
   h5::Handle f = h5::open_file_read((fs::path(out) / "summary.h5").string());
-  EXPECT_TRUE(h5::exists(f.id(), "points/seed=3/msd/theta/msd"));
+  for (const char* d : {"msd/theta/lag_s", "msd/theta/msd", "msd/theta_c/lag_s", "spectrum/omega_c/frequency_hz", "series/time_s"})
+    EXPECT_TRUE(h5::exists(f.id(), std::string("points/seed=3/") + d)) << d;
   EXPECT_TRUE(h5::exists(f.id(), "points/seed=3/series/probe_theta"));
 }
 

@@ -133,6 +133,13 @@ void write_f32(hid_t parent, const std::string& name, const std::vector<double>&
     throw h5::Error("HDF5: writing " + name + " failed");
 }
 
+// a dataset of the run's output, copied as float32
+void copy_f32(hid_t from, const std::string& path, hid_t to, const std::string& name) {
+  std::size_t rows = 0, cols = 0;
+  const std::vector<double> data = h5::read_dataset(from, path, rows, cols);
+  write_f32(to, name, data, rows, cols);
+}
+
 // every k-th row, at most kThinnedRows
 std::vector<std::size_t> thinned_rows(std::size_t n) {
   std::vector<std::size_t> rows;
@@ -270,30 +277,22 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
         const std::string src = std::string("results/msd/") + v;
         if (!h5::exists(f.id(), src + "/lag_s")) continue;
         h5::Handle m = h5::require_group(g.id(), std::string("msd/") + v);
-        std::size_t r = 0, c = 0;
-        write_f32(m.id(), "lag_s", h5::read_dataset(f.id(), src + "/lag_s", r, c), r, 1);
-        write_f32(m.id(), "msd", h5::read_dataset(f.id(), src + "/msd", r, c), r, 1);
-        if (h5::exists(f.id(), src + "/msd_per_grain")) {
-          const auto per = h5::read_dataset(f.id(), src + "/msd_per_grain", r, c);
-          write_f32(m.id(), "msd_per_grain", per, r, c);
-        }
+        copy_f32(f.id(), src + "/lag_s", m.id(), "lag_s");
+        copy_f32(f.id(), src + "/msd", m.id(), "msd");
+        if (h5::exists(f.id(), src + "/msd_per_grain")) copy_f32(f.id(), src + "/msd_per_grain", m.id(), "msd_per_grain");
       }
       for (const char* v : {"omega_c", "omega_s"}) {
         const std::string src = std::string("results/spectrum/") + v;
         if (!h5::exists(f.id(), src + "/power")) continue;
         h5::Handle m = h5::require_group(g.id(), std::string("spectrum/") + v);
-        std::size_t r = 0, c = 0;
-        write_f32(m.id(), "frequency_hz", h5::read_dataset(f.id(), src + "/frequency_hz", r, c), r, 1);
-        write_f32(m.id(), "power", h5::read_dataset(f.id(), src + "/power", r, c), r, 1);
+        copy_f32(f.id(), src + "/frequency_hz", m.id(), "frequency_hz");
+        copy_f32(f.id(), src + "/power", m.id(), "power");
       }
       if (h5::exists(f.id(), "results/displacements")) {
         h5::Handle src = h5::open_group(f.id(), "results/displacements");
         for (const std::string& d : h5::members(src.id())) {
           h5::Handle m = h5::require_group(g.id(), "displacements/" + d);
-          for (const char* k : {"u", "density", "moments"}) {
-            std::size_t r = 0, c = 0;
-            write_f32(m.id(), k, h5::read_dataset(src.id(), d + "/" + k, r, c), r, 1);
-          }
+          for (const char* k : {"u", "density", "moments"}) copy_f32(src.id(), d + "/" + k, m.id(), k);
         }
       }
       h5::Handle s = h5::create_group(g.id(), "series");
@@ -303,11 +302,9 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
         for (std::size_t i : keep) v.push_back(i < x.v.size() ? x.v[i] : kNaN);
         return v;
       };
-      write_f32(s.id(), "time_s", thin(theta_c).empty() ? std::vector<double>{} : [&] {
-        std::vector<double> t;
-        for (std::size_t i : keep) t.push_back(theta_c.t[i]);
-        return t;
-      }(), keep.size(), 1);
+      std::vector<double> time_s;
+      for (std::size_t i : keep) time_s.push_back(theta_c.t[i]);
+      write_f32(s.id(), "time_s", time_s, time_s.size(), 1);
       for (const auto& [name, x] : {std::pair<const char*, const Series*>{"theta_c", &theta_c}, {"probe_theta", &theta},
                                     {"theta_c_far", &theta_far}, {"omega_s", &omega_s}})
         if (!x->v.empty()) write_f32(s.id(), name, thin(*x), keep.size(), 1);

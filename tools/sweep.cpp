@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <csignal>
+#include <deque>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -185,8 +186,8 @@ Sweep load_sweep(const std::string& path) {
   }
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
-    if (key != "sweep" && key != "axes" && key != "set" && key != "when" && key != "exclude")
-      throw SceneError(fmt::format("{}: [{}]: unknown table (allowed: sweep, axes, set, when, exclude)", path, key));
+    if (key != "sweep" && key != "axes" && key != "variants" && key != "set" && key != "when" && key != "exclude")
+      throw SceneError(fmt::format("{}: [{}]: unknown table (allowed: sweep, axes, variants, set, when, exclude)", path, key));
   }
   const toml::table* head = table_at(root, "sweep", path);
   if (!head) throw SceneError(fmt::format("{}: [sweep]: missing (name and base)", path));
@@ -240,6 +241,19 @@ Sweep load_sweep(const std::string& path) {
       for (const toml::node& e : *a) axis.values.push_back(&e);
       axes.push_back(axis);
     }
+  // [variants] NAME = { "dotted.key" = value, ... }: an axis "variant" of named sets of keys
+  const toml::table* variants = table_at(root, "variants", path);
+  std::deque<toml::value<std::string>> variant_names;  // the axis's values
+  if (variants) {
+    Axis axis{"variant", "", {}};
+    for (const auto& [k, v] : *variants) {
+      if (!v.is_table())
+        throw SceneError(fmt::format("{}: [variants] {}: must be a table of dotted keys and values", path, k.str()));
+      axis.values.push_back(&variant_names.emplace_back(std::string(k.str())));
+    }
+    if (axis.values.empty()) throw SceneError(fmt::format("{}: [variants]: empty", path));
+    axes.push_back(axis);
+  }
   if (const toml::node* order = head->get("order")) {  // the axes listed first, outermost first
     const toml::array* a = order->as_array();
     if (!a) throw SceneError(fmt::format("{}: [sweep] order: must be a list of axes (outermost first)", path));
@@ -309,8 +323,13 @@ Sweep load_sweep(const std::string& path) {
           text = base;
         } else {
           const toml::node& v = *axes[a].values[index[a]];
-          assign(scene, axes[a].key, v, fmt::format("{}: [axes]", path));
           text = value_text(v);
+          if (axes[a].key == "variant") {
+            for (const auto& [k, x] : *variants->get(text)->as_table())
+              assign(scene, std::string(k.str()), x, fmt::format("{}: [variants] {}", path, text));
+          } else {
+            assign(scene, axes[a].key, v, fmt::format("{}: [axes]", path));
+          }
         }
         p.axis_values.emplace_back(axes[a].label, text);
       }

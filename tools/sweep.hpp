@@ -5,6 +5,7 @@
 //   [sweep]  name, base = "scene.toml", relative to the file; a list of files or a table
 //            { label = "file" } makes the base scenes an axis; order = [axes, outermost first]
 //   [axes]   "dotted.key" = [values ...]        the points are the product of the axes
+//   [variants] NAME = { "dotted.key" = value, ... }   an axis "variant" of named sets of keys
 //   [set]    "dotted.key" = value               applied to every point
 //   [[when]] match = { "dotted.key" = v or [v ...] }, set = { "dotted.key" = value }
 //            applied, in order, to the points whose values match (a step that depends on N)

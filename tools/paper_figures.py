@@ -1,0 +1,466 @@
+#!/usr/bin/python3
+"""The paper's figures (Plati et al., PRL 2019, and its supplement) from a vibrodem sweep.
+
+    /usr/bin/python3 tools/paper_figures.py DIR --out FIGDIR [--variants VDIR]
+
+DIR is a sweep directory after `vibrodem summary DIR` (summary.csv, summary.h5); VDIR the
+same for sweeps/variants.toml (the supplement's polydisperse, half-mass and damping runs).
+Every figure is written as FIGDIR/NAME.png (300 dpi) and FIGDIR/NAME.pdf, sized for a
+journal column (3.4 in wide); a figure whose points are not in the sweep yet is skipped with
+a line that says which. The probe's figures take seed 1 and are drawn once per blade height;
+the figures of C show every height and the spread over seeds.
+"""
+import argparse
+import csv
+import math
+import pathlib
+import sys
+
+import h5py
+import matplotlib
+import matplotlib.ticker
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+COLUMN_IN = 3.4
+NS = [300, 700, 1300, 1600, 2000, 2600]
+GAMMAS = [19.5, 26.8, 30.6, 39.8]
+# the paper's packing fraction (%), supplement table: Gamma -> N -> phi
+PAPER_PHI = {19.5: dict(zip(NS, [13.8, 24.6, 39.3, 45.0, 51.6, 56.3])),
+             30.6: dict(zip(NS, [8.4, 17.7, 30.8, 37.3, 44.8, 52.9])),
+             39.8: dict(zip(NS, [6.4, 14.5, 26.7, 32.8, 41.1, 48.8]))}
+
+plt.rcParams.update({"font.size": 8, "axes.labelsize": 8, "legend.fontsize": 6.5, "xtick.labelsize": 7,
+                     "ytick.labelsize": 7, "lines.linewidth": 1.0, "figure.dpi": 150, "savefig.dpi": 300,
+                     "axes.grid": False, "legend.frameon": False})
+
+
+def n_colour(n):
+    return plt.cm.viridis(NS.index(n) / (len(NS) - 1) * 0.9) if n in NS else "k"
+
+
+def gamma_colour(g):
+    return plt.cm.plasma(GAMMAS.index(g) / (len(GAMMAS) - 1) * 0.85) if g in GAMMAS else "k"
+
+
+class Sweep:
+    """summary.csv rows and summary.h5 curves of one sweep directory"""
+
+    def __init__(self, d):
+        d = pathlib.Path(d)
+        with open(d / "summary.csv") as f:
+            self.rows = [r for r in csv.DictReader(f) if r["state"] == "done"]
+        for r in self.rows:
+            r["N"] = int(r["N"])
+            r["gamma"] = float(r["gamma"])
+            r["seed"] = int(r["seed"])
+            r["blade"] = r["blade"] == "1"
+            r["z"] = float(r["blade_z_bottom_m"]) if r["blade_z_bottom_m"] else None
+        self.h5 = h5py.File(d / "summary.h5", "r")
+
+    def pick(self, **want):
+        out = []
+        for r in self.rows:
+            ok = True
+            for k, v in want.items():
+                if k == "z":
+                    ok = ok and r["z"] is not None and abs(r["z"] - v) < 1e-9
+                elif k == "gamma":
+                    ok = ok and abs(r["gamma"] - v) < 1e-9
+                else:
+                    ok = ok and r[k] == v
+            if ok:
+                out.append(r)
+        return sorted(out, key=lambda r: (r["N"], r["gamma"], r["z"] or 0, r["seed"]))
+
+    def curve(self, row, path):
+        g = self.h5["points"][row["point"]]
+        return g[path][()] if path in g else None
+
+    def heights(self):
+        return sorted({r["z"] for r in self.rows if r["z"] is not None})
+
+
+def number(r, key):
+    try:
+        return float(r[key])
+    except (ValueError, KeyError):
+        return math.nan
+
+
+def save(fig, out, name, made):
+    fig.savefig(out / f"{name}.png", bbox_inches="tight")
+    fig.savefig(out / f"{name}.pdf", bbox_inches="tight")
+    plt.close(fig)
+    made.append(name)
+
+
+def legend_above(ax, ncol=3, **kw):
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.02), ncol=ncol, borderaxespad=0, columnspacing=1.0,
+              handlelength=1.6, **kw)
+
+
+def guides(ax, curves, anchor_s, powers=(1, 2)):
+    """T^p guides through a stated point: the geometric mean of the curves at anchor_s; the
+    point is written in the lower right corner, where an msd has no data"""
+    values = [np.interp(math.log(anchor_s), np.log(lag), np.log(m)) for lag, m in curves
+              if lag is not None and len(lag) > 1 and lag[0] <= anchor_s <= lag[-1]]
+    if not values:
+        return
+    y0 = math.exp(sum(values) / len(values))
+    lo = min(l[0] for l, _ in curves)
+    hi = max(l[-1] for l, _ in curves)
+    t = np.geomspace(max(lo, anchor_s / 100), min(hi, anchor_s * 100), 20)
+    for p, style in zip(powers, ("--", ":")):
+        y = y0 * (t / anchor_s) ** p
+        ax.plot(t, y, "k" + style, lw=0.7)
+        ax.annotate(f"$T^{p}$" if p != 1 else "$T$", (t[-1], y[-1]), fontsize=6, xytext=(2, 0),
+                    textcoords="offset points", va="center")
+    ax.text(0.98, 0.03, f"guides through ({anchor_s:g} s, {y0:.2g} rad$^2$)", transform=ax.transAxes,
+            ha="right", va="bottom", fontsize=5.5, color="0.3")
+
+
+def msd_axes(ax, what="msd (rad$^2$)"):
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("lag $T$ (s)")
+    ax.set_ylabel(what)
+
+
+def fig_probe_msd_by_n(s, out, made, z, gamma=39.8):
+    rows = s.pick(blade=True, gamma=gamma, z=z, seed=1)
+    if not rows:
+        return print(f"fig2A: no blade points at Gamma {gamma}, z {z}")
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.6))
+    curves = []
+    for r in rows:
+        lag, m = s.curve(r, "msd/theta/lag_s"), s.curve(r, "msd/theta/msd")
+        if lag is None:
+            continue
+        ax.plot(lag, m, color=n_colour(r["N"]), label=f"N = {r['N']}")
+        curves.append((lag, m))
+    guides(ax, curves, 0.1)
+    msd_axes(ax, r"probe $\langle\Delta\theta^2\rangle$ (rad$^2$)")
+    ax.set_title(f"$\\Gamma$ = {gamma}, blade edge at {z * 1e3:g} mm", fontsize=7, pad=24)
+    legend_above(ax)
+    save(fig, out, f"fig2A_probe_msd_by_N_z{z * 1e3:g}mm", made)
+
+
+def fig_probe_msd_by_gamma(s, out, made, z, n=2600):
+    rows = s.pick(blade=True, N=n, z=z, seed=1)
+    if not rows:
+        return print(f"fig2B: no blade points at N {n}, z {z}")
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.6))
+    curves = []
+    for r in rows:
+        lag, m = s.curve(r, "msd/theta/lag_s"), s.curve(r, "msd/theta/msd")
+        ax.plot(lag, m, color=gamma_colour(r["gamma"]), label=f"$\\Gamma$ = {r['gamma']:g}")
+        curves.append((lag, m))
+    guides(ax, curves, 1.0)
+    msd_axes(ax, r"probe $\langle\Delta\theta^2\rangle$ (rad$^2$)")
+    ax.set_title(f"N = {n}, blade edge at {z * 1e3:g} mm", fontsize=7, pad=24)
+    legend_above(ax)
+    save(fig, out, f"fig2B_probe_msd_N{n}_by_gamma_z{z * 1e3:g}mm", made)
+
+
+def fig_theta_series(s, out, made, z, gamma=39.8):
+    rows = s.pick(blade=True, gamma=gamma, z=z, seed=1)
+    if not rows:
+        return print("fig2D: no blade points")
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.4))
+    for r in rows:
+        t, th = s.curve(r, "series/time_s"), s.curve(r, "series/probe_theta")
+        ax.plot(t, th - th[0], color=n_colour(r["N"]), label=f"N = {r['N']}")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(r"probe angle $\theta(t)$ (rad)")
+    ax.set_title(f"$\\Gamma$ = {gamma}, blade edge at {z * 1e3:g} mm", fontsize=7, pad=22)
+    legend_above(ax)
+    save(fig, out, f"fig2D_theta_series_z{z * 1e3:g}mm", made)
+
+
+def fig_parametric(s, out, made, z):
+    rows = [r for r in s.pick(blade=True, z=z, seed=1) if r["gamma"] in (19.5, 39.8)]
+    if not rows:
+        return print("fig3A: no blade points")
+    gammas = sorted({r["gamma"] for r in rows})
+    fig, axes = plt.subplots(1, len(gammas), figsize=(COLUMN_IN, 1.9), squeeze=False)
+    for ax, g in zip(axes[0], gammas):
+        for r in [r for r in rows if r["gamma"] == g]:
+            tc, th = s.curve(r, "series/theta_c"), s.curve(r, "series/probe_theta")
+            ax.plot(tc - tc[0], th - th[0], color=n_colour(r["N"]), lw=0.7, label=f"N = {r['N']}")
+        ax.set_xlabel(r"$\Theta_c$ (rad)")
+        ax.set_title(f"$\\Gamma$ = {g:g}", fontsize=7)
+    axes[0][0].set_ylabel(r"$\theta$ (rad)")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3)
+    fig.suptitle(f"blade edge at {z * 1e3:g} mm, 300 s", fontsize=7, y=1.14)
+    fig.tight_layout()
+    save(fig, out, f"fig3A_theta_vs_thetac_z{z * 1e3:g}mm", made)
+
+
+def c_by_n(s, gamma, z, key):
+    """N -> (mean, sample std over seeds, seeds) of a summary column"""
+    out = {}
+    for n in NS:
+        v = [number(r, key) for r in s.pick(blade=True, gamma=gamma, z=z, N=n)]
+        v = [x for x in v if math.isfinite(x)]
+        if v:
+            out[n] = (float(np.mean(v)), float(np.std(v, ddof=1)) if len(v) > 1 else math.nan, len(v))
+    return out
+
+
+def fig_c_vs_n(s, out, made):
+    heights = s.heights()
+    if not heights:
+        return print("fig3B: no blade points")
+    fig, axes = plt.subplots(1, len(heights), figsize=(COLUMN_IN * 1.35, 2.2), sharey=True, squeeze=False)
+    for ax, z in zip(axes[0], heights):
+        for g in GAMMAS:
+            for key, style, what in (("C_thetac_theta", "-o", r"$C(\Theta_c,\theta)$"),
+                                     ("C_thetafar_theta", ":s", r"$C(\Theta_{far},\theta)$")):
+                c = c_by_n(s, g, z, key)
+                if not c:
+                    continue
+                ns = sorted(c)
+                ax.errorbar(ns, [c[n][0] for n in ns], yerr=[0 if math.isnan(c[n][1]) else c[n][1] for n in ns],
+                            fmt=style, ms=2.5, capsize=1.5, color=gamma_colour(g), lw=0.8,
+                            label=f"{what}, $\\Gamma$ = {g:g}" if key == "C_thetac_theta" or g == 39.8 else None)
+        ax.axvspan(1300, 1600, color="0.9", zorder=0)
+        ax.set_xscale("log")
+        ax.set_xticks([300, 700, 1300, 2600])
+        ax.set_xticklabels(["300", "700", "1300", "2600"])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.text(1440, -0.35, "paper's\n$N_c$", ha="center", fontsize=5.5, color="0.4")
+        ax.set_xlabel("N")
+        ax.set_ylim(-0.4, 1.05)
+        ax.axhline(0, color="0.6", lw=0.5)
+        ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
+    axes[0][0].set_ylabel("covariance C")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=3)
+    fig.tight_layout()
+    save(fig, out, "fig3B_C_vs_N_by_height", made)
+
+
+def fig_c_vs_height(s, out, made, gamma=39.8):
+    heights = s.heights()
+    if len(heights) < 2:
+        return print("C vs height: fewer than two heights")
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.4))
+    for n in NS:
+        zs, means, stds = [], [], []
+        for z in heights:
+            c = c_by_n(s, gamma, z, "C_thetac_theta").get(n)
+            if c:
+                zs.append(z * 1e3), means.append(c[0]), stds.append(0 if math.isnan(c[1]) else c[1])
+        if zs:
+            ax.errorbar(zs, means, yerr=stds, fmt="-o", ms=3, capsize=2, color=n_colour(n), label=f"N = {n}")
+    ax.set_xlabel("blade's lower edge above the funnel's apex (mm)")
+    ax.set_ylabel(r"$C(\Theta_c,\theta)$")
+    ax.set_title(f"$\\Gamma$ = {gamma:g}; mean and std over seeds", fontsize=7, pad=22)
+    legend_above(ax)
+    save(fig, out, f"C_vs_blade_height_G{gamma:g}", made)
+
+
+def fig_thetac_blade_free(s, out, made, gamma=39.8):
+    rows = s.pick(blade=False, gamma=gamma, seed=1)
+    if not rows:
+        return print("fig3C: no blade-free points")
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.4))
+    for r in rows:
+        t, tc = s.curve(r, "series/time_s"), s.curve(r, "series/theta_c")
+        ax.plot(t, tc - tc[0], color=n_colour(r["N"]), label=f"N = {r['N']}")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(r"$\Theta_c(t)$ (rad)")
+    ax.set_title(f"blade-free, $\\Gamma$ = {gamma:g}", fontsize=7, pad=22)
+    legend_above(ax)
+    save(fig, out, "fig3C_thetac_blade_free", made)
+
+
+def dilute_dense(s, gamma=39.8):
+    rows = s.pick(blade=False, gamma=gamma, seed=1)
+    by_n = {r["N"]: r for r in rows}
+    return [by_n[n] for n in (700, 2600) if n in by_n]
+
+
+def fig_slow_msd_and_spectra(s, out, made):
+    rows = dilute_dense(s)
+    if not rows:
+        return print("fig4: no blade-free N = 700 or 2600")
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.5))
+    curves = []
+    for r in rows:
+        for name, style, what in (("theta_c", "-", r"$\Theta_c$"), ("theta_s", "--", r"$\Theta_s$")):
+            lag, m = s.curve(r, f"msd/{name}/lag_s"), s.curve(r, f"msd/{name}/msd")
+            if lag is not None:
+                ax.plot(lag, m, style, color=n_colour(r["N"]), label=f"{what}, N = {r['N']}")
+                curves.append((lag, m))
+    guides(ax, curves, 1.0)
+    msd_axes(ax)
+    ax.set_title(r"blade-free, $\Gamma$ = 39.8; $\tau$ = 1.35 s", fontsize=7, pad=24)
+    legend_above(ax, ncol=2)
+    save(fig, out, "fig4A_msd_thetac_thetas", made)
+
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.5))
+    for r in rows:
+        for name, style, what in (("omega_c", "-", r"$\Omega_c$"), ("omega_s", "--", r"$\Omega_s$")):
+            f, p = s.curve(r, f"spectrum/{name}/frequency_hz"), s.curve(r, f"spectrum/{name}/power")
+            if f is not None:
+                ax.plot(f, p, style, color=n_colour(r["N"]), label=f"{what}, N = {r['N']}")
+    f = np.geomspace(0.3, 30, 10)
+    ax.plot(f, 1e-3 * (f / 1.0) ** -2, "k:", lw=0.7, label=r"$\propto f^{-2}$ through (1 Hz, $10^{-3}$)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("f (Hz)")
+    ax.set_ylabel(r"S(f) (rad$^2$ s$^{-1}$)")
+    ax.set_title(r"blade-free, $\Gamma$ = 39.8", fontsize=7, pad=24)
+    legend_above(ax, ncol=2)
+    save(fig, out, "fig4B_spectra_omegac_omegas", made)
+
+
+def fig_heterogeneity(s, out, made):
+    rows = dilute_dense(s)
+    if not rows:
+        return print("fig5: no blade-free N = 700 or 2600")
+    fig, axes = plt.subplots(1, len(rows), figsize=(COLUMN_IN, 2.0), sharey=True, squeeze=False)
+    for ax, r in zip(axes[0], rows):
+        lag, per = s.curve(r, "msd/heterogeneity/lag_s"), s.curve(r, "msd/heterogeneity/msd_per_grain")
+        if lag is None or per is None:
+            continue
+        for k in range(per.shape[1]):
+            ax.plot(lag, per[:, k], color=n_colour(r["N"]), lw=0.3, alpha=0.35)
+        ax.plot(lag, np.nanmean(per, axis=1), "k", lw=1.0, label="mean")
+        guides(ax, [(lag, np.nanmean(per, axis=1))], 1.0)
+        msd_axes(ax, r"$\langle\Delta\theta_i^2\rangle$ (rad$^2$)")
+        ax.set_title(f"N = {r['N']}, {per.shape[1]} grains", fontsize=7)
+    axes[0][0].legend(loc="upper left", fontsize=5.5)
+    fig.tight_layout()
+    save(fig, out, "fig5_msd_100_grains", made)
+
+
+def fig_phi(s, out, made):
+    rows = s.pick(blade=False) + s.pick(blade=True, seed=1)
+    if not rows:
+        return print("phi: no points")
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.4))
+    for g in GAMMAS:
+        for blade, marker in ((False, "o"), (True, "^")):
+            pts = {}
+            for r in rows:
+                if r["blade"] == blade and abs(r["gamma"] - g) < 1e-9 and math.isfinite(number(r, "phi")):
+                    pts.setdefault(r["N"], []).append(100 * number(r, "phi"))
+            if pts:
+                ns = sorted(pts)
+                ax.plot(ns, [np.mean(pts[n]) for n in ns], marker + "-", ms=3, color=gamma_colour(g),
+                        label=f"$\\Gamma$ = {g:g}, {'blade' if blade else 'blade-free'}")
+        if g in PAPER_PHI:
+            ax.plot(NS, [PAPER_PHI[g][n] for n in NS], "x:", ms=4, color=gamma_colour(g), label=f"paper, $\\Gamma$ = {g:g}")
+    ax.set_xlabel("N")
+    ax.set_ylabel(r"packing fraction $\phi$ (%)")
+    legend_above(ax, ncol=2)
+    save(fig, out, "supp_packing_fraction", made)
+    with open(out / "supp_packing_fraction.md", "w") as f:
+        f.write("| Gamma | N | phi here (%), blade-free | phi here (%), blade, all heights and seeds | paper (%) |\n")
+        f.write("|---|---|---|---|---|\n")
+        for g in GAMMAS:
+            for n in NS:
+                free = [100 * number(r, "phi") for r in s.pick(blade=False, gamma=g, N=n)]
+                blade = [100 * number(r, "phi") for r in s.pick(blade=True, gamma=g, N=n)]
+                if not free and not blade:
+                    continue
+                cell = lambda v: f"{np.mean(v):.1f} +- {np.std(v):.1f} ({len(v)})" if v else "-"  # noqa: E731
+                f.write(f"| {g:g} | {n} | {cell(free)} | {cell(blade)} | {PAPER_PHI.get(g, {}).get(n, '-')} |\n")
+    made.append("supp_packing_fraction.md")
+
+
+def fig_displacements(s, out, made):
+    rows = s.pick(blade=False, gamma=39.8, N=2600, seed=1)
+    if not rows:
+        return print("supp displacements: no blade-free N = 2600")
+    r = rows[0]
+    g = s.h5["points"][r["point"]]["displacements"] if "displacements" in s.h5["points"][r["point"]] else None
+    if g is None:
+        return print("supp displacements: none stored")
+    fig, axes = plt.subplots(1, 2, figsize=(COLUMN_IN, 2.0), sharey=True)
+    u = np.linspace(-5, 5, 200)
+    for ax, var, what in zip(axes, ("theta_c", "theta_i"), (r"$\Theta_c$", r"$\theta_i$")):
+        names = sorted([k for k in g if k.startswith(var + "_lag")], key=lambda k: int(k.split("lag")[1]))
+        for k, name in enumerate(names):
+            mom = g[name]["moments"][()]
+            ax.plot(g[name]["u"][()], g[name]["density"][()], ".", ms=2,
+                    color=plt.cm.cividis(k / max(1, len(names) - 1)), label=f"T = {mom[1]:.3g} s")
+        ax.plot(u, np.exp(-u * u / 2) / math.sqrt(2 * math.pi), "k-", lw=0.7, label="Gaussian")
+        ax.set_yscale("log")
+        ax.set_ylim(1e-5, 1)
+        ax.set_xlim(-6, 6)
+        ax.set_xlabel(f"displacement of {what}, centred / std")
+        ax.legend(fontsize=5, loc="lower center")
+    axes[0].set_ylabel("probability density")
+    fig.suptitle(r"blade-free, N = 2600, $\Gamma$ = 39.8", fontsize=7)
+    fig.tight_layout()
+    save(fig, out, "supp_displacement_distributions", made)
+
+
+def fig_variants(v, out, made):
+    rows = v.rows
+    if not rows:
+        return print("variants: none done")
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.2))
+    for r in rows:
+        t, f = v.curve(r, "series/crystalline_fraction_time_s"), v.curve(r, "series/crystalline_fraction")
+        if t is not None and r["gamma"] == 19.5:
+            label = r["point"].split("variant=")[-1]
+            ax.plot(t, f, "-o", ms=2, label=f"{label}, $\\Gamma$ = 19.5")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("crystalline fraction")
+    ax.set_ylim(0, 1)
+    legend_above(ax, ncol=2)
+    save(fig, out, "supp_crystalline_fraction", made)
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.5))
+    curves = []
+    for k, r in enumerate(sorted(rows, key=lambda r: r["point"])):
+        lag, m = v.curve(r, "msd/theta_c/lag_s"), v.curve(r, "msd/theta_c/msd")
+        if lag is not None:
+            label = r["point"].split("variant=")[-1]
+            ax.plot(lag, m, color=plt.cm.tab10(k), label=f"{label}, $\\Gamma$ = {r['gamma']:g}")
+            curves.append((lag, m))
+    guides(ax, curves, 1.0)
+    msd_axes(ax, r"$\langle\Delta\Theta_c^2\rangle$ (rad$^2$)")
+    ax.set_title("N = 2600, blade-free, 60 s", fontsize=7, pad=24)
+    legend_above(ax, ncol=2)
+    save(fig, out, "supp_variants_msd_thetac", made)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("dir", help="sweep directory with summary.csv and summary.h5")
+    ap.add_argument("--out", required=True, help="directory for the figures")
+    ap.add_argument("--variants", help="sweep directory of sweeps/variants.toml")
+    a = ap.parse_args()
+    out = pathlib.Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    s = Sweep(a.dir)
+    made = []
+    for z in s.heights():
+        fig_probe_msd_by_n(s, out, made, z)
+        fig_probe_msd_by_gamma(s, out, made, z)
+        fig_theta_series(s, out, made, z)
+        fig_parametric(s, out, made, z)
+    fig_c_vs_n(s, out, made)
+    fig_c_vs_height(s, out, made)
+    fig_c_vs_height(s, out, made, gamma=19.5)
+    fig_thetac_blade_free(s, out, made)
+    fig_slow_msd_and_spectra(s, out, made)
+    fig_heterogeneity(s, out, made)
+    fig_phi(s, out, made)
+    fig_displacements(s, out, made)
+    if a.variants:
+        fig_variants(Sweep(a.variants), out, made)
+    print(f"paper_figures: {len(made)} figures in {out}: {', '.join(made)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
