@@ -186,8 +186,10 @@ Sweep load_sweep(const std::string& path) {
   }
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
-    if (key != "sweep" && key != "axes" && key != "variants" && key != "set" && key != "when" && key != "exclude")
-      throw SceneError(fmt::format("{}: [{}]: unknown table (allowed: sweep, axes, variants, set, when, exclude)", path, key));
+    if (key != "sweep" && key != "axes" && key != "variants" && key != "set" && key != "when" && key != "exclude" &&
+        key != "defer")
+      throw SceneError(
+          fmt::format("{}: [{}]: unknown table (allowed: sweep, axes, variants, set, when, exclude, defer)", path, key));
   }
   const toml::table* head = table_at(root, "sweep", path);
   if (!head) throw SceneError(fmt::format("{}: [sweep]: missing (name and base)", path));
@@ -284,10 +286,13 @@ Sweep load_sweep(const std::string& path) {
       throw SceneError(fmt::format("{}: [[when]]: needs match = {{ ... }} and set = {{ ... }}", path));
   }
 
-  for (const toml::table* e : exclude)
-    for (const auto& [k, v] : *e)
-      if (k.str() != "base" && std::none_of(axes.begin(), axes.end(), [&](const Axis& a) { return a.key == k.str(); }))
-        throw SceneError(fmt::format("{}: [[exclude]] \"{}\": not an axis (an exclude names axes' values, or base)", path, k.str()));
+  const auto defer = tables_at(root, "defer", path);
+  for (const auto& [what, tables] : {std::pair{"exclude", &exclude}, {"defer", &defer}})
+    for (const toml::table* e : *tables)
+      for (const auto& [k, v] : *e)
+        if (k.str() != "base" && std::none_of(axes.begin(), axes.end(), [&](const Axis& a) { return a.key == k.str(); }))
+          throw SceneError(fmt::format("{}: [[{}]] \"{}\": not an axis (it names axes' values, or base)", path, what, k.str()));
+  std::vector<char> deferred;  // per point: run after the others
 
   // the product of the axes, the last axis fastest
   std::vector<std::size_t> index(axes.size(), 0);
@@ -347,6 +352,9 @@ Sweep load_sweep(const std::string& path) {
       p.scene_text = text.str();
       if (!names.insert(p.name).second) throw SceneError(fmt::format("{}: two points are named {}", path, p.name));
       sw.points.push_back(std::move(p));
+      deferred.push_back(std::any_of(defer.begin(), defer.end(), [&](const toml::table* e) {
+        return matches_all(chosen, base, *e, chosen_value);
+      }));
     }
     more = false;  // odometer
     for (std::size_t a = axes.size(); a-- > 0;) {
@@ -359,6 +367,10 @@ Sweep load_sweep(const std::string& path) {
     }
   }
   if (sw.points.empty()) throw SceneError(fmt::format("{}: every point is excluded", path));
+  std::vector<SweepPoint> first, later;  // the deferred points last, each part in product order
+  for (std::size_t i = 0; i < sw.points.size(); ++i) (deferred[i] ? later : first).push_back(std::move(sw.points[i]));
+  first.insert(first.end(), std::make_move_iterator(later.begin()), std::make_move_iterator(later.end()));
+  sw.points = std::move(first);
   for (const SweepPoint& p : sw.points) {
     try {
       load_scene_text(p.scene_text, "points/" + p.name + "/scene.toml");

@@ -10,10 +10,11 @@
 //   [[when]] match = { "dotted.key" = v or [v ...] }, set = { "dotted.key" = value }
 //            applied, in order, to the points whose values match (a step that depends on N)
 //   [[exclude]] "dotted.key" = v or [v ...]     the points matching every key are left out
+//   [[defer]]   "dotted.key" = v or [v ...]     the points matching every key run after the rest
 // A dotted key walks tables, and arrays of tables by index ("contact.1.gamma_n_per_s_m"); the
 // key "base" in a match or an exclude is the base's label (a file's stem, or its key).
 // Points run in the product's order (the last axis fastest): the axes in `order` first, the
-// rest in key order. An axis into a table that a base lacks ([blade] of a blade-free base) does
+// rest in key order; deferred points last. Names follow the same order of axes. An axis into a table that a base lacks ([blade] of a blade-free base) does
 // not apply to that base's points.
 //
 // The layout of DIR:
