@@ -41,3 +41,5 @@ set_tests_properties(slurm_sweep PROPERTIES LABELS slurm TIMEOUT 900)
 add_test(NAME paper_figures COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_paper_figures.sh $<TARGET_FILE:vibrodem>
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/paper_figures)
 set_tests_properties(paper_figures PROPERTIES LABELS unit TIMEOUT 300)
+target_compile_definitions(test_sweep PRIVATE VD_RUNNER="$<TARGET_FILE:vibrodem>")
+add_dependencies(test_sweep vibrodem)

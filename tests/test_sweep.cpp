@@ -4,8 +4,15 @@
 // only gain points; a run-point run is resumable, and a done point is never rerun; the
 // summary reads what the runs wrote.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fcntl.h>
 
 #include <filesystem>
+#include <thread>
 #include <fstream>
 #include <set>
 
@@ -225,6 +232,57 @@ base = "blade.toml"
   for (const char* d : {"msd/theta/lag_s", "msd/theta/msd", "msd/theta_c/lag_s", "spectrum/omega_c/frequency_hz", "series/time_s"})
     EXPECT_TRUE(h5::exists(f.id(), std::string("points/seed=3/") + d)) << d;
   EXPECT_TRUE(h5::exists(f.id(), "points/seed=3/series/probe_theta"));
+}
+
+// the local pool stopped by SIGINT: its workers checkpoint, it exits 130 promptly, and the
+// same command then finishes every point
+TEST_F(SweepDir, TheLocalPoolStopsOnSigintAndTheSameCommandFinishes) {
+  const std::string sweep = write("pool.toml", R"(
+[sweep]
+name = "pool"
+base = "blade.toml"
+[axes]
+"scene.seed" = [1, 2, 3]
+[set]
+"time.duration_s" = 1.5
+"checkpoint.every_s" = 0.1
+"output.status_every_s" = 0.2
+)");
+  const std::string out = (dir / "out").string();
+  const auto start = [&] {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      const int fd = ::open((dir / "pool.log").c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      dup2(fd, 1), dup2(fd, 2);
+      execl(VD_RUNNER, VD_RUNNER, "sweep", sweep.c_str(), "--out", out.c_str(), "--jobs", "2", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    return pid;
+  };
+  const pid_t pid = start();
+  const fs::path first = fs::path(out) / "points" / "seed=1";
+  for (int i = 0; i < 600 && !fs::exists(first / "run.h5.checkpoint"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(fs::exists(first / "run.h5.checkpoint")) << "no checkpoint within 30 s";
+  kill(pid, SIGINT);
+  int status = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  pid_t done = 0;
+  while ((done = waitpid(pid, &status, WNOHANG)) == 0 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  if (done == 0) kill(pid, SIGKILL), waitpid(pid, &status, 0);
+  ASSERT_EQ(done, pid) << "the pool did not stop within 30 s of SIGINT";
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  std::size_t interrupted = 0;
+  for (const PointStatus& p : sweep_status(out)) {
+    EXPECT_NE(p.state, PointState::kFailed) << p.name << ": " << p.cause;
+    interrupted += p.cause.find("interrupted") != std::string::npos;
+  }
+  EXPECT_GE(interrupted, 1u);
+  const pid_t again = start();
+  ASSERT_EQ(waitpid(again, &status, 0), again);
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  for (const PointStatus& p : sweep_status(out)) EXPECT_EQ(p.state, PointState::kDone) << p.name;
 }
 
 }  // namespace

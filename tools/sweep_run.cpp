@@ -86,7 +86,7 @@ int run_sweep_local(const Sweep& s, const std::string& dir, const SweepOptions& 
   const auto t0 = std::chrono::steady_clock::now();
   auto last_line = t0 - std::chrono::hours(1);
   bool forwarded = false;
-  while (next < queue.size() || !running.empty()) {
+  while ((!forwarded && next < queue.size()) || !running.empty()) {  // after a signal: until the workers stop
     const int signo = g_sweep_signal;
     if (signo && !forwarded) {  // the workers checkpoint and stop; start nothing new
       for (const auto& [pid, name] : running) ::kill(pid, SIGTERM);
@@ -125,7 +125,7 @@ int run_sweep_local(const Sweep& s, const std::string& dir, const SweepOptions& 
       say(fmt::format("sweep {}: {} done, {} running, {} left, {} failed | {:.3g} grain-steps/s | wall {} | ETA {}", s.name, done,
                       running.size(), left, failed, rate, human_seconds(wall), rate > 0 ? human_seconds(remaining / rate) : "?"));
     }
-    if (!running.empty() || next < queue.size()) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);
