@@ -41,6 +41,10 @@ namespace {
 Handle file_access() {
   Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "file access list");
   H5Pset_cache(fapl.id(), 0, 521, 64 * 1024, 0.75);
+  // no file lock: a reader (h5py, MDAnalysis) may open the output while the run writes it,
+  // up to its last flush, without locking=False; concurrent writers are refused by the
+  // runner's own OUT.lock instead
+  H5Pset_file_locking(fapl.id(), false, true);
   return fapl;
 }
 }  // namespace
@@ -51,7 +55,8 @@ Handle create_file(const std::string& path) {
                 "creating file " + path);
 }
 Handle open_file_read(const std::string& path) {
-  return Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, "opening " + path);
+  const Handle fapl = file_access();  // as the writer's: HDF5 refuses a file open twice with different locking
+  return Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.id()), H5Fclose, "opening " + path);
 }
 Handle open_file_rw(const std::string& path) {
   const Handle fapl = file_access();

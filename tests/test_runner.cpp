@@ -233,6 +233,44 @@ TEST_F(Runner, ObserverMemoryDoesNotGrowWithTheRun) {
   std::printf("observer state: %zu doubles (%.1f MB) for N = 200 after 2500 and 25000 samples\n", l, l * 8e-6);
 }
 
+// SIGTERM during the fill stops it within a few ms of pouring and exits 143 with nothing
+// written; a second run onto the output of a running one is refused, not let truncate it
+TEST_F(Runner, SigtermDuringTheFillAndASecondRunOntoTheSameOutput) {
+  std::string text = kScene;
+  text.replace(text.find("count = 200"), 11, "count = 1500");  // a pour of several seconds
+  text.replace(text.find("radius_m = 0.02"), 15, "radius_m = 0.045");
+  text.replace(text.find("height_m = 0.04"), 15, "height_m = 0.2");
+  const std::string scene = write("scene.toml", text);
+  const std::string out = path("fill.h5"), log = path("fill.log");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    execl(VD_RUNNER, VD_RUNNER, "run", scene.c_str(), "--out", out.c_str(), "--threads", "1", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  for (int i = 0; i < 600 && !fs::exists(out + ".lock"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(fs::exists(out + ".lock"));
+  const std::string second = path("second.log");
+  const int rc = std::system((std::string(VD_RUNNER) + " run " + scene + " --out " + out + " > " + second + " 2>&1").c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 2);
+  std::ifstream s2(second);
+  const std::string t2((std::istreambuf_iterator<char>(s2)), std::istreambuf_iterator<char>());
+  EXPECT_NE(t2.find("another run is writing this output"), std::string::npos) << t2;
+  kill(pid, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  std::ifstream in(log);
+  const std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_TRUE(WIFEXITED(status)) << t;
+  EXPECT_EQ(WEXITSTATUS(status), 143) << t;
+  EXPECT_NE(t.find("stopped during the fill"), std::string::npos) << t;
+  EXPECT_FALSE(fs::exists(out)) << t;
+  EXPECT_FALSE(fs::exists(out + ".checkpoint"));
+}
+
 // the binary, interrupted by SIGINT mid-run, exits 130 with a checkpoint and a readable
 // output, and --resume completes the run
 TEST_F(Runner, SigintWritesACheckpointAndResumeCompletes) {

@@ -123,6 +123,14 @@ TEST_F(SceneFiles, OutOfRangeValuesAreRejectedWithTheRange) {
   expect_error(variant("count = 60", "count = 0"), {"[grains] count = 0", "[1, 10000000]"});
   expect_error(variant("duration_s = 0.01", "duration_s = 1e-6"), {"[time] duration_s", "at least one step"});
   expect_error(variant("dt_s = 1.35e-5", "dt_s = 1e-4"), {"[time] dt_s = 0.0001", "Rayleigh time 6.771e-05 s"});
+  // a step count that would never end, or overflow the counters
+  expect_error(variant("dt_s = 1.35e-5", "dt_s = 1e-300"), {"[time] dt_s = 1e-300", "steps: must be <= 1e+10"});
+  // an integer beyond 2^53 in a float key is a number, out of range, not a crash
+  expect_error(variant("duration_s = 0.01", "duration_s = 9007199254740993"), {"[time] duration_s", "must be in (0, 1000000]"});
+  // the step against the smallest grain present: a 0.1 mm grain from a CSV
+  write("tiny.csv", "x_m,y_m,z_m,diameter_m\n0,0,0.02,0.004\n0.01,0,0.02,0.0001\n");
+  expect_error(variant("count = 60", "initial_csv = \"tiny.csv\""),
+               {"[time] dt_s = 1.35e-05", "of the smallest grain, explicit grain 2 (diameter 0.0001 m)"});
   expect_error(variant("funnel_depth_m = 0.005", "funnel_depth_m = 0.05"), {"[container] funnel_depth_m", "[0, 0.04)"});
   expect_error(variant("dt_s = 1.35e-5", "dt_s = 1.35e-5\ncollision = \"exact\""),
                {"scene.toml: [time] collision", "\"exact\"", "\"verlet\"", "\"resolved\""});
@@ -197,7 +205,7 @@ TEST_F(SceneFiles, EngineStatesMayHoldCollidingGrains) {
     g.add(gap, 0, 0.02, r, 2.7e-4, 0);
     {
       h5::Handle f = h5::create_file((dir_ / "pair.h5").string());
-      write_state(f.id(), g, 0.0, 0);
+      write_state(f.id(), g, 0.0, 0, {"steel"});
     }
     const Scene from_state = load_scene(variant("count = 60", "initial_state = \"pair.h5\""));
     if (overlap_fraction < 0.25) {
@@ -206,6 +214,43 @@ TEST_F(SceneFiles, EngineStatesMayHoldCollidingGrains) {
       EXPECT_THROW(explicit_grains(from_state), SceneError);
     }
   }
+}
+
+// a state's materials are matched by name, whatever the reading scene's order of materials;
+// a dataset of the wrong shape, a NaN, or a material the scene lacks is refused by name
+TEST_F(SceneFiles, StateFilesAreCheckedAndMatchedByName) {
+  GrainState g;
+  g.add(0, 0, 0.02, 0.002, 2.7e-4, 0);
+  g.add(0.01, 0, 0.02, 0.002, 2.7e-4, 0);
+  const auto state = [&](const std::string& name, const std::vector<std::string>& materials, auto&& edit) {
+    h5::Handle f = h5::create_file((dir_ / name).string());
+    write_state(f.id(), g, 0.0, 0, materials);
+    edit(f.id());
+  };
+  state("named.h5", {"steel"}, [](hid_t) {});
+  // a scene with one more material, sorting before steel: by index the grains would become glass
+  std::string with_glass = kBase;
+  with_glass.replace(with_glass.find("count = 60"), 10, "initial_state = \"named.h5\"");
+  with_glass.replace(with_glass.find("[materials.steel]"), 17, "[materials.glass]\nyoungs_modulus_pa = 60e9\npoisson_ratio = 0.2\n\n[materials.steel]");
+  with_glass += "\n[[contact]]\nbetween = [\"glass\", \"glass\"]\nkn_pa = 1e8\nkt_pa = 1e8\ngamma_n_per_s_m = 1e4\ngamma_t_per_s_m = 1e4\nmu = 0.5\n";
+  const Scene s = load_scene(write("glass.toml", with_glass));
+  ASSERT_EQ(s.material_names.front(), "glass");
+  for (const ExplicitGrain& e : s.explicit_grains) EXPECT_EQ(e.material, s.material_id("steel"));
+
+  state("foreign.h5", {"granite"}, [](hid_t) {});
+  expect_error(variant("count = 60", "initial_state = \"foreign.h5\""), {"foreign.h5", "material \"granite\""});
+  state("short.h5", {"steel"}, [](hid_t f) {
+    h5::Handle grp = h5::open_group(f, "state");
+    h5::remove(grp.id(), "velocity_m_s");
+    h5::write_dataset(grp.id(), "velocity_m_s", {0, 0, 0}, 1, 3);
+  });
+  expect_error(variant("count = 60", "initial_state = \"short.h5\""), {"/state/velocity_m_s: shape 1 x 3, expected 2 x 3"});
+  state("nan.h5", {"steel"}, [](hid_t f) {
+    h5::Handle grp = h5::open_group(f, "state");
+    h5::remove(grp.id(), "spin_rad_s");
+    h5::write_dataset(grp.id(), "spin_rad_s", {0, 0, 0, 0, std::nan(""), 0}, 2, 3);
+  });
+  expect_error(variant("count = 60", "initial_state = \"nan.h5\""), {"nan.h5", "grain 1 has a non-finite value"});
 }
 
 TEST_F(SceneFiles, FilledBedIsSavedAndReused) {
@@ -221,7 +266,7 @@ TEST_F(SceneFiles, FilledBedIsSavedAndReused) {
   const std::string state = (dir_ / "filled.h5").string();
   {
     h5::Handle f = h5::create_file(state);
-    write_state(f.id(), g, 0.0, 0);
+    write_state(f.id(), g, 0.0, 0, s.material_names);
   }
   const Scene again = load_scene(variant("count = 60", "initial_state = \"filled.h5\""));
   const GrainState g2 = explicit_grains(again);
@@ -380,7 +425,7 @@ TEST_F(SceneFiles, FilledBedAroundTheBladeIsSavedAndReused) {
   const std::string state = (dir_ / "filled.h5").string();
   {
     h5::Handle f = h5::create_file(state);
-    write_state(f.id(), w.engine->grains(), 0.0, 0, w.blade.get());
+    write_state(f.id(), w.engine->grains(), 0.0, 0, s.material_names, w.blade.get());
   }
   std::string again = text;
   again.replace(again.find("count = 60"), 10, "initial_state = \"filled.h5\"");

@@ -7,6 +7,9 @@
 #include <thread>
 #include <cmath>
 #include <csignal>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
 #include <filesystem>
 #include <memory>
 #include <sstream>
@@ -158,7 +161,7 @@ void write_final(const std::string& path, const Scene& s, const World& w, std::u
     if (!h5::has_attribute(f.id(), key)) h5::write_attribute(f.id(), key, value);
   h5::remove(f.id(), "state");
   h5::remove(f.id(), "run");
-  write_state(f.id(), e.grains(), e.time_s(), e.step_index(), w.blade.get());
+  write_state(f.id(), e.grains(), e.time_s(), e.step_index(), s.material_names, w.blade.get());
   h5::Handle run = h5::create_group(f.id(), "run");
   const double n = static_cast<double>(e.grains().size());
   h5::write_attribute(run.id(), "steps", static_cast<std::int64_t>(steps));
@@ -203,6 +206,46 @@ std::string output_path(const Scene& s, const RunOptions& o) {
   return o.out.empty() ? std::filesystem::path(s.file).stem().string() + ".h5" : o.out;
 }
 
+void check_output_path(const Scene& s, const std::string& out) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path target = fs::weakly_canonical(out, ec);
+  const fs::path dir = fs::path(s.file).parent_path();
+  for (const auto& [what, p] : {std::pair<const char*, std::string>{"the scene file", s.file},
+                                {"[grains] initial_state", s.grains.initial_state},
+                                {"[grains] initial_csv", s.grains.initial_csv}}) {
+    if (p.empty()) continue;
+    const fs::path input = fs::weakly_canonical(fs::path(p).is_absolute() ? fs::path(p) : dir / p, ec);
+    if (!ec && input == target)
+      throw SceneError(fmt::format("--out {}: is {} ({}): the output would overwrite its own input", out, what, p));
+  }
+}
+
+namespace {
+// held while a run writes OUT: a second run onto the same output is refused, not let truncate it
+class OutputLock {
+ public:
+  explicit OutputLock(const std::string& out) : path_(out + ".lock") {
+    fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT, 0644);
+    if (fd_ < 0) throw SceneError(fmt::format("--out {}: cannot create {} (is the directory writable?)", out, path_));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      throw SceneError(fmt::format("--out {}: another run is writing this output (it holds {}): give another --out", out, path_));
+    }
+  }
+  ~OutputLock() {
+    std::filesystem::remove(path_);
+    ::close(fd_);
+  }
+  OutputLock(const OutputLock&) = delete;
+  OutputLock& operator=(const OutputLock&) = delete;
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+}  // namespace
+
 std::string checkpoint_path(const Scene& s, const std::string& out) {
   return s.checkpoint.file.empty() ? out + ".checkpoint" : s.checkpoint.file;
 }
@@ -211,6 +254,8 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   const auto say = [&](const std::string& line) { if (say_fn) say_fn(line); };
   const StopSignals signals(o.handle_signals);
   const std::string out = output_path(s, o);
+  check_output_path(s, out);
+  const OutputLock lock(out);
   const std::string ckpt = checkpoint_path(s, out);
   Checkpoint resumed;
   if (o.resume) {
@@ -223,10 +268,19 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
       throw std::runtime_error(fmt::format("{}: cannot resume: sampled every {} steps, the scene says {}", ckpt,
                                            resumed.sample_every_steps, s.observers.sample_every_steps));
   } else if (o.duration_s > 0) {
+    if (!(std::isfinite(o.duration_s) && o.duration_s <= 1e6 && o.duration_s >= s.dt_s && o.duration_s / s.dt_s <= 1e10))
+      throw SceneError(fmt::format("--duration-s {}: must be at least one step and at most 1e6 s and 1e10 steps of "
+                                   "dt_s = {} s", o.duration_s, s.dt_s));
     s.duration_s = o.duration_s;
   }
 
-  World w = initial_world(s, say);  // for a resume, only the shape: restore() replaces the state
+  World w;  // for a resume, only the shape: restore() replaces the state
+  try {
+    w = initial_world(s, say, [] { return g_signal != 0; });
+  } catch (const FillStopped& stopped) {  // nothing is written before the fill ends
+    say(fmt::format("{}: nothing written", stopped.what()));
+    return g_signal == SIGTERM ? kExitTerminated : kExitInterrupted;
+  }
   Engine& e = *w.engine;
   const int max_threads = std::clamp<int>(static_cast<int>(std::thread::hardware_concurrency()), 1, kPartitions);
   e.set_threads(o.threads > 0 ? o.threads : max_threads);

@@ -52,6 +52,10 @@ ObserverConfig observer_config(const Scene& s);
 std::string output_path(const Scene& s, const RunOptions& o);
 std::string checkpoint_path(const Scene& s, const std::string& out);
 
+// Refuses an output path that is one of the scene's own input files (the scene, its
+// initial_state or initial_csv): writing it would destroy the input. Throws SceneError.
+void check_output_path(const Scene& s, const std::string& out);
+
 // a wall-clock duration for progress lines: "42 s", "3.5 min", "1.25 h" ("?" if not finite)
 std::string human_seconds(double s);
 

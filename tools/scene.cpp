@@ -27,6 +27,7 @@ struct Range {
   }
 };
 constexpr Range kPositive{0, INFINITY, true, false};
+constexpr double kMaxSteps = 1e10;  // a run's steps: counts and clocks stay exact below 2^53
 constexpr Range kNonNegative{0, INFINITY, false, false};
 
 std::string show(const toml::node& n) {
@@ -63,7 +64,8 @@ class TableReader {
       fail(key, "missing (a number that " + r.describe().substr(5) + ")");
     }
     if (!n->is_number()) fail(key, "must be a number");
-    const double v = n->value<double>().value();
+    // an integer beyond 2^53 has no exact double: toml++ then gives no value
+    const double v = n->is_integer() ? static_cast<double>(n->as_integer()->get()) : n->value<double>().value();
     if (!std::isfinite(v) || !r.contains(v)) fail(key, r.describe());
     return v;
   }
@@ -214,7 +216,8 @@ std::vector<ExplicitGrain> read_grain_csv(const std::string& scene_file, const s
 }  // namespace
 
 // tools/world.cpp
-std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s, std::optional<BladeState>* blade);
+std::vector<ExplicitGrain> read_state_grains(const std::string& path, const std::vector<std::string>& scene_materials,
+                                             double& time_s, std::optional<BladeState>* blade);
 
 int Scene::material_id(const std::string& n) const {
   for (std::size_t i = 0; i < material_names.size(); ++i)
@@ -354,7 +357,7 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
     if (g.diameter_std_fraction > 0 && has_mass) r.fail("mass_kg", "a polydisperse bed needs density_kg_m3, not one mass");
     r.finish();
     if (!g.initial_csv.empty()) s.explicit_grains = read_grain_csv(f, relative_to(f, g.initial_csv));
-    if (!g.initial_state.empty()) s.explicit_grains = read_state_grains(relative_to(f, g.initial_state), s.state_time_s, &s.state_blade);
+    if (!g.initial_state.empty()) s.explicit_grains = read_state_grains(relative_to(f, g.initial_state), s.material_names, s.state_time_s, &s.state_blade);
     if (explicit_positions) {
       if (g.count != 0 && g.count != static_cast<int>(s.explicit_grains.size()))
         r.fail("count", fmt::format("= {} but the initial file has {} grains", g.count, s.explicit_grains.size()));
@@ -462,12 +465,30 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
                                       "\"resolved\" (the impulse over the step, see kernel/hertz_mindlin.hpp)", scheme));
     r.finish();
     if (s.duration_s < s.dt_s) r.fail("duration_s", fmt::format("must be at least one step (dt_s = {})", s.dt_s));
+    if (s.duration_s / s.dt_s > kMaxSteps)
+      r.fail("dt_s", fmt::format("duration_s / dt_s = {:.3g} steps: must be <= {:.0e} (a 3600 s run at the paper's step "
+                                 "is 2.7e8)", s.duration_s / s.dt_s, kMaxSteps));
     // the stability limit of explicit DEM: a step must resolve the surface waves that carry
-    // a contact's force across a grain (Rayleigh time; the paper takes 0.2 t_R)
+    // a contact's force across a grain (Rayleigh time; the paper takes 0.2 t_R of the
+    // smallest grain). The smallest grain present: the scene's, the distribution's smallest,
+    // or an explicit grain's.
     const int gm = s.material_id(s.grains.material);
-    const double t_r = rayleigh_time_s(s.materials[gm], s.grains.diameter_m / 2, s.grains.density_kg_m3);
+    double r_min = s.grains.diameter_m / 2, density = s.grains.density_kg_m3;
+    std::string smallest = fmt::format("[grains] diameter_m = {}", s.grains.diameter_m);
+    for (const auto& [d, w] : diameter_distribution(s.grains))
+      if (d / 2 < r_min) r_min = d / 2, smallest = fmt::format("the distribution's smallest diameter {:.4g} m", d);
+    for (std::size_t i = 0; i < s.explicit_grains.size(); ++i) {
+      const ExplicitGrain& e = s.explicit_grains[i];
+      if (e.diameter_m > 0 && e.diameter_m / 2 < r_min) {
+        r_min = e.diameter_m / 2;
+        smallest = fmt::format("explicit grain {} (diameter {:.4g} m)", i + 1, e.diameter_m);
+        if (e.mass_kg > 0) density = e.mass_kg / (M_PI / 6 * e.diameter_m * e.diameter_m * e.diameter_m);
+      }
+    }
+    const double t_r = rayleigh_time_s(s.materials[gm], r_min, density);
     if (s.dt_s > t_r)
-      r.fail("dt_s", fmt::format("must be <= the grains' Rayleigh time {:.4g} s (the paper uses 0.2 t_R = {:.4g} s)", t_r, 0.2 * t_r));
+      r.fail("dt_s", fmt::format("must be <= the Rayleigh time {:.4g} s of the smallest grain, {} (the paper uses 0.2 t_R = "
+                                 "{:.4g} s)", t_r, smallest, 0.2 * t_r));
   }
 
   if (const auto* t = top.table("neighbor")) {

@@ -20,6 +20,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 
 #include "observables/h5.hpp"
@@ -95,6 +96,7 @@ int cmd_check(const std::string& scene_path) {
 
 int cmd_fill(const std::string& scene_path, const std::string& out) {
   const Scene s = load_scene(scene_path);
+  check_output_path(s, out);
   describe(s);
   World w = fill(s, say);
   const std::string part = out + ".part";
@@ -103,7 +105,7 @@ int cmd_fill(const std::string& scene_path, const std::string& out) {
     h5::write_attribute(f.id(), "creator", std::string("vibrodem fill"));
     h5::write_attribute(f.id(), "engine_version", std::string(VIBRODEM_VERSION));
     h5::write_attribute(f.id(), "scene_toml", s.text);
-    write_state(f.id(), w.engine->grains(), 0.0, 0, w.blade.get());
+    write_state(f.id(), w.engine->grains(), 0.0, 0, s.material_names, w.blade.get());
   }
   std::filesystem::rename(part, out);
   say(fmt::format("filled bed written to {} (use it with [grains] initial_state = \"{}\")", out, out));
@@ -193,7 +195,17 @@ int main(int argc, char** argv) {
   // by default the loop picks 1 or 2 threads as it goes: the results do not depend on it
   ro.threads = 0;
   run->add_option("--threads", ro.threads, "threads for the time loop: 1, 2, or 0 to pick the faster as the run goes (default; results are identical for 1 and 2)")->check(CLI::Range(0, vd::kPartitions));
-  run->add_option("--duration-s", ro.duration_s, "simulated time in s, overriding [time] duration_s")->check(CLI::PositiveNumber);
+  // NaN passes CLI11's ranges (every comparison with it is false): test finiteness first
+  const CLI::Validator seconds(
+      [](std::string& v) -> std::string {
+        char* end = nullptr;
+        const double x = std::strtod(v.c_str(), &end);
+        if (v.empty() || *end != '\0' || !std::isfinite(x) || !(x > 0) || x > 1e6)
+          return "--duration-s " + v + ": must be a number of seconds in (0, 1e6]";
+        return "";
+      },
+      "SECONDS");
+  run->add_option("--duration-s", ro.duration_s, "simulated time in s, overriding [time] duration_s")->check(seconds);
   run->add_flag("--resume", ro.resume, "continue an interrupted run from its checkpoint ([checkpoint] file, default OUT.checkpoint)");
 
   auto* fill = app.add_subcommand("fill", "pour and settle the scene's grains; writes the bed for [grains] initial_state");
@@ -226,7 +238,11 @@ int main(int argc, char** argv) {
   auto* summary = app.add_subcommand("summary", "summarize a sweep: DIR/summary.csv and DIR/summary.h5");
   summary->add_option("dir", summary_dir, "sweep directory")->required()->check(CLI::ExistingDirectory);
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {  // --help exits 0; a bad command line 2, as bad input does
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   try {
     if (*run) return vd::cmd_run(scene, ro);
     if (*fill) return vd::cmd_fill(scene, out);

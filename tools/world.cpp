@@ -163,7 +163,7 @@ World make_world(const Scene& s, GrainState grains, double t_s, WorldMode mode) 
   return w;
 }
 
-World fill(const Scene& s, const ProgressFn& progress) {
+World fill(const Scene& s, const ProgressFn& progress, const StopFn& stop) {
   if (!s.container) throw SceneError(fmt::format("{}: [grains]: filling needs a [container]; an open scene needs initial_csv", s.file));
   const ContainerDef& c = *s.container;
   const auto sizes = diameter_distribution(s.grains);
@@ -212,6 +212,7 @@ World fill(const Scene& s, const ProgressFn& progress) {
   constexpr int kCalmChecks = 4;
   int calm_checks = 0;
   for (std::uint64_t done = 0; done < max_steps;) {
+    if (stop && stop()) throw FillStopped(fmt::format("{}: stopped during the fill at t = {:.3f} s", s.file, e.time_s()));
     e.run(check_every);
     done += check_every;
     const BedSummary b = summarize(e.grains(), s.gravity_m_s2.z);
@@ -247,12 +248,13 @@ World fill(const Scene& s, const ProgressFn& progress) {
   return out;
 }
 
-World initial_world(const Scene& s, const ProgressFn& progress) {
+World initial_world(const Scene& s, const ProgressFn& progress, const StopFn& stop) {
   if (!s.explicit_grains.empty()) return make_world(s, explicit_grains(s), s.state_time_s);
-  return fill(s, progress);
+  return fill(s, progress, stop);
 }
 
-void write_state(std::int64_t parent, const GrainState& g, double t_s, std::uint64_t step, const Blade* blade) {
+void write_state(std::int64_t parent, const GrainState& g, double t_s, std::uint64_t step,
+                 const std::vector<std::string>& material_names, const Blade* blade) {
   // rows in permanent-id order, so that files compare independently of the Morton order
   const std::size_t n = g.size();
   std::vector<double> pos(3 * n), vel(3 * n), spin(3 * n), radius(n), mass(n);
@@ -277,6 +279,10 @@ void write_state(std::int64_t parent, const GrainState& g, double t_s, std::uint
   h5::write_dataset(grp.id(), "radius_m", radius, n);
   h5::write_dataset(grp.id(), "mass_kg", mass, n);
   h5::write_dataset(grp.id(), "material", material);
+  {  // the materials by name: a scene that reads the state back maps them onto its own
+    h5::Handle m = h5::open_dataset(grp.id(), "material");
+    h5::write_attribute(m.id(), "names", material_names);
+  }
   if (blade) {
     h5::Handle b = h5::create_group(grp.id(), "blade");
     h5::write_attribute(b.id(), "theta_rad", blade->theta());
@@ -284,21 +290,39 @@ void write_state(std::int64_t parent, const GrainState& g, double t_s, std::uint
   }
 }
 
-std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s, std::optional<BladeState>* blade) {
+std::vector<ExplicitGrain> read_state_grains(const std::string& path, const std::vector<std::string>& scene_materials,
+                                             double& time_s, std::optional<BladeState>* blade) {
   try {
     h5::Handle file = h5::open_file_read(path);
     if (!h5::exists(file.id(), "state"))
       throw SceneError(fmt::format("{}: no /state group: not a file written by vibrodem fill or run", path));
     h5::Handle grp = h5::open_group(file.id(), "state");
     time_s = h5::read_double_attribute(grp.id(), "time_s");
-    std::size_t n = 0, cols = 0, n2 = 0, c2 = 0;
-    const auto pos = h5::read_dataset(grp.id(), "position_m", n, cols);
-    const auto vel = h5::read_dataset(grp.id(), "velocity_m_s", n2, c2);
-    const auto spin = h5::read_dataset(grp.id(), "spin_rad_s", n2, c2);
-    const auto radius = h5::read_dataset(grp.id(), "radius_m", n2, c2);
-    const auto mass = h5::read_dataset(grp.id(), "mass_kg", n2, c2);
-    const auto material = h5::read_dataset(grp.id(), "material", n2, c2);
-    if (cols != 3 || n2 != n) throw SceneError(fmt::format("{}: /state: inconsistent dataset shapes", path));
+    if (!std::isfinite(time_s)) throw SceneError(fmt::format("{}: /state time_s = {}: must be finite", path, time_s));
+    // every dataset's shape checked before a value is used
+    std::size_t n = 0;
+    const auto read = [&](const char* name, std::size_t want_cols) {
+      if (!h5::exists(grp.id(), name)) throw SceneError(fmt::format("{}: /state/{}: missing", path, name));
+      std::size_t rows = 0, cols = 0;
+      std::vector<double> v = h5::read_dataset(grp.id(), name, rows, cols);
+      if (n == 0) n = rows;
+      if (rows != n || cols != want_cols || rows == 0)
+        throw SceneError(fmt::format("{}: /state/{}: shape {} x {}, expected {} x {} (one row per grain)", path, name, rows,
+                                     cols, n, want_cols));
+      return v;
+    };
+    const auto pos = read("position_m", 3), vel = read("velocity_m_s", 3), spin = read("spin_rad_s", 3);
+    const auto radius = read("radius_m", 1), mass = read("mass_kg", 1), material = read("material", 1);
+    h5::Handle mat = h5::open_dataset(grp.id(), "material");
+    if (!h5::has_attribute(mat.id(), "names"))
+      throw SceneError(fmt::format("{}: /state/material has no attribute names (the materials by index): written by an "
+                                   "older vibrodem; fill the bed again", path));
+    const std::vector<std::string> names = h5::read_string_array_attribute(mat.id(), "names");
+    std::vector<int> scene_id(names.size(), -1);  // the file's material index -> the scene's
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      const auto it = std::find(scene_materials.begin(), scene_materials.end(), names[k]);
+      if (it != scene_materials.end()) scene_id[k] = static_cast<int>(it - scene_materials.begin());
+    }
     if (blade && h5::exists(grp.id(), "blade")) {
       h5::Handle b = h5::open_group(grp.id(), "blade");
       const BladeState st{h5::read_double_attribute(b.id(), "theta_rad"), h5::read_double_attribute(b.id(), "omega_rad_s")};
@@ -308,14 +332,25 @@ std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& ti
     }
     std::vector<ExplicitGrain> out(n);
     for (std::size_t i = 0; i < n; ++i) {
+      for (double v : {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], vel[3 * i], vel[3 * i + 1], vel[3 * i + 2], spin[3 * i],
+                       spin[3 * i + 1], spin[3 * i + 2], radius[i], mass[i]})
+        if (!std::isfinite(v)) throw SceneError(fmt::format("{}: /state: grain {} has a non-finite value", path, i));
+      if (!(radius[i] > 0) || !(mass[i] > 0))
+        throw SceneError(fmt::format("{}: /state: grain {}: radius {} m and mass {} kg must be > 0", path, i, radius[i], mass[i]));
+      const double m = material[i];
+      if (!(m >= 0 && m < static_cast<double>(names.size()) && m == std::floor(m)))
+        throw SceneError(fmt::format("{}: /state/material: grain {} has material index {}, the file names {}", path, i, m,
+                                     names.size()));
+      const int id = scene_id[static_cast<std::size_t>(m)];
+      if (id < 0)
+        throw SceneError(fmt::format("{}: /state: grain {} is of material \"{}\", which the scene's [materials] do not have",
+                                     path, i, names[static_cast<std::size_t>(m)]));
       out[i].position = {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]};
       out[i].velocity = {vel[3 * i], vel[3 * i + 1], vel[3 * i + 2]};
       out[i].spin = {spin[3 * i], spin[3 * i + 1], spin[3 * i + 2]};
       out[i].diameter_m = 2 * radius[i];
       out[i].mass_kg = mass[i];
-      out[i].material = static_cast<int>(material[i]);
-      for (double v : {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2], vel[3 * i], vel[3 * i + 1], vel[3 * i + 2], radius[i], mass[i]})
-        if (!std::isfinite(v)) throw SceneError(fmt::format("{}: /state: grain {} has a non-finite value", path, i + 1));
+      out[i].material = id;
     }
     return out;
   } catch (const h5::Error& e) {

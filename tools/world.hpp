@@ -42,17 +42,24 @@ World make_world(const Scene& s, GrainState grains, double t_s, WorldMode mode =
 // angle the pour left it with the scene's initial angular velocity. Throws SceneError if
 // the bed does not settle in [fill] settle_max_s or does not fit below the lid.
 using ProgressFn = std::function<void(const std::string&)>;
-World fill(const Scene& s, const ProgressFn& progress);
+// `stop`, asked every 5 ms of the pour, ends it early with FillStopped (a signal)
+using StopFn = std::function<bool()>;
+struct FillStopped : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+World fill(const Scene& s, const ProgressFn& progress, const StopFn& stop = nullptr);
 
 // The scene's starting bed: explicit grains if given, else filled
-World initial_world(const Scene& s, const ProgressFn& progress);
+World initial_world(const Scene& s, const ProgressFn& progress, const StopFn& stop = nullptr);
 
 // writes grains, clock and, given a blade, its angle and angular velocity (group
 // state/blade) to group `where` of an open HDF5 file; and reads them back (the blade's
 // into *blade when the file has one)
+// into *blade when the file has one). Materials are stored by name and matched by name
+// against the reading scene's; every dataset's shape and value is checked before use.
 void write_state(std::int64_t h5_parent, const GrainState& g, double t_s, std::uint64_t step,
-                 const Blade* blade = nullptr);
-std::vector<ExplicitGrain> read_state_grains(const std::string& path, double& time_s,
-                                             std::optional<BladeState>* blade = nullptr);
+                 const std::vector<std::string>& material_names, const Blade* blade = nullptr);
+std::vector<ExplicitGrain> read_state_grains(const std::string& path, const std::vector<std::string>& scene_materials,
+                                             double& time_s, std::optional<BladeState>* blade = nullptr);
 
 }  // namespace vd
