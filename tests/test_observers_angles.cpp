@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "observables/angles.hpp"
+#include "observables/far_collective.hpp"
 
 #include "tests/observer_test_util.hpp"
 
@@ -92,6 +93,56 @@ void check_rotation(bool differential, double sign) {
   EXPECT_LT(worst_theta_c, 1e-11);  // Theta_c reaches 300 to 500 rad
   EXPECT_LT(worst_theta_i, 1e-11);
   EXPECT_GT(std::fabs(ang.theta_c()), 2 * kPi * 40);
+}
+
+// Omega_far: the grains in the reach turn at 7 rad/s, the others at 2 rad/s; the collective
+// rotation outside the reach is 2 rad/s exactly, whatever the slots' order, and Theta_far its
+// integral; the grains crossing the reach's top surface move between the two sets
+TEST(FarCollective, LeavesOutTheGrainsInTheProbesReach) {
+  Disc d = make_disc(300, 54, false);
+  const ProbeReach reach{0.0215, 0.002, 0.025};
+  std::vector<char> inside(d.r.size());
+  for (std::size_t id = 0; id < d.r.size(); ++id) {
+    inside[id] = d.r[id] < reach.r_max_m && d.z[id] > reach.z_lo_m && d.z[id] < reach.z_hi_m;
+    d.w[id] = inside[id] ? 7.0 : 2.0;
+  }
+  const std::size_t n_in = std::count(inside.begin(), inside.end(), 1);
+  ASSERT_GT(n_in, 30u);
+  ASSERT_LT(n_in, 270u);
+  GrainState g = make_grains(d);
+  GrainAngles ang(0.002);
+  FarCollective far(reach);
+  std::mt19937_64 rng(55);
+  const double dt = 0.02;
+  double worst_omega = 0, worst_theta = 0;
+  for (int k = 0; k < 500; ++k) {
+    const double t = k * dt;
+    if (k % 31 == 7) reshuffle(g, rng);
+    place(g, d, t, 1.0);
+    ang.sample(g, t);
+    far.sample(g, ang.thetadot_by_id(), t);
+    worst_omega = std::max(worst_omega, std::fabs(far.omega_far() - 2.0));
+    worst_theta = std::max(worst_theta, std::fabs(far.theta_far() - 2.0 * t));
+    EXPECT_EQ(far.grains_in_reach(), static_cast<double>(n_in));
+  }
+  EXPECT_LT(worst_omega, 1e-12);
+  EXPECT_LT(worst_theta, 1e-10);
+  EXPECT_GT(ang.omega_c(), 2.0 + 1.0);  // the paper's Omega_c is dominated by the stirred grains here
+  // lift the grains of the reach above it: every grain now counts
+  for (std::size_t id = 0; id < d.r.size(); ++id) g.z[g.slot_of_id[id]] = 0.03;
+  ang.sample(g, 500 * dt);
+  far.sample(g, ang.thetadot_by_id(), 500 * dt);
+  EXPECT_EQ(far.grains_in_reach(), 0.0);
+  EXPECT_NEAR(far.omega_far(), ang.omega_c(), 1e-12);
+  // the saved state resumes exactly
+  std::vector<double> saved;
+  far.save(saved);
+  FarCollective again(reach);
+  const double* in = saved.data();
+  again.load(in);
+  EXPECT_EQ(in, saved.data() + saved.size());
+  EXPECT_EQ(again.theta_far(), far.theta_far());
+  EXPECT_EQ(again.omega_far(), far.omega_far());
 }
 
 TEST(GrainAngles, RigidRotationManyTurns) { check_rotation(false, 1.0); }
