@@ -692,6 +692,16 @@ void Engine::restore(const std::vector<double>& state) {
                                 ": resume it with the build that wrote it, or start the run again");
   if (state.size() < 5 || in[0] != kCheckpointTag || in[1] != static_cast<double>(g.size()))
     throw std::invalid_argument("Engine::restore: not a checkpoint of this engine's " + std::to_string(g.size()) + " grains");
+  for (int k = 2; k < 5; ++k)
+    if (!(in[k] >= 0 && in[k] < 9007199254740992.0 && in[k] == std::floor(in[k])))
+      throw std::invalid_argument("Engine::restore: the checkpoint's counters are not counts (corrupted)");
+  constexpr std::size_t kPerGrain = 18;
+  if (state.size() < 5 + kPerGrain * g.size() + 2)
+    throw std::invalid_argument("Engine::restore: the checkpoint is shorter than its " + std::to_string(g.size()) + " grains");
+  for (std::size_t k = 5; k < 5 + kPerGrain * g.size(); ++k)  // a NaN would crash the rebuild's binning
+    if (!std::isfinite(in[k]))
+      throw std::invalid_argument("Engine::restore: grain " + std::to_string((k - 5) / kPerGrain) +
+                                  " has a non-finite value in the checkpoint (corrupted)");
   step_ = static_cast<std::uint64_t>(in[2]);
   counters_.list_builds = static_cast<std::uint64_t>(in[3]);
   counters_.sorts = static_cast<std::uint64_t>(in[4]);

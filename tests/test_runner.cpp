@@ -175,6 +175,40 @@ TEST_F(Runner, ResumeRefusesAnotherScene) {
   }
 }
 
+// a checkpoint whose bytes changed (one value of the engine's state, or a counter made NaN)
+// is refused before anything is restored
+TEST_F(Runner, ResumeRefusesAnAlteredCheckpoint) {
+  const std::string scene = write("scene.toml", kScene);
+  RunOptions o;
+  o.out = path("out.h5");
+  o.handle_signals = false;
+  o.stop_after_steps = 100;
+  ASSERT_EQ(run_scene(load_scene(scene), o, nullptr), kExitInterrupted);
+  const std::string ckpt = path("out.h5.checkpoint");
+  for (const char* part : {"engine", "runner"}) {
+    fs::copy_file(ckpt, ckpt + ".good", fs::copy_options::overwrite_existing);
+    {
+      h5::Handle f = h5::open_file_rw(ckpt);
+      std::size_t rows = 0, cols = 0;
+      std::vector<double> v = h5::read_dataset(f.id(), part, rows, cols);
+      v[std::string(part) == "engine" ? 40 : 0] = std::nan("");
+      h5::Handle d = h5::open_dataset(f.id(), part);
+      H5Dwrite(d.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    }
+    o.resume = true;
+    o.stop_after_steps = 0;
+    try {
+      run_scene(load_scene(scene), o, nullptr);
+      ADD_FAILURE() << "resumed a checkpoint with an altered " << part;
+    } catch (const std::runtime_error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(std::string("dataset ") + part + " is truncated or altered"), std::string::npos) << m;
+    }
+    fs::rename(ckpt + ".good", ckpt);
+  }
+  EXPECT_EQ(run_scene(load_scene(scene), o, nullptr), 0);  // the unaltered one resumes
+}
+
 // a bed of grains on a slowly turning, jittered ring: something for every observer
 GrainState ring(int n) {
   GrainState g;
@@ -352,7 +386,12 @@ TEST_F(Runner, UnstableRunStopsWithTheGrainAndTheStep) {
   const std::string said((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(said.find("grain 1 overlaps a wall"), std::string::npos) << said;
   EXPECT_NE(said.find("at step"), std::string::npos) << said;
-  EXPECT_TRUE(fs::exists(out + ".checkpoint.unstable")) << said;
+  // the faulty state as it is, readable, and the output up to the last sample
+  ASSERT_TRUE(fs::exists(out + ".unstable.h5")) << said;
+  h5::Handle f = h5::open_file_read(out + ".unstable.h5");
+  EXPECT_TRUE(h5::exists(f.id(), "state/position_m"));
+  h5::Handle o = h5::open_file_read(out);
+  EXPECT_TRUE(h5::exists(o.id(), "observables"));
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <csignal>
 #include <fcntl.h>
+#include <zlib.h>
 #include <sys/file.h>
 #include <unistd.h>
 #include <filesystem>
@@ -75,10 +76,18 @@ struct Counters {
   }
   static Counters from(const std::vector<double>& v) {
     if (v.size() != 6) throw std::runtime_error("checkpoint: the runner's counters have the wrong size");
+    for (double x : v)
+      if (!(x >= 0 && x < 9007199254740992.0 && std::isfinite(x)))
+        throw std::runtime_error("checkpoint: the runner's counters are not counts (corrupted)");
     const auto u = [&](int i) { return static_cast<std::uint64_t>(v[i]); };
     return {u(0), u(1), u(2), u(3), v[4], u(5)};
   }
 };
+
+std::uint32_t crc32_of(const std::vector<double>& v) {
+  return static_cast<std::uint32_t>(
+      ::crc32(0L, reinterpret_cast<const Bytef*>(v.data()), static_cast<uInt>(v.size() * sizeof(double))));
+}
 
 struct Checkpoint {
   std::string scene_file, scene_toml, engine_version;
@@ -98,10 +107,14 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
     h5::write_attribute(f.id(), "scene_toml", s.text);
     h5::write_attribute(f.id(), "duration_s", c.duration_s);
     h5::write_attribute(f.id(), "sample_every_steps", static_cast<std::int64_t>(c.sample_every_steps));
-    h5::write_dataset(f.id(), "engine", c.engine, c.engine.size());
-    h5::write_dataset(f.id(), "observers", c.observers, c.observers.size());
     const auto counters = c.counters.flat();
-    h5::write_dataset(f.id(), "runner", counters, counters.size());
+    for (const auto& [name, part] : {std::pair<const char*, const std::vector<double>*>{"engine", &c.engine},
+                                     {"observers", &c.observers}, {"runner", &counters}}) {
+      h5::write_dataset(f.id(), name, *part, part->size());
+      h5::Handle d = h5::open_dataset(f.id(), name);
+      h5::write_attribute(d.id(), "length", static_cast<std::int64_t>(part->size()));
+      h5::write_attribute(d.id(), "crc32", static_cast<std::int64_t>(crc32_of(*part)));
+    }
   }
   std::filesystem::rename(part, path);  // atomic: a checkpoint that exists is whole
 }
@@ -140,10 +153,24 @@ Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
                                            path, s.file, c.scene_file, first_difference(c.scene_toml, s.text)));
     c.duration_s = h5::read_double_attribute(f.id(), "duration_s");
     c.sample_every_steps = static_cast<std::uint64_t>(h5::read_int64_attribute(f.id(), "sample_every_steps"));
-    std::size_t rows = 0, cols = 0;
-    c.engine = h5::read_dataset(f.id(), "engine", rows, cols);
-    c.observers = h5::read_dataset(f.id(), "observers", rows, cols);
-    c.counters = Counters::from(h5::read_dataset(f.id(), "runner", rows, cols));
+    // each part whole and unaltered: its length and the CRC-32 of its bytes as written
+    const auto part = [&](const char* name) {
+      if (!h5::exists(f.id(), name)) throw std::runtime_error(fmt::format("{}: cannot resume: no dataset {}", path, name));
+      h5::Handle d = h5::open_dataset(f.id(), name);
+      if (!h5::has_attribute(d.id(), "crc32") || !h5::has_attribute(d.id(), "length"))
+        throw std::runtime_error(fmt::format("{}: cannot resume: dataset {} has no length and checksum (an older "
+                                             "checkpoint, or not vibrodem's)", path, name));
+      std::size_t rows = 0, cols = 0;
+      std::vector<double> v = h5::read_dataset(f.id(), name, rows, cols);
+      if (static_cast<std::int64_t>(v.size()) != h5::read_int64_attribute(d.id(), "length") ||
+          static_cast<std::int64_t>(crc32_of(v)) != h5::read_int64_attribute(d.id(), "crc32"))
+        throw std::runtime_error(fmt::format("{}: cannot resume: dataset {} is truncated or altered (length or CRC-32 "
+                                             "differ from what was written); remove the checkpoint to start again", path, name));
+      return v;
+    };
+    c.engine = part("engine");
+    c.observers = part("observers");
+    c.counters = Counters::from(part("runner"));
   } catch (const h5::Error& e) {
     throw std::runtime_error(fmt::format("{}: cannot read the checkpoint: {}", path, e.what()));
   }
@@ -342,6 +369,9 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     }
     observers.load(resumed.observers);
     c = resumed.counters;
+    if (c.done > steps || c.next_sample != c.done + se || e.step_index() < c.done)
+      throw std::runtime_error(fmt::format("{}: cannot resume: its counters (step {} of {}, next sample {}) do not fit the run",
+                                           ckpt, c.done, steps, c.next_sample));
     writer = H5mdWriter::reopen(out, meta, e.step_index());
     name_columns();
     say(fmt::format("resumed from {} at t = {:.6g} s (step {} of {})", ckpt, e.time_s(), c.done, steps));
@@ -397,10 +427,18 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     try {
       e.run(target - c.done);
     } catch (const StabilityError& err) {
-      // keep the faulty state for a post-mortem (positions, forces, histories), then stop
-      const std::string post_mortem = ckpt + ".unstable";
-      checkpoint(post_mortem);
-      say(fmt::format("error: {}; the state is in {} (not resumable as it is: lower dt_s)", err.what(), post_mortem));
+      // keep the faulty state for a post-mortem, as it is: Engine::checkpoint() would sort
+      // and bin it, which a non-finite position cannot survive
+      const std::string post_mortem = out + ".unstable.h5";
+      {
+        h5::Handle f = h5::create_file(post_mortem);
+        h5::write_attribute(f.id(), "error", std::string(err.what()));
+        h5::write_attribute(f.id(), "scene_toml", s.text);
+        write_state(f.id(), e.grains(), e.time_s(), e.step_index(), s.material_names, w.blade.get());
+      }
+      writer->flush();
+      say(fmt::format("error: {}; the state is in {} (/state), the output up to the last sample in {}; lower dt_s",
+                      err.what(), post_mortem, out));
       return 3;
     }
     if (probing)
