@@ -7,8 +7,13 @@ namespace vd::h5 {
 namespace {
 // HDF5 prints its own error stack to stderr by default; the library reports through
 // exceptions instead
+// Nor does it tear itself down at exit: after a failed write (a full disk) its exit handler
+// retries the closes and crashes; every file is closed by its Handle before then anyway.
 struct SilenceAutoPrint {
-  SilenceAutoPrint() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+  SilenceAutoPrint() {
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
 } silence;
 
 Handle string_type(std::size_t n) {
@@ -19,8 +24,36 @@ Handle string_type(std::size_t n) {
 }
 }  // namespace
 
+// the innermost description on HDF5's error stack: the cause ("No such file or directory",
+// "file signature not found", "No space left on device")
+std::string cause() {
+  std::string innermost;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_DOWNWARD,
+      [](unsigned, const H5E_error2_t* e, void* out) -> herr_t {
+        if (e && e->desc && *e->desc) *static_cast<std::string*>(out) = e->desc;
+        return 0;
+      },
+      &innermost);
+  H5Eclear2(H5E_DEFAULT);
+  // a system call's failure reads "... errno = 28, error message = 'No space left on device', ...": keep its message
+  const auto m = innermost.find("error message = '");
+  if (m != std::string::npos) {
+    const auto b = m + 17, e = innermost.find('\'', b);
+    innermost = innermost.substr(b, e == std::string::npos ? std::string::npos : e - b);
+  }
+  std::replace(innermost.begin(), innermost.end(), '\n', ' ');
+  return innermost.empty() ? "" : ": " + innermost;
+}
+
 Handle::Handle(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
-  if (id_ < 0) throw Error("HDF5: " + what + " failed");
+  if (id_ < 0) throw Error("HDF5: " + what + " failed" + cause());
+}
+void Handle::close() {
+  if (id_ < 0) return;
+  const hid_t id = id_;
+  id_ = -1;
+  if (close_(id) < 0) throw Error("HDF5: closing failed (the data may not be on disk)" + cause());
 }
 Handle& Handle::operator=(Handle&& o) noexcept {
   if (this != &o) {

@@ -25,11 +25,17 @@ class Handle {
   Handle& operator=(const Handle&) = delete;
   ~Handle();
   hid_t id() const { return id_; }
+  // closes now and throws if HDF5 reports a failure: a file's data reach the disk at its
+  // close, so a file that must be whole (a filled bed, a checkpoint) is closed this way
+  void close();
 
  private:
   hid_t id_ = -1;
   herr_t (*close_)(hid_t) = nullptr;
 };
+
+// the innermost cause on HDF5's error stack (": No space left on device"), or ""; clears it
+std::string cause();
 
 Handle create_file(const std::string& path);  // truncates
 Handle open_file_read(const std::string& path);

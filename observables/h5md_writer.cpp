@@ -338,7 +338,7 @@ void H5mdWriter::write_result(const std::string& group, const std::string& name,
 void H5mdWriter::flush() {
   Impl& m = *impl_;
   for (auto& [name, s] : m.series) m.write_pending(s);
-  if (H5Fflush(m.file.id(), H5F_SCOPE_GLOBAL) < 0) throw h5::Error("HDF5: flushing " + m.path);
+  if (H5Fflush(m.file.id(), H5F_SCOPE_GLOBAL) < 0) throw h5::Error("HDF5: flushing " + m.path + h5::cause());
 }
 
 void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path) {

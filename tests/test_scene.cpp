@@ -237,6 +237,10 @@ TEST_F(SceneFiles, StateFilesAreCheckedAndMatchedByName) {
   ASSERT_EQ(s.material_names.front(), "glass");
   for (const ExplicitGrain& e : s.explicit_grains) EXPECT_EQ(e.material, s.material_id("steel"));
 
+  // HDF5's failures say why
+  write("garbage.h5", "not an HDF5 file\n");
+  expect_error(variant("count = 60", "initial_state = \"garbage.h5\""), {"garbage.h5", "file signature not found"});
+  expect_error(variant("count = 60", "initial_state = \"missing.h5\""), {"missing.h5", "No such file or directory"});
   state("foreign.h5", {"granite"}, [](hid_t) {});
   expect_error(variant("count = 60", "initial_state = \"foreign.h5\""), {"foreign.h5", "material \"granite\""});
   state("short.h5", {"steel"}, [](hid_t f) {

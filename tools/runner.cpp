@@ -115,6 +115,7 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
       h5::write_attribute(d.id(), "length", static_cast<std::int64_t>(part->size()));
       h5::write_attribute(d.id(), "crc32", static_cast<std::int64_t>(crc32_of(*part)));
     }
+    f.close();  // throws if the data did not reach the disk: the .part is then not renamed
   }
   std::filesystem::rename(part, path);  // atomic: a checkpoint that exists is whole
 }
@@ -200,6 +201,8 @@ void write_final(const std::string& path, const Scene& s, const World& w, std::u
   h5::write_attribute(run.id(), "sessions", static_cast<std::int64_t>(sessions));
   h5::write_attribute(run.id(), "sample_every_steps", static_cast<std::int64_t>(oc.sample_every_steps));
   h5::write_attribute(run.id(), "packing_fraction_definition", std::string(ObserverSet::packing_fraction_definition()));
+  run.close();
+  f.close();  // throws if the data did not reach the disk
 }
 
 }  // namespace

@@ -100,14 +100,23 @@ int cmd_fill(const std::string& scene_path, const std::string& out) {
   describe(s);
   World w = fill(s, say);
   const std::string part = out + ".part";
+  struct RemovePart {  // a bed that is not whole is not left behind
+    const std::string& path;
+    bool keep = false;
+    ~RemovePart() {
+      if (!keep) std::filesystem::remove(path);
+    }
+  } guard{part};
   {
     h5::Handle f = h5::create_file(part);
     h5::write_attribute(f.id(), "creator", std::string("vibrodem fill"));
     h5::write_attribute(f.id(), "engine_version", std::string(VIBRODEM_VERSION));
     h5::write_attribute(f.id(), "scene_toml", s.text);
     write_state(f.id(), w.engine->grains(), 0.0, 0, s.material_names, w.blade.get());
+    f.close();  // throws if the data did not reach the disk: the .part is then not renamed
   }
   std::filesystem::rename(part, out);
+  guard.keep = true;
   say(fmt::format("filled bed written to {} (use it with [grains] initial_state = \"{}\")", out, out));
   return 0;
 }
