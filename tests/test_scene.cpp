@@ -123,6 +123,8 @@ TEST_F(SceneFiles, OutOfRangeValuesAreRejectedWithTheRange) {
   expect_error(variant("count = 60", "count = 0"), {"[grains] count = 0", "[1, 10000000]"});
   expect_error(variant("duration_s = 0.01", "duration_s = 1e-6"), {"[time] duration_s", "at least one step"});
   expect_error(variant("dt_s = 1.35e-5", "dt_s = 1e-4"), {"[time] dt_s = 0.0001", "Rayleigh time 6.771e-05 s"});
+  // more grains than the container can hold
+  expect_error(variant("count = 60", "count = 30000"), {"[grains] count = 30000", "random close packing", "grains fit"});
   // a step count that would never end, or overflow the counters
   expect_error(variant("dt_s = 1.35e-5", "dt_s = 1e-300"), {"[time] dt_s = 1e-300", "steps: must be <= 1e+10"});
   // an integer beyond 2^53 in a float key is a number, out of range, not a crash
@@ -283,13 +285,15 @@ TEST_F(SceneFiles, FilledBedIsSavedAndReused) {
 }
 
 TEST_F(SceneFiles, TooManyGrainsForTheContainerIsAnError) {
-  // 1500 grains have 50 cm^3 of steel; the container holds 46 cm^3
-  const Scene s = load_scene(variant("count = 60", "count = 1500"));
+  // 1500 grains have 50 cm^3 of steel; the container holds 46 cm^3: refused when read
+  expect_error(variant("count = 60", "count = 1500"), {"[grains] count = 1500", "at most 880 grains fit"});
+  // 850 grains fill 62 %, below close packing, but a poured bed is looser: it reaches the lid
+  const Scene s = load_scene(variant("count = 60", "count = 850"));
   try {
     fill(s, nullptr);
     ADD_FAILURE() << "no error";
   } catch (const SceneError& e) {
-    EXPECT_NE(std::string(e.what()).find("[grains] count = 1500"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("[grains] count = 850"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("above the lid"), std::string::npos) << e.what();
   }
 }

@@ -6,6 +6,7 @@ is only needed when the template changes.
 
 The blade scenes live in their own folder so that scenes/paper/ keeps exactly the 28
 blade-free files that tests/test_scene.cpp counts."""
+import argparse
 import pathlib
 
 NS = [300, 350, 700, 1300, 1600, 2000, 2600]
@@ -85,6 +86,7 @@ initial_omega_rad_s = 0.0
 
 """
 
+argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()  # --help prints, and writes nothing
 root = pathlib.Path("scenes")
 (root / "paper").mkdir(parents=True, exist_ok=True)
 for n in NS:

@@ -304,6 +304,14 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     s.duration_s = o.duration_s;
   }
 
+  {  // the memory a run needs, before it allocates: the observers keep ~12 kB a grain (the
+     // displacement histograms' rings of 1000 samples, the multiple-tau msd's levels), the engine ~1 kB
+    const double grains = s.explicit_grains.empty() ? s.grains.count : static_cast<double>(s.explicit_grains.size());
+    const double need = grains * 16e3, have = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * ::sysconf(_SC_PAGE_SIZE);
+    if (have > 0 && need > 0.8 * have)
+      throw SceneError(fmt::format("{}: [grains] {:.0f} grains need about {:.1f} GB, more than 80 % of this machine's "
+                                   "{:.1f} GB", s.file, grains, need / 1e9, have / 1e9));
+  }
   World w;  // for a resume, only the shape: restore() replaces the state
   try {
     w = initial_world(s, say, [] { return g_signal != 0; });
@@ -471,8 +479,13 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
       last_status = now;
       const double wall = std::chrono::duration<double>(now - t0).count();
       const double rate = n * static_cast<double>(c.done - first) / wall;
-      say(fmt::format("  t = {:.4f} s ({:.1f} %) | wall {} | ETA {} | {:.3g} grain-steps/s | contacts: {} grain-grain, {} wall",
+      // the bed's thermo, as a LAMMPS user expects it: kinetic energy per grain, mean height, the probe
+      const BedSummary bed = summarize(e.grains(), s.gravity_m_s2.z, w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0);
+      say(fmt::format("  t = {:.4f} s ({:.1f} %) | wall {} | ETA {} | {:.3g} grain-steps/s | KE/grain {:.3g} J | height {:.2f} mm"
+                      "{} | contacts: {} grain-grain, {} wall",
                       e.time_s(), 100.0 * c.done / steps, human_seconds(wall), human_seconds((steps - c.done) * n / rate), rate,
+                      (bed.kinetic_translational_j + bed.kinetic_rotational_j) / n, bed.mean_height_m * 1e3,
+                      w.blade ? fmt::format(" | blade omega {:.3g} rad/s", w.blade->omega()) : "",
                       e.counters().pair_contacts_last_step, w.walls ? w.walls->contacts_last_step() : 0));
       if (o.on_progress) o.on_progress({c.done, steps, e.grains().size(), rate});
     }

@@ -36,6 +36,7 @@ struct RunOptions {
   int threads = 1;  // 0: choose between 1 and 2 as the run goes (see run_scene)
   double duration_s = 0;      // > 0: overrides [time] duration_s
   bool resume = false;        // continue from the checkpoint
+  bool resume_or_start = false;  // the command line's --resume-or-start (resolved into resume)
   // tests: stop as on SIGINT at the first chunk boundary at or after this many steps of the run
   std::uint64_t stop_after_steps = 0;
   bool handle_signals = true; // install the SIGINT / SIGTERM handlers for the loop

@@ -452,6 +452,19 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
     r.finish();
   }
 
+  if (s.container && s.grains.count > 0) {  // room for the grains: random close packing fills 64 % at most
+    const auto& c = *s.container;
+    const double v_container = M_PI * c.radius_m * c.radius_m * (c.height_m - 2 * c.funnel_depth_m / 3);
+    double v_grains = 0;
+    for (const auto& [d, w] : diameter_distribution(s.grains)) v_grains += w * M_PI / 6 * d * d * d;
+    v_grains *= s.grains.count;
+    if (v_grains > 0.64 * v_container)
+      throw SceneError(fmt::format("{}: [grains] count = {}: the grains fill {:.1f} cm^3, more than 64 % (random close "
+                                   "packing) of the container's {:.1f} cm^3: at most {} grains fit",
+                                   f, s.grains.count, v_grains * 1e6, v_container * 1e6,
+                                   static_cast<long long>(0.64 * v_container / (v_grains / s.grains.count))));
+  }
+
   const auto* time = top.table("time");
   if (!time) top.fail("time", "missing: a [time] table with dt_s and duration_s");
   {

@@ -59,6 +59,12 @@ void describe(const Scene& s) {
   if (s.vibration_frequency_hz > 0)
     say(fmt::format("  vibration: nu = {} Hz, A = {:.4g} mm, Gamma = {:.3g}", s.vibration_frequency_hz,
                     s.vibration_amplitude_m * 1e3, s.gamma()));
+  if (s.blade) {
+    const auto& b = *s.blade;
+    say(fmt::format("  blade: {:.4g} x {:.4g} x {:.4g} mm, lower edge {:.4g} mm above the apex (upper {:.4g} mm), I = {:.3g} kg m^2, {}",
+                    b.length_m * 1e3, b.thickness_m * 1e3, b.height_m * 1e3, b.z_bottom_m * 1e3,
+                    (b.z_bottom_m + b.height_m) * 1e3, b.moment_of_inertia_kg_m2, b.material));
+  }
   const double v_typ = s.vibration_frequency_hz > 0 ? 2 * M_PI * s.vibration_frequency_hz * s.vibration_amplitude_m : 0.1;
   const auto& gg = s.contact(gm, gm);
   const auto hertz_tc = [&](double r_eff, double m_eff, double kn) {
@@ -121,8 +127,10 @@ int cmd_fill(const std::string& scene_path, const std::string& out) {
   return 0;
 }
 
-int cmd_run(const std::string& scene_path, const RunOptions& o) {
-  const Scene s = load_scene(scene_path);
+int cmd_run(const std::string& scene_path, RunOptions o) {
+  Scene s = load_scene(scene_path);
+  if (o.duration_s > 0 && !o.resume) s.duration_s = o.duration_s;  // what the header says is what runs
+  if (o.resume_or_start) o.resume = std::filesystem::exists(checkpoint_path(s, output_path(s, o)));
   describe(s);
   return run_scene(s, o, say);
 }
@@ -194,6 +202,7 @@ int cmd_sweep(const SweepCli& c) {
 
 int main(int argc, char** argv) {
   CLI::App app{"vibrodem " VIBRODEM_VERSION ": discrete-element engine for vibrated granular media"};
+  app.set_version_flag("--version", std::string("vibrodem ") + VIBRODEM_VERSION);
   app.require_subcommand(1);
   std::string scene, out;
   vd::RunOptions ro;
@@ -216,6 +225,8 @@ int main(int argc, char** argv) {
       "SECONDS");
   run->add_option("--duration-s", ro.duration_s, "simulated time in s, overriding [time] duration_s")->check(seconds);
   run->add_flag("--resume", ro.resume, "continue an interrupted run from its checkpoint ([checkpoint] file, default OUT.checkpoint)");
+  run->add_flag("--resume-or-start", ro.resume_or_start, "resume if the checkpoint exists, else start (for requeue scripts)")
+      ->excludes("--resume");
 
   auto* fill = app.add_subcommand("fill", "pour and settle the scene's grains; writes the bed for [grains] initial_state");
   fill->add_option("scene", scene, "scene file (TOML)")->required()->check(CLI::ExistingFile);

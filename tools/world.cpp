@@ -219,7 +219,7 @@ World fill(const Scene& s, const ProgressFn& progress, const StopFn& stop) {
     ke_per_grain = (b.kinetic_translational_j + b.kinetic_rotational_j) / e.grains().size();
     top = b.max_height_m;
     if (progress && done % (20 * check_every) == 0)
-      progress(fmt::format("fill: t = {:.3f} s, kinetic energy per grain {:.3g} J (settled below {:.3g} J)",
+      progress(fmt::format("fill: t = {:.3f} s, kinetic energy per grain {:.3g} J (settling: target below {:.3g} J)",
                            e.time_s(), ke_per_grain, s.fill.settle_ke_per_grain_j));
     // a falling bed passes through low kinetic energy as it rebounds: settled means below
     // the threshold for several checks in a row
