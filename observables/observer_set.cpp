@@ -294,7 +294,7 @@ std::vector<ResultDataset> ObserverSet::results() const {
   if (p.slow_c || p.slow_probe)
     add("definitions", "slow_components", {p.slow_c ? p.slow_c->tau_s() : 0.0, p.slow_probe ? p.slow_probe->tau_s() : 0.0}, 1, "s",
         "tau of Omega_s and of the probe's omega_s; the series omega_s, theta_s and probe_omega_s at time t hold the "
-        "window [t - tau, t] (SPEC's Omega_s(t - tau), Theta_s(t - tau)), NaN for t < tau");
+        "window [t - tau, t] (the paper's Omega_s(t - tau), Theta_s(t - tau)), NaN for t < tau");
   return r;
 }
 

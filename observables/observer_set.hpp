@@ -1,4 +1,4 @@
-// The streaming observables of one run (SPEC section 3), built from a plain config: the set
+// The streaming observables of one run (docs/model.md: the observables), built from a plain config: the set
 // owns the observers the scene asks for and nothing else, feeds them at every sample, and
 // turns them into time series (as they come) and results (at the end).
 //
@@ -8,8 +8,8 @@
 //
 // Time series and their convention. Every series value carries the step and time of the
 // sample at which it is known. For the slow components that is the END of their window:
-// omega_s at time t is (1/tau) integral_{t-tau}^{t} Omega_c dt', i.e. SPEC's Omega_s(t - tau),
-// and theta_s at t is SPEC's Theta_s(t - tau); before the first window is full (t < tau) they
+// omega_s at time t is (1/tau) integral_{t-tau}^{t} Omega_c dt', i.e. the paper's Omega_s(t - tau),
+// and theta_s at t is the paper's Theta_s(t - tau); before the first window is full (t < tau) they
 // are NaN, so that every series of a sample has the same steps. Stamping a value with the step it was
 // computed at keeps the file exact across a resume: an H5MD file cut back to the rows with
 // step <= the checkpoint's holds exactly what the observers had emitted by then.

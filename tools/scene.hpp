@@ -26,14 +26,14 @@ struct MaterialDef {
   double poisson_ratio = 0;
 };
 
-struct ContainerDef {          // funnel-floored cylinder with a flat lid (SPEC.md section 1)
+struct ContainerDef {          // funnel-floored cylinder with a flat lid (docs/model.md: the scene)
   double radius_m = 0.045;
   double height_m = 0.047;     // inner height on the axis, apex to lid
   double funnel_depth_m = 0.0127;
   std::string material;
 };
 
-// The free-turning probe (SPEC.md section 1): a box centred on the container's axis, fixed in
+// The free-turning probe (docs/model.md: the scene): a box centred on the container's axis, fixed in
 // the lab frame (it does not vibrate), turning about z.
 struct BladeDef {
   double z_bottom_m = 0;       // lower edge above the funnel's apex
@@ -142,7 +142,7 @@ Scene load_scene(const std::string& path);
 // the same for a scene's text, read as if it were the file `path` (relative paths, messages)
 Scene load_scene_text(const std::string& text, const std::string& path);
 
-// Rayleigh time of a material for spheres of radius r (SPEC.md section 1)
+// Rayleigh time of a material for spheres of radius r (docs/model.md: the scene)
 double rayleigh_time_s(const MaterialDef& m, double radius_m, double density_kg_m3);
 
 // grain diameters of the discrete Gaussian distribution: values and their weights
