@@ -7,6 +7,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <sstream>
+#include <set>
 #include <fstream>
 #include <regex>
 
@@ -257,6 +260,38 @@ TEST_F(SceneFiles, StateFilesAreCheckedAndMatchedByName) {
     h5::write_dataset(grp.id(), "spin_rad_s", {0, 0, 0, 0, std::nan(""), 0}, 2, 3);
   });
   expect_error(variant("count = 60", "initial_state = \"nan.h5\""), {"nan.h5", "grain 1 has a non-finite value"});
+}
+
+// docs/scenes.md lists, table by table, exactly the keys the parser reads: an unknown key's
+// error names the parser's keys, which must be the reference's
+TEST_F(SceneFiles, TheKeyReferenceListsExactlyTheParsersKeys) {
+  std::ifstream doc(std::string(VD_SOURCE_DIR) + "/docs/scenes.md");
+  ASSERT_TRUE(doc) << "docs/scenes.md";
+  std::map<std::string, std::set<std::string>> documented;
+  std::string table, line;
+  while (std::getline(doc, line)) {
+    if (line.rfind("## [", 0) == 0) table = line.substr(3);
+    else if (!table.empty() && line.rfind("| `", 0) == 0) documented[table].insert(line.substr(3, line.find('`', 3) - 3));
+  }
+  ASSERT_EQ(documented.size(), 14u);
+  for (const auto& [t, keys] : documented) {
+    std::string text = kBase;
+    const std::string header = t == "[materials.NAME]" ? "[materials.steel]" : t == "[[contact]]" ? "[[contact]]" : t;
+    if (text.find(header + "\n") == std::string::npos) text += "\n" + header + "\n" + (t == "[blade]" ? "z_bottom_m = 0.006\n" : "");
+    text.replace(text.find(header + "\n"), header.size() + 1, header + "\nzz_not_a_key = 1\n");
+    try {
+      load_scene(write("keys.toml", text));
+      ADD_FAILURE() << t << ": an unknown key was accepted";
+    } catch (const SceneError& e) {
+      const std::string m = e.what();
+      const auto at = m.find("allowed: ");
+      ASSERT_NE(at, std::string::npos) << m;
+      std::set<std::string> parsed;
+      std::stringstream list(m.substr(at + 9, m.rfind(')') - at - 9));
+      for (std::string k; std::getline(list, k, ',');) parsed.insert(k.substr(k.find_first_not_of(' ')));
+      EXPECT_EQ(parsed, keys) << t << ": the parser's keys and docs/scenes.md's differ";
+    }
+  }
 }
 
 TEST_F(SceneFiles, FilledBedIsSavedAndReused) {
