@@ -433,6 +433,76 @@ def fig_variants(v, out, made):
     save(fig, out, "supp_variants_msd_thetac", made)
 
 
+def fmt_spread(values, digits=2):
+    v = [x for x in values if math.isfinite(x)]
+    if not v:
+        return "-"
+    if len(v) == 1:
+        return f"{v[0]:.{digits}f}"
+    return f"{np.mean(v):.{digits}f} +- {np.std(v, ddof=1):.{digits}f} ({len(v)})"
+
+
+def tables(s, out, made):
+    """the numbers behind the figures, as markdown: C and its diagnostics by N, height and
+    Gamma (mean +- std over seeds, the number of seeds in brackets); the probe's msd exponents;
+    the blade-free beds' collective motion"""
+    with open(out / "crossover.md", "w") as f:
+        f.write("C(Theta_c, theta) and its diagnostics; mean +- std over seeds (seeds); C_50s: the range of C over "
+                "the 50 s windows of all seeds' runs\n\n")
+        for g in GAMMAS:
+            rows = [r for r in s.rows if r["blade"] and abs(r["gamma"] - g) < 1e-9]
+            if not rows:
+                continue
+            f.write(f"### Gamma = {g:g}\n\n| blade edge (mm) | N | C(Theta_c, theta) | C_50s range | C(Theta_far, theta) | "
+                    "increments' correlation at 1 s (Theta_c / Theta_far) | grains in the reach | phi (%) |\n"
+                    "|---|---|---|---|---|---|---|---|\n")
+            for z in s.heights():
+                for n in NS:
+                    pts = s.pick(blade=True, gamma=g, z=z, N=n)
+                    if not pts:
+                        continue
+                    col = lambda k: [number(r, k) for r in pts]  # noqa: E731
+                    lo = min(number(r, "C_50s_min") for r in pts)
+                    hi = max(number(r, "C_50s_max") for r in pts)
+                    f.write(f"| {z * 1e3:g} | {n} | {fmt_spread(col('C_thetac_theta'))} | {lo:.2f} ... {hi:.2f} | "
+                            f"{fmt_spread(col('C_thetafar_theta'))} | {fmt_spread(col('increments_corr_1s'))} / "
+                            f"{fmt_spread(col('increments_corr_far_1s'))} | {np.mean(col('grains_in_probe_reach')):.0f} "
+                            f"({100 * np.mean(col('grains_in_probe_reach')) / n:.0f} %) | "
+                            f"{100 * np.mean(col('phi')):.1f} |\n")
+            f.write("\n")
+    made.append("crossover.md")
+    windows = ["0.002-0.02s", "0.02-0.2s", "0.2-2s", "2-20s", "20-200s"]
+    with open(out / "msd_exponents.md", "w") as f:
+        f.write("Exponents of the msd (least squares of log msd on log T in each lag window), seed 1\n\n"
+                "| what | Gamma | blade edge (mm) | N | " + " | ".join(windows) + " |\n|---|---|---|---|" + "---|" * len(windows) + "\n")
+        for r in sorted(s.rows, key=lambda r: (not r["blade"], -r["gamma"], r["z"] or 0, r["N"])):
+            if r["seed"] != 1:
+                continue
+            for what in ("theta", "theta_c"):
+                if what == "theta" and not r["blade"]:
+                    continue
+                vals = [number(r, f"msd_exponent_{what}_{w}") for w in windows]
+                f.write(f"| {'probe theta' if what == 'theta' else 'Theta_c' + ('' if r['blade'] else ', blade-free')} | "
+                        f"{r['gamma']:g} | {r['z'] * 1e3 if r['z'] else '-':} | {r['N']} | "
+                        + " | ".join("-" if not math.isfinite(v) else f"{v:.2f}" for v in vals) + " |\n")
+    made.append("msd_exponents.md")
+    with open(out / "blade_free.md", "w") as f:
+        f.write("Blade-free beds: reversals of Omega_s (sampled every tau = 1.35 s) and the mean time between them; "
+                "mean +- std over seeds (seeds)\n\n| Gamma | N | reversals in 300 s | t_coll (s) | msd exponent of Theta_c, "
+                "2-20 s | 20-200 s | KE per grain (J) |\n|---|---|---|---|---|---|---|\n")
+        for g in GAMMAS:
+            for n in NS:
+                pts = s.pick(blade=False, gamma=g, N=n)
+                if not pts:
+                    continue
+                col = lambda k: [number(r, k) for r in pts]  # noqa: E731
+                ke = [number(r, "ke_translational_per_grain_j") + number(r, "ke_rotational_per_grain_j") for r in pts]
+                f.write(f"| {g:g} | {n} | {fmt_spread(col('omega_s_reversals'), 0)} | {fmt_spread(col('t_coll_s'), 1)} | "
+                        f"{fmt_spread(col('msd_exponent_theta_c_2-20s'))} | {fmt_spread(col('msd_exponent_theta_c_20-200s'))} | "
+                        f"{np.mean(ke):.3g} |\n")
+    made.append("blade_free.md")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("dir", help="sweep directory with summary.csv and summary.h5")
@@ -456,6 +526,7 @@ def main():
     fig_heterogeneity(s, out, made)
     fig_phi(s, out, made)
     fig_displacements(s, out, made)
+    tables(s, out, made)
     if a.variants:
         fig_variants(Sweep(a.variants), out, made)
     print(f"paper_figures: {len(made)} figures in {out}: {', '.join(made)}")
