@@ -68,11 +68,11 @@ class StopSignals {
 struct Counters {
   std::uint64_t done = 0;            // steps of the run completed
   std::uint64_t next_sample = 0, next_snapshot = 0, next_checkpoint = 0;
-  double wall_s = 0;                 // time-loop wall seconds of all sessions before this one
-  std::uint64_t sessions = 0;        // sessions before this one
+  double wall_s = 0;                 // time-loop wall seconds of all the run's earlier segments (before each resume)
+  std::uint64_t segments = 0;        // segments before this one
   std::vector<double> flat() const {
     return {static_cast<double>(done), static_cast<double>(next_sample), static_cast<double>(next_snapshot),
-            static_cast<double>(next_checkpoint), wall_s, static_cast<double>(sessions)};
+            static_cast<double>(next_checkpoint), wall_s, static_cast<double>(segments)};
   }
   static Counters from(const std::vector<double>& v) {
     if (v.size() != 6) throw std::runtime_error("checkpoint: the runner's counters have the wrong size");
@@ -181,7 +181,7 @@ Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
 // /state (the final state, usable as initial_state), /run (throughput) and the root
 // attributes of the pre-H5MD output, added to the closed H5MD file
 void write_final(const std::string& path, const Scene& s, const World& w, std::uint64_t steps, double loop_wall_s,
-                 std::uint64_t sessions, const ObserverConfig& oc) {
+                 std::uint64_t segments, const ObserverConfig& oc) {
   const Engine& e = *w.engine;
   h5::Handle f = h5::open_file_rw(path);
   for (const auto& [key, value] : {std::pair<const char*, std::string>{"creator", "vibrodem"},
@@ -198,7 +198,7 @@ void write_final(const std::string& path, const Scene& s, const World& w, std::u
   h5::write_attribute(run.id(), "loop_wall_s", loop_wall_s);
   h5::write_attribute(run.id(), "grain_steps_per_s", n * static_cast<double>(steps) / loop_wall_s);
   h5::write_attribute(run.id(), "neighbor_list_builds", static_cast<std::int64_t>(e.counters().list_builds));
-  h5::write_attribute(run.id(), "sessions", static_cast<std::int64_t>(sessions));
+  h5::write_attribute(run.id(), "segments", static_cast<std::int64_t>(segments));
   h5::write_attribute(run.id(), "sample_every_steps", static_cast<std::int64_t>(oc.sample_every_steps));
   h5::write_attribute(run.id(), "packing_fraction_definition", std::string(ObserverSet::packing_fraction_definition()));
   run.close();
@@ -402,9 +402,11 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     k.engine = e.checkpoint();
     observers.save(k.observers);
     k.counters = c;
-    k.counters.sessions = c.sessions + 1;  // sessions before the one that resumes it
-    write_checkpoint(path, s, k);
+    k.counters.segments = c.segments + 1;  // segments before the one that resumes it
+    // the output first: a checkpoint that exists never points past what the output holds
+    // (killed between the two, the older checkpoint stays, and resuming it cuts the output back)
     writer->flush();
+    write_checkpoint(path, s, k);
   };
 
   say(fmt::format("run: {} steps of {:.4g} s on {} thread{}, sampled every {} steps ({:.4g} s), snapshots every {} steps, "
@@ -506,23 +508,23 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
       return stop_code;
     }
   }
-  const double session_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  const double loop_s = resumed.counters.wall_s + session_s;
+  const double segment_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double loop_s = resumed.counters.wall_s + segment_s;
   for (const ResultDataset& r : observers.results())
     writer->write_result(r.group, r.name, r.data, r.rows, r.cols, r.unit_si, r.description);
   writer->flush();
   writer.reset();
-  write_final(out, s, w, steps, loop_s, c.sessions + 1, oc);
+  write_final(out, s, w, steps, loop_s, c.segments + 1, oc);
   std::filesystem::remove(ckpt);  // the run is complete: nothing to resume
 
   const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
   const BedSummary b = summarize(e.grains(), s.gravity_m_s2.z, z_c);
-  const double session_steps = static_cast<double>(steps - first);
+  const double segment_steps = static_cast<double>(steps - first);
   say("summary:");
   say(fmt::format("  simulated {:.4g} s in {} steps, wall {:.2f} s{}", s.duration_s, steps, loop_s,
-                  c.sessions ? fmt::format(" over {} sessions", c.sessions + 1) : ""));
-  say(fmt::format("  throughput: {:.4g} grain-steps/s ({:.0f} steps/s, N = {})", n * session_steps / session_s,
-                  session_steps / session_s, e.grains().size()));
+                  c.segments ? fmt::format(" in {} segments (resumed {} times)", c.segments + 1, c.segments) : ""));
+  say(fmt::format("  throughput: {:.4g} grain-steps/s ({:.0f} steps/s, N = {})", n * segment_steps / segment_s,
+                  segment_steps / segment_s, e.grains().size()));
   say(fmt::format("  bed at the end: mean height {:.4g} mm above the apex, kinetic energy per grain {:.3g} J translational, {:.3g} J rotational",
                   b.mean_height_m * 1e3, b.kinetic_translational_j / n, b.kinetic_rotational_j / n));
   if (w.blade) say(fmt::format("  blade: theta = {:.4g} rad, omega = {:.4g} rad/s", w.blade->theta(), w.blade->omega()));

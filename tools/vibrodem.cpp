@@ -86,6 +86,21 @@ void describe(const Scene& s) {
   // the stability warnings: accepted, but outside the practice the errors were measured in
   if (s.dt_s > 0.3 * t_r)
     say(fmt::format("  warning: dt = {:.2f} t_Rayleigh, above the 0.2-0.3 t_R of DEM practice: see bench/results/speed_error_*", s.dt_s / t_r));
+  // explicit grains faster than the vibration's typical impacts: their impacts are shorter
+  double v_max = 0;
+  std::size_t fastest = 0;
+  for (std::size_t i = 0; i < s.explicit_grains.size(); ++i) {
+    const Vec3& v = s.explicit_grains[i].velocity;
+    const double speed = std::sqrt(dot(v, v));
+    if (speed > v_max) v_max = speed, fastest = i;
+  }
+  if (v_max > 3 * v_typ) {
+    const double tc = tc_gg * std::pow(v_typ / v_max, 0.2);
+    if (tc / s.dt_s < 10)
+      say(fmt::format("  warning: explicit grain {} moves at {:.3g} m/s: an impact at that speed lasts {:.1f} steps, fewer "
+                      "than 10, and its restitution's error grows as (dt / t_c)^2 (it may leave faster than it came): "
+                      "lower dt_s", fastest + 1, v_max, tc / s.dt_s));
+  }
   const double fast = 3 * v_typ, tc_fast = tc_gg * std::pow(v_typ / fast, 0.2);  // t_c ~ v^(-1/5)
   if (tc_fast / s.dt_s < 10)
     say(fmt::format("  warning: a grain-grain impact at {:.2g} m/s lasts {:.1f} steps, fewer than 10: restitution errors "
