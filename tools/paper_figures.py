@@ -79,6 +79,16 @@ class Sweep:
         g = self.h5["points"][row["point"]]
         return g[path][()] if path in g else None
 
+    def msd(self, row, name, per_grain=False):
+        """lags and msd, the lags up to a tenth of the run: beyond, fewer than ten independent
+        windows average each point"""
+        lag = self.curve(row, f"msd/{name}/lag_s")
+        m = self.curve(row, f"msd/{name}/{'msd_per_grain' if per_grain else 'msd'}")
+        if lag is None or m is None:
+            return None, None
+        keep = lag <= 0.1 * float(row["duration_s"])
+        return lag[keep], m[keep]
+
     def heights(self):
         return sorted({r["z"] for r in self.rows if r["z"] is not None})
 
@@ -125,7 +135,7 @@ def guides(ax, curves, anchor_s, powers=(1, 2)):
 def msd_axes(ax, what="msd (rad$^2$)"):
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("lag $T$ (s)")
+    ax.set_xlabel("lag $T$ (s), up to a tenth of the run")
     ax.set_ylabel(what)
 
 
@@ -136,7 +146,7 @@ def fig_probe_msd_by_n(s, out, made, z, gamma=39.8):
     fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.6))
     curves = []
     for r in rows:
-        lag, m = s.curve(r, "msd/theta/lag_s"), s.curve(r, "msd/theta/msd")
+        lag, m = s.msd(r, "theta")
         if lag is None:
             continue
         ax.plot(lag, m, color=n_colour(r["N"]), label=f"N = {r['N']}")
@@ -155,7 +165,7 @@ def fig_probe_msd_by_gamma(s, out, made, z, n=2600):
     fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.6))
     curves = []
     for r in rows:
-        lag, m = s.curve(r, "msd/theta/lag_s"), s.curve(r, "msd/theta/msd")
+        lag, m = s.msd(r, "theta")
         ax.plot(lag, m, color=gamma_colour(r["gamma"]), label=f"$\\Gamma$ = {r['gamma']:g}")
         curves.append((lag, m))
     guides(ax, curves, 1.0)
@@ -180,24 +190,28 @@ def fig_theta_series(s, out, made, z, gamma=39.8):
     save(fig, out, f"fig2D_theta_series_z{z * 1e3:g}mm", made)
 
 
-def fig_parametric(s, out, made, z):
-    rows = [r for r in s.pick(blade=True, z=z, seed=1) if r["gamma"] in (19.5, 39.8)]
-    if not rows:
-        return print("fig3A: no blade points")
-    gammas = sorted({r["gamma"] for r in rows})
-    fig, axes = plt.subplots(1, len(gammas), figsize=(COLUMN_IN, 1.9), squeeze=False)
-    for ax, g in zip(axes[0], gammas):
-        for r in [r for r in rows if r["gamma"] == g]:
+def fig_parametric(s, out, made, gamma):
+    """theta against Theta_c, one panel per blade height, one colour per N (seed 1)"""
+    heights = [z for z in s.heights() if s.pick(blade=True, gamma=gamma, z=z, seed=1)]
+    if not heights:
+        return print(f"fig3A: no blade points at Gamma {gamma}")
+    fig, axes = plt.subplots(1, len(heights), figsize=(COLUMN_IN * (1 if len(heights) < 3 else 1.35), 2.0), squeeze=False)
+    for ax, z in zip(axes[0], heights):
+        for r in s.pick(blade=True, gamma=gamma, z=z, seed=1):
             tc, th = s.curve(r, "series/theta_c"), s.curve(r, "series/probe_theta")
-            ax.plot(tc - tc[0], th - th[0], color=n_colour(r["N"]), lw=0.7, label=f"N = {r['N']}")
+            ax.plot(tc - tc[0], th - th[0], color=n_colour(r["N"]), lw=0.6, label=f"N = {r['N']}")
         ax.set_xlabel(r"$\Theta_c$ (rad)")
-        ax.set_title(f"$\\Gamma$ = {g:g}", fontsize=7)
+        ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
     axes[0][0].set_ylabel(r"$\theta$ (rad)")
-    handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=3)
-    fig.suptitle(f"blade edge at {z * 1e3:g} mm, 300 s", fontsize=7, y=1.14)
-    fig.tight_layout()
-    save(fig, out, f"fig3A_theta_vs_thetac_z{z * 1e3:g}mm", made)
+    handles, labels = {}, {}
+    for ax in axes[0]:
+        for h, l in zip(*ax.get_legend_handles_labels()):
+            handles[l] = h
+    order = sorted(handles, key=lambda l: int(l.split("= ")[1]))
+    fig.legend([handles[l] for l in order], order, loc="upper center", ncol=6, bbox_to_anchor=(0.5, 1.0),
+               title=f"$\\Gamma$ = {gamma:g}, 300 s, seed 1", title_fontsize=7)
+    fig.tight_layout(rect=(0, 0, 1, 0.78))
+    save(fig, out, f"fig3A_theta_vs_thetac_G{gamma:g}", made)
 
 
 def c_by_n(s, gamma, z, key):
@@ -293,7 +307,7 @@ def fig_slow_msd_and_spectra(s, out, made):
     curves = []
     for r in rows:
         for name, style, what in (("theta_c", "-", r"$\Theta_c$"), ("theta_s", "--", r"$\Theta_s$")):
-            lag, m = s.curve(r, f"msd/{name}/lag_s"), s.curve(r, f"msd/{name}/msd")
+            lag, m = s.msd(r, name)
             if lag is not None:
                 ax.plot(lag, m, style, color=n_colour(r["N"]), label=f"{what}, N = {r['N']}")
                 curves.append((lag, m))
@@ -326,7 +340,7 @@ def fig_heterogeneity(s, out, made):
         return print("fig5: no blade-free N = 700 or 2600")
     fig, axes = plt.subplots(1, len(rows), figsize=(COLUMN_IN, 2.0), sharey=True, squeeze=False)
     for ax, r in zip(axes[0], rows):
-        lag, per = s.curve(r, "msd/heterogeneity/lag_s"), s.curve(r, "msd/heterogeneity/msd_per_grain")
+        lag, per = s.msd(r, "heterogeneity", per_grain=True)
         if lag is None or per is None:
             continue
         for k in range(per.shape[1]):
@@ -421,7 +435,7 @@ def fig_variants(v, out, made):
     fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.5))
     curves = []
     for k, r in enumerate(sorted(rows, key=lambda r: r["point"])):
-        lag, m = v.curve(r, "msd/theta_c/lag_s"), v.curve(r, "msd/theta_c/msd")
+        lag, m = v.msd(r, "theta_c")
         if lag is not None:
             label = r["point"].split("variant=")[-1]
             ax.plot(lag, m, color=plt.cm.tab10(k), label=f"{label}, $\\Gamma$ = {r['gamma']:g}")
@@ -517,7 +531,8 @@ def main():
         fig_probe_msd_by_n(s, out, made, z)
         fig_probe_msd_by_gamma(s, out, made, z)
         fig_theta_series(s, out, made, z)
-        fig_parametric(s, out, made, z)
+    for g in (39.8, 19.5):
+        fig_parametric(s, out, made, g)
     fig_c_vs_n(s, out, made)
     fig_c_vs_height(s, out, made)
     fig_c_vs_height(s, out, made, gamma=19.5)

@@ -241,8 +241,9 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
         if (!h5::exists(f.id(), g + "/lag_s")) continue;
         std::size_t r = 0, c = 0;
         const auto lag = h5::read_dataset(f.id(), g + "/lag_s", r, c), msd = h5::read_dataset(f.id(), g + "/msd", r, c);
-        for (const LagWindow& w : kMsdWindows)
-          row[fmt::format("msd_exponent_{}_{}", v, w.name)] = cell(msd_exponent(lag, msd, w.lo, w.hi));
+        for (const LagWindow& w : kMsdWindows)  // a window beyond a tenth of the run: too few independent lags
+          row[fmt::format("msd_exponent_{}_{}", v, w.name)] =
+              w.hi <= 0.1 * duration ? cell(msd_exponent(lag, msd, w.lo, w.hi)) : "";
       }
       // reversals of Omega_s: its sign at every tau (non-overlapping windows)
       const double tau = scalar_result(f.id(), "results/definitions/slow_components");
