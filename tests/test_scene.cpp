@@ -126,6 +126,9 @@ TEST_F(SceneFiles, OutOfRangeValuesAreRejectedWithTheRange) {
   expect_error(variant("count = 60", "count = 0"), {"[grains] count = 0", "[1, 10000000]"});
   expect_error(variant("duration_s = 0.01", "duration_s = 1e-6"), {"[time] duration_s", "at least one step"});
   expect_error(variant("dt_s = 1.35e-5", "dt_s = 1e-4"), {"[time] dt_s = 0.0001", "Rayleigh time 6.771e-05 s"});
+  // a sampling the observers cannot use: said in the scene's terms, not an observer's class name
+  expect_error(variant("duration_s = 0.01", "duration_s = 0.01\n[observers]\nsample_every_steps = 700"),
+               {"[observers] sample_every_steps = 700", "a quarter of the run"});
   // more grains than the container can hold
   expect_error(variant("count = 60", "count = 30000"), {"[grains] count = 30000", "random close packing", "grains fit"});
   // a step count that would never end, or overflow the counters

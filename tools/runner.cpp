@@ -302,6 +302,8 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
       throw SceneError(fmt::format("--duration-s {}: must be at least one step and at most 1e6 s and 1e10 steps of "
                                    "dt_s = {} s", o.duration_s, s.dt_s));
     s.duration_s = o.duration_s;
+    if (const std::string why = sampling_problem(s); !why.empty())
+      throw SceneError(fmt::format("--duration-s {}: {}", o.duration_s, why));
   }
 
   {  // the memory a run needs, before it allocates: the observers keep ~12 kB a grain (the

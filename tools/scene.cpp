@@ -234,6 +234,16 @@ double Scene::gamma() const {
   return vibration_amplitude_m * w * w / std::sqrt(dot(gravity_m_s2, gravity_m_s2));
 }
 
+std::string sampling_problem(const Scene& s) {
+  const double interval = s.dt_s * static_cast<double>(s.observers.sample_every_steps);
+  constexpr double kSlowWindowS = 1.35;  // Omega_s's tau, the shortest window an observer needs filled
+  if (interval > kSlowWindowS || interval > s.duration_s / 4)
+    return fmt::format("a sample every {:.4g} s: must be at most {:.4g} s (a quarter of the run's {} s, and the slow "
+                       "component's window of {} s)", interval, std::min(kSlowWindowS, s.duration_s / 4), s.duration_s,
+                       kSlowWindowS);
+  return "";
+}
+
 std::uint64_t Scene::steps() const { return static_cast<std::uint64_t>(std::llround(duration_s / dt_s)); }
 
 Scene Scene::with_time_step(double new_dt_s) const {
@@ -553,6 +563,8 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
     }
     // the groups that need a probe apply only with one
     if (!s.blade) o.probe = o.covariance = false;
+    if (const std::string why = sampling_problem(s); !why.empty())
+      throw SceneError(fmt::format("{}: [observers] sample_every_steps = {}: {}", f, o.sample_every_steps, why));
   }
   if (const auto* t = top.table("checkpoint")) {
     TableReader r(f, "[checkpoint]", *t);

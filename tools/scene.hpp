@@ -142,6 +142,10 @@ Scene load_scene(const std::string& path);
 // the same for a scene's text, read as if it were the file `path` (relative paths, messages)
 Scene load_scene_text(const std::string& text, const std::string& path);
 
+// why the scene's sampling cannot serve its observers ("" if it can): the sample interval must
+// fit a quarter of the run and the slow component's window
+std::string sampling_problem(const Scene& s);
+
 // Rayleigh time of a material for spheres of radius r (docs/model.md: the scene)
 double rayleigh_time_s(const MaterialDef& m, double radius_m, double density_kg_m3);
 
