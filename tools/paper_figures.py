@@ -468,8 +468,8 @@ def tables(s, out, made):
             if not rows:
                 continue
             f.write(f"### Gamma = {g:g}\n\n| blade edge (mm) | N | C(Theta_c, theta) | C_50s range | C(Theta_far, theta) | "
-                    "increments' correlation at 1 s (Theta_c / Theta_far) | grains in the reach | phi (%) |\n"
-                    "|---|---|---|---|---|---|---|---|\n")
+                    "increments' correlation at 0.01 s (Theta_c / Theta_far) | at 1 s | grains in the reach | phi (%) |\n"
+                    "|---|---|---|---|---|---|---|---|---|\n")
             for z in s.heights():
                 for n in NS:
                     pts = s.pick(blade=True, gamma=g, z=z, N=n)
@@ -479,7 +479,8 @@ def tables(s, out, made):
                     lo = min(number(r, "C_50s_min") for r in pts)
                     hi = max(number(r, "C_50s_max") for r in pts)
                     f.write(f"| {z * 1e3:g} | {n} | {fmt_spread(col('C_thetac_theta'))} | {lo:.2f} ... {hi:.2f} | "
-                            f"{fmt_spread(col('C_thetafar_theta'))} | {fmt_spread(col('increments_corr_1s'))} / "
+                            f"{fmt_spread(col('C_thetafar_theta'))} | {fmt_spread(col('increments_corr_0.01s'))} / "
+                            f"{fmt_spread(col('increments_corr_far_0.01s'))} | {fmt_spread(col('increments_corr_1s'))} / "
                             f"{fmt_spread(col('increments_corr_far_1s'))} | {np.mean(col('grains_in_probe_reach')):.0f} "
                             f"({100 * np.mean(col('grains_in_probe_reach')) / n:.0f} %) | "
                             f"{100 * np.mean(col('phi')):.1f} |\n")
