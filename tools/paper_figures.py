@@ -262,6 +262,8 @@ def fig_c_vs_height(s, out, made, gamma=39.8):
     heights = s.heights()
     if len(heights) < 2:
         return print("C vs height: fewer than two heights")
+    if not s.pick(blade=True, gamma=gamma):
+        return print(f"C vs height: no blade points at Gamma {gamma}")
     fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.4))
     for n in NS:
         zs, means, stds = [], [], []
