@@ -153,8 +153,7 @@ def fig_probe_msd_by_n(s, out, made, z, gamma=39.8):
         curves.append((lag, m))
     guides(ax, curves, 0.1)
     msd_axes(ax, r"probe $\langle\Delta\theta^2\rangle$ (rad$^2$)")
-    ax.set_title(f"$\\Gamma$ = {gamma}, blade edge at {z * 1e3:g} mm", fontsize=7, pad=24)
-    legend_above(ax)
+    legend_above(ax, title=f"$\\Gamma$ = {gamma}, blade edge at {z * 1e3:g} mm", title_fontsize=7)
     save(fig, out, f"fig2A_probe_msd_by_N_z{z * 1e3:g}mm", made)
 
 
@@ -170,8 +169,7 @@ def fig_probe_msd_by_gamma(s, out, made, z, n=2600):
         curves.append((lag, m))
     guides(ax, curves, 1.0)
     msd_axes(ax, r"probe $\langle\Delta\theta^2\rangle$ (rad$^2$)")
-    ax.set_title(f"N = {n}, blade edge at {z * 1e3:g} mm", fontsize=7, pad=24)
-    legend_above(ax)
+    legend_above(ax, title=f"N = {n}, blade edge at {z * 1e3:g} mm", title_fontsize=7)
     save(fig, out, f"fig2B_probe_msd_N{n}_by_gamma_z{z * 1e3:g}mm", made)
 
 
@@ -185,8 +183,7 @@ def fig_theta_series(s, out, made, z, gamma=39.8):
         ax.plot(t, th - th[0], color=n_colour(r["N"]), label=f"N = {r['N']}")
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"probe angle $\theta(t)$ (rad)")
-    ax.set_title(f"$\\Gamma$ = {gamma}, blade edge at {z * 1e3:g} mm", fontsize=7, pad=22)
-    legend_above(ax)
+    legend_above(ax, title=f"$\\Gamma$ = {gamma}, blade edge at {z * 1e3:g} mm", title_fontsize=7)
     save(fig, out, f"fig2D_theta_series_z{z * 1e3:g}mm", made)
 
 
@@ -275,8 +272,7 @@ def fig_c_vs_height(s, out, made, gamma=39.8):
             ax.errorbar(zs, means, yerr=stds, fmt="-o", ms=3, capsize=2, color=n_colour(n), label=f"N = {n}")
     ax.set_xlabel("blade's lower edge above the funnel's apex (mm)")
     ax.set_ylabel(r"$C(\Theta_c,\theta)$")
-    ax.set_title(f"$\\Gamma$ = {gamma:g}; mean and std over seeds", fontsize=7, pad=22)
-    legend_above(ax)
+    legend_above(ax, title=f"$\\Gamma$ = {gamma:g}; mean and std over seeds", title_fontsize=7)
     save(fig, out, f"C_vs_blade_height_G{gamma:g}", made)
 
 
@@ -290,8 +286,7 @@ def fig_thetac_blade_free(s, out, made, gamma=39.8):
         ax.plot(t, tc - tc[0], color=n_colour(r["N"]), label=f"N = {r['N']}")
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"$\Theta_c(t)$ (rad)")
-    ax.set_title(f"blade-free, $\\Gamma$ = {gamma:g}", fontsize=7, pad=22)
-    legend_above(ax)
+    legend_above(ax, title=f"blade-free, $\\Gamma$ = {gamma:g}", title_fontsize=7)
     save(fig, out, "fig3C_thetac_blade_free", made)
 
 
@@ -315,8 +310,7 @@ def fig_slow_msd_and_spectra(s, out, made):
                 curves.append((lag, m))
     guides(ax, curves, 1.0)
     msd_axes(ax)
-    ax.set_title(r"blade-free, $\Gamma$ = 39.8; $\tau$ = 1.35 s", fontsize=7, pad=24)
-    legend_above(ax, ncol=2)
+    legend_above(ax, ncol=2, title=r"blade-free, $\Gamma$ = 39.8; $\tau$ = 1.35 s", title_fontsize=7)
     save(fig, out, "fig4A_msd_thetac_thetas", made)
 
     fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.5))
@@ -331,8 +325,7 @@ def fig_slow_msd_and_spectra(s, out, made):
     ax.set_yscale("log")
     ax.set_xlabel("f (Hz)")
     ax.set_ylabel(r"S(f) (rad$^2$ s$^{-1}$)")
-    ax.set_title(r"blade-free, $\Gamma$ = 39.8", fontsize=7, pad=24)
-    legend_above(ax, ncol=2)
+    legend_above(ax, ncol=2, title=r"blade-free, $\Gamma$ = 39.8", title_fontsize=7)
     save(fig, out, "fig4B_spectra_omegac_omegas", made)
 
 
@@ -444,8 +437,7 @@ def fig_variants(v, out, made):
             curves.append((lag, m))
     guides(ax, curves, 1.0)
     msd_axes(ax, r"$\langle\Delta\Theta_c^2\rangle$ (rad$^2$)")
-    ax.set_title("N = 2600, blade-free, 60 s", fontsize=7, pad=24)
-    legend_above(ax, ncol=2)
+    legend_above(ax, ncol=2, title="N = 2600, blade-free, 60 s", title_fontsize=7)
     save(fig, out, "supp_variants_msd_thetac", made)
 
 
