@@ -148,6 +148,17 @@ H5mdWriter::H5mdWriter(const std::string& path, const H5mdMetadata& meta)
   impl_->path = path;
   impl_->file = h5::create_file(path);
   const hid_t f = impl_->file.id();
+  write_h5md_header(f, meta);
+  {
+    // H5MD requires a box per particles group; the container is not periodic, and for
+    // boundary "none" the edges are optional (MDAnalysis then reports no dimensions)
+    h5::Handle box = h5::require_group(f, std::string(kGrains) + "/box");
+    h5::write_attribute(box.id(), "dimension", std::int64_t{3});
+    h5::write_attribute(box.id(), "boundary", std::vector<std::string>{"none", "none", "none"});
+  }
+}
+
+void write_h5md_header(std::int64_t f, const H5mdMetadata& meta) {
   {
     h5::Handle h5md = h5::create_group(f, "h5md");
     h5::write_attribute(h5md.id(), "version", std::vector<std::int32_t>{1, 1});
@@ -162,13 +173,8 @@ H5mdWriter::H5mdWriter(const std::string& path, const H5mdMetadata& meta)
     h5::write_attribute(params.id(), "scene_file", meta.scene_file);
     h5::write_attribute(params.id(), "scene_toml", meta.scene_toml);
     h5::write_attribute(params.id(), "engine_version", meta.creator_version);
-  }
-  {
-    // H5MD requires a box per particles group; the container is not periodic, and for
-    // boundary "none" the edges are optional (MDAnalysis then reports no dimensions)
-    h5::Handle box = h5::require_group(f, std::string(kGrains) + "/box");
-    h5::write_attribute(box.id(), "dimension", std::int64_t{3});
-    h5::write_attribute(box.id(), "boundary", std::vector<std::string>{"none", "none", "none"});
+    h5::write_attribute(params.id(), "duration_s", meta.duration_s);
+    h5::write_attribute(params.id(), "command_line", meta.command_line);
   }
 }
 

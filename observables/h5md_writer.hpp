@@ -24,6 +24,8 @@ struct H5mdMetadata {
   std::string creator_version;
   std::string scene_file;
   std::string scene_toml;
+  double duration_s = 0;        // the run's length as it ran (--duration-s overrides the scene's)
+  std::string command_line;     // how it was started
 };
 
 class H5mdWriter {
@@ -61,6 +63,10 @@ class H5mdWriter {
 };
 
 // A ParaView-readable XDMF file describing the snapshots of an H5MD file written above.
+// /h5md (version, author, creator) and /parameters (the scene, the engine's version, the run's
+// length and command line): the header of every file vibrodem writes
+void write_h5md_header(std::int64_t h5_file, const H5mdMetadata& meta);
+
 void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path);
 
 }  // namespace vd

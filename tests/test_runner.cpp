@@ -343,6 +343,13 @@ TEST_F(Runner, SigintWritesACheckpointAndResumeCompletes) {
   EXPECT_NE(t.find("--resume"), std::string::npos) << t;
   ASSERT_TRUE(fs::exists(out + ".checkpoint")) << t;
   EXPECT_FALSE(fs::exists(out + ".checkpoint.part"));
+  {  // the output records how the run was started
+    h5::Handle f = h5::open_file_read(out);
+    h5::Handle params = h5::open_group(f.id(), "parameters");
+    const std::string cmd = h5::read_string_attribute(params.id(), "command_line");
+    EXPECT_NE(cmd.find(" run " + scene + " --out " + out), std::string::npos) << cmd;
+    EXPECT_EQ(h5::read_double_attribute(params.id(), "duration_s"), 6.0);
+  }
   double stopped_at = 0;
   {
     h5::Handle f = h5::open_file_read(out);

@@ -221,6 +221,12 @@ base = "blade.toml"
   EXPECT_EQ(sweep_status(out)[0].state, PointState::kDone);
   EXPECT_FALSE(fs::exists(fs::path(point) / "run.h5.checkpoint"));
 
+  {  // the output says how long the run was and how it was started (here: in-process, by the test)
+    h5::Handle run = h5::open_file_read((fs::path(point) / "run.h5").string());
+    h5::Handle params = h5::open_group(run.id(), "parameters");
+    EXPECT_EQ(h5::read_double_attribute(params.id(), "duration_s"), 0.05);
+    EXPECT_TRUE(h5::has_attribute(params.id(), "command_line"));
+  }
   ASSERT_EQ(write_summary(out, nullptr), 0);
   std::ifstream csv(fs::path(out) / "summary.csv");
   std::string header, row;

@@ -272,7 +272,9 @@ def fig_c_vs_height(s, out, made, gamma=39.8):
             ax.errorbar(zs, means, yerr=stds, fmt="-o", ms=3, capsize=2, color=n_colour(n), label=f"N = {n}")
     ax.set_xlabel("blade's lower edge above the funnel's apex (mm)")
     ax.set_ylabel(r"$C(\Theta_c,\theta)$")
-    legend_above(ax, title=f"$\\Gamma$ = {gamma:g}; mean and std over seeds", title_fontsize=7)
+    seeds = len({r["seed"] for r in s.pick(blade=True, gamma=gamma)})
+    legend_above(ax, title=f"$\\Gamma$ = {gamma:g}; " + (f"mean and std over {seeds} seeds" if seeds > 1 else "one seed"),
+                 title_fontsize=7)
     save(fig, out, f"C_vs_blade_height_G{gamma:g}", made)
 
 

@@ -339,6 +339,8 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   meta.creator_version = VIBRODEM_VERSION;
   meta.scene_file = s.file;
   meta.scene_toml = s.text;
+  meta.duration_s = s.duration_s;
+  meta.command_line = o.command_line;
   std::unique_ptr<H5mdWriter> writer;
   const SeriesSink series = [&](const std::string& name, std::uint64_t step, double t, const double* v, std::size_t width,
                                 const std::string& unit) { writer->append_series(name, step, t, v, width, unit); };

@@ -41,6 +41,7 @@ struct RunOptions {
   std::uint64_t stop_after_steps = 0;
   bool handle_signals = true; // install the SIGINT / SIGTERM handlers for the loop
   std::function<void(const RunProgress&)> on_progress;  // optional, with each progress line
+  std::string command_line;   // recorded in the output's /parameters
 };
 
 inline constexpr int kExitInterrupted = 130;  // SIGINT, as a shell reports it

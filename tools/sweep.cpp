@@ -475,6 +475,7 @@ int run_point(const std::string& point_dir, int threads) {
   RunOptions o;
   o.out = out.string();
   o.threads = threads;
+  o.command_line = fmt::format("vibrodem run-point {} --threads {}", point_dir, threads);
   int code = 1;
   std::string cause;
   try {

@@ -24,6 +24,7 @@
 #include <filesystem>
 
 #include "observables/h5.hpp"
+#include "observables/h5md_writer.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
 #include "tools/summary.hpp"
@@ -115,7 +116,7 @@ int cmd_check(const std::string& scene_path) {
   return 0;
 }
 
-int cmd_fill(const std::string& scene_path, const std::string& out) {
+int cmd_fill(const std::string& scene_path, const std::string& out, const std::string& command_line) {
   const Scene s = load_scene(scene_path);
   check_output_path(s, out);
   describe(s);
@@ -133,6 +134,12 @@ int cmd_fill(const std::string& scene_path, const std::string& out) {
     h5::write_attribute(f.id(), "creator", std::string("vibrodem fill"));
     h5::write_attribute(f.id(), "engine_version", std::string(VIBRODEM_VERSION));
     h5::write_attribute(f.id(), "scene_toml", s.text);
+    H5mdMetadata meta;
+    meta.creator_version = VIBRODEM_VERSION;
+    meta.scene_file = s.file;
+    meta.scene_toml = s.text;
+    meta.command_line = command_line;
+    write_h5md_header(f.id(), meta);
     write_state(f.id(), w.engine->grains(), 0.0, 0, s.material_names, w.blade.get());
     f.close();  // throws if the data did not reach the disk: the .part is then not renamed
   }
@@ -273,6 +280,7 @@ int main(int argc, char** argv) {
   auto* summary = app.add_subcommand("summary", "summarize a sweep: DIR/summary.csv and DIR/summary.h5");
   summary->add_option("dir", summary_dir, "sweep directory")->required()->check(CLI::ExistingDirectory);
 
+  for (int i = 0; i < argc; ++i) ro.command_line += (i ? " " : "") + std::string(argv[i]);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {  // --help exits 0; a bad command line 2, as bad input does
@@ -280,7 +288,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (*run) return vd::cmd_run(scene, ro);
-    if (*fill) return vd::cmd_fill(scene, out);
+    if (*fill) return vd::cmd_fill(scene, out, ro.command_line);
     if (*check) return vd::cmd_check(scene);
     if (*sweep) return vd::cmd_sweep(sc);
     if (*run_point) return vd::run_point(point, point_threads);
