@@ -305,6 +305,21 @@ TEST_F(Runner, SigtermDuringTheFillAndASecondRunOntoTheSameOutput) {
   EXPECT_FALSE(fs::exists(out + ".checkpoint"));
 }
 
+// --out onto the run's own inputs is refused, whether given relative or absolute
+TEST_F(Runner, TheOutputMayNotBeTheScenesOwnInput) {
+  const std::string scene = write("scene.toml", kScene);
+  const std::string relative = (dir_.filename() / "scene.toml").string();  // from the directory above
+  for (const std::string& out : {scene, relative}) {
+    const std::string cmd = "cd " + dir_.parent_path().string() + " && " + VD_RUNNER + " run " + relative + " --out " + out +
+                            " > " + path("out.log") + " 2>&1";
+    EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 2) << out;
+    std::ifstream in(path("out.log"));
+    const std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(t.find("would overwrite its own input"), std::string::npos) << t;
+  }
+  EXPECT_EQ(std::ifstream(scene).peek(), '\n');  // the scene is untouched
+}
+
 // the binary, interrupted by SIGINT mid-run, exits 130 with a checkpoint and a readable
 // output, and --resume completes the run
 TEST_F(Runner, SigintWritesACheckpointAndResumeCompletes) {
