@@ -500,7 +500,14 @@ def tables(s, out, made):
     with open(out / "blade_free.md", "w") as f:
         f.write("Blade-free beds: reversals of Omega_s (sampled every tau = 1.35 s) and the mean time between them; "
                 "mean +- std over seeds (seeds)\n\n| Gamma | N | reversals in 300 s | t_coll (s) | msd exponent of Theta_c, "
-                "2-20 s | 20-200 s | KE per grain (J) |\n|---|---|---|---|---|---|---|\n")
+                "0.2-2 s | 2-20 s | KE per grain (J), blade-free / with the blade | phi (%), blade-free / with the blade |\n"
+                "|---|---|---|---|---|---|---|---|\n")
+        def blade_mean(g, n, what):  # over every blade height and seed
+            rows = s.pick(blade=True, gamma=g, N=n)
+            v = [number(r, "ke_translational_per_grain_j") + number(r, "ke_rotational_per_grain_j") if what == "ke"
+                 else number(r, "phi") for r in rows]
+            return float(np.mean(v)) if v else math.nan
+
         for g in GAMMAS:
             for n in NS:
                 pts = s.pick(blade=False, gamma=g, N=n)
@@ -509,8 +516,9 @@ def tables(s, out, made):
                 col = lambda k: [number(r, k) for r in pts]  # noqa: E731
                 ke = [number(r, "ke_translational_per_grain_j") + number(r, "ke_rotational_per_grain_j") for r in pts]
                 f.write(f"| {g:g} | {n} | {fmt_spread(col('omega_s_reversals'), 0)} | {fmt_spread(col('t_coll_s'), 1)} | "
-                        f"{fmt_spread(col('msd_exponent_theta_c_2-20s'))} | {fmt_spread(col('msd_exponent_theta_c_20-200s'))} | "
-                        f"{np.mean(ke):.3g} |\n")
+                        f"{fmt_spread(col('msd_exponent_theta_c_0.2-2s'))} | {fmt_spread(col('msd_exponent_theta_c_2-20s'))} | "
+                        f"{np.mean(ke):.3g} / {blade_mean(g, n, 'ke'):.3g} | "
+                        f"{100 * np.mean(col('phi')):.1f} / {100 * blade_mean(g, n, 'phi'):.1f} |\n")
     made.append("blade_free.md")
 
 
