@@ -289,7 +289,9 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
         copy_f32(f.id(), src + "/frequency_hz", m.id(), "frequency_hz");
         copy_f32(f.id(), src + "/power", m.id(), "power");
       }
-      if (h5::exists(f.id(), "results/displacements")) {
+      // the displacement histograms (~4000 bins each, 240 kB a point) only of the blade-free beds,
+      // which the supplement shows; every point's are in its run.h5
+      if (row["blade"] == "0" && h5::exists(f.id(), "results/displacements")) {
         h5::Handle src = h5::open_group(f.id(), "results/displacements");
         for (const std::string& d : h5::members(src.id())) {
           h5::Handle m = h5::require_group(g.id(), "displacements/" + d);
