@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # vibrodem next to LAMMPS on the same machine, one after the other, same scene:
 #   bench/compare_lammps.sh [N] [GAMMA] [LAMMPS_STEPS]
-# LAMMPS: ../shared/lammps/run_bench.sh (Debian lammps: fill + 1 s of vibration, then timed
+# LAMMPS: the reference deck's run_bench.sh in $LAMMPS_DIR (Debian lammps: fill + 1 s of vibration, then timed
 # steps), on one core and on two MPI ranks; vibrodem: build/bench/bench_engine end-to-end
 # (fill + 0.3 s of vibration, then timed steps) on 1 and 2 threads. Prints grain-steps/s and
 # the ratios. Needs `apt-get install lammps` and an otherwise idle machine.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 N=${1:-2600}; G=${2:-39.8}; STEPS=${3:-20000}
-LAMMPS_DIR=${LAMMPS_DIR:-../shared/lammps}
+LAMMPS_DIR=${LAMMPS_DIR:?set LAMMPS_DIR to the directory of the LAMMPS reference deck (run_bench.sh)}
 command -v lmp >/dev/null || { echo "compare_lammps: lmp not found (apt-get install lammps)"; exit 2; }
 G10=$(/usr/bin/python3 -c "print(round($G*10))")
 lammps1=$("$LAMMPS_DIR/run_bench.sh" "$N" "$G" "$STEPS" serial | awk '/particle-steps\/s:/{print $2}')

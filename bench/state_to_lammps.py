@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Writes the /state of a vibrodem file (fill or run output) as a LAMMPS data file for
 atom_style sphere: grains by id with diameter, density, position, velocity and spin, in the
-box of ../shared/lammps/decks/in.container. The state must be at a whole vibration period
+box of the LAMMPS reference deck (in.container). The state must be at a whole vibration period
 (the container then sits at its rest position, as LAMMPS's clock starts it).
 Usage: state_to_lammps.py STATE.h5 OUT.data"""
 import math
