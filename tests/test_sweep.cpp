@@ -227,6 +227,10 @@ base = "blade.toml"
     EXPECT_EQ(h5::read_double_attribute(params.id(), "duration_s"), 0.05);
     EXPECT_TRUE(h5::has_attribute(params.id(), "command_line"));
   }
+  // run again, a done point is left as it is: its output is not rewritten
+  const auto written = fs::last_write_time(fs::path(point) / "run.h5");
+  EXPECT_EQ(run_point(point, 1), 0);
+  EXPECT_EQ(fs::last_write_time(fs::path(point) / "run.h5"), written);
   ASSERT_EQ(write_summary(out, nullptr), 0);
   std::ifstream csv(fs::path(out) / "summary.csv");
   std::string header, row;

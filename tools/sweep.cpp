@@ -468,6 +468,14 @@ int run_point(const std::string& point_dir, int threads) {
     ::close(fd);
     throw std::runtime_error(fmt::format("{}: another process is running this point", point_dir));
   }
+  {  // a done point is never run again (the pool's queue may be older than another worker's finish)
+    std::ifstream in(status);
+    std::string line;
+    if (std::getline(in, line) && line == "done" && fs::exists(out)) {
+      ::close(fd);
+      return 0;
+    }
+  }
   const auto say = [](const std::string& line) {  // the worker's output is the point's log
     std::fputs((line + "\n").c_str(), stdout);
     std::fflush(stdout);

@@ -95,6 +95,13 @@ int run_sweep_local(const Sweep& s, const std::string& dir, const SweepOptions& 
     }
     while (!forwarded && running.size() < static_cast<std::size_t>(o.jobs) && next < queue.size()) {
       const std::string& name = queue[next++];
+      // finished or taken since the queue was made (by another sweep, or a run-point by hand)
+      const PointStatus now = [&] {
+        for (const PointStatus& p : sweep_status(dir))
+          if (p.name == name) return p;
+        return PointStatus{};
+      }();
+      if (now.state == PointState::kDone || now.state == PointState::kRunning) continue;
       fs::remove(fs::path(dir) / "points" / name / "progress");
       running[spawn_worker(o.self, (fs::path(dir) / "points" / name).string(), o.threads_per_point)] = name;
     }
