@@ -117,7 +117,7 @@ double scalar_result(hid_t f, const std::string& path) {
   return v.empty() ? kNaN : v[0];
 }
 
-// a float32 dataset, deflated: the curves need no more digits than a figure shows
+// a float32 dataset, shuffled and deflated: the curves need no more digits than a figure shows
 void write_f32(hid_t parent, const std::string& name, const std::vector<double>& data, std::size_t rows, std::size_t cols) {
   if (rows == 0) return;
   std::vector<float> f(data.begin(), data.end());
@@ -126,7 +126,8 @@ void write_f32(hid_t parent, const std::string& name, const std::vector<double>&
   h5::Handle space(H5Screate_simple(rank, dims, nullptr), H5Sclose, "dataspace");
   h5::Handle plist(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "dataset properties");
   H5Pset_chunk(plist.id(), rank, dims);
-  H5Pset_deflate(plist.id(), 6);
+  H5Pset_shuffle(plist.id());
+  H5Pset_deflate(plist.id(), 9);
   h5::Handle set(H5Dcreate2(parent, name.c_str(), H5T_IEEE_F32LE, space.id(), H5P_DEFAULT, plist.id(), H5P_DEFAULT),
                  H5Dclose, "creating " + name);
   if (H5Dwrite(set.id(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, f.data()) < 0)
@@ -280,7 +281,9 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
         h5::Handle m = h5::require_group(g.id(), std::string("msd/") + v);
         copy_f32(f.id(), src + "/lag_s", m.id(), "lag_s");
         copy_f32(f.id(), src + "/msd", m.id(), "msd");
-        if (h5::exists(f.id(), src + "/msd_per_grain")) copy_f32(f.id(), src + "/msd_per_grain", m.id(), "msd_per_grain");
+        // the 100 grains' own msd (50 kB a point) only of the blade-free beds, which Fig. 5 shows
+        if (row["blade"] == "0" && h5::exists(f.id(), src + "/msd_per_grain"))
+          copy_f32(f.id(), src + "/msd_per_grain", m.id(), "msd_per_grain");
       }
       for (const char* v : {"omega_c", "omega_s"}) {
         const std::string src = std::string("results/spectrum/") + v;
@@ -311,8 +314,6 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
       for (const auto& [name, x] : {std::pair<const char*, const Series*>{"theta_c", &theta_c}, {"probe_theta", &theta},
                                     {"theta_c_far", &theta_far}, {"omega_s", &omega_s}})
         if (!x->v.empty()) write_f32(s.id(), name, thin(*x), keep.size(), 1);
-      const Series theta_s = read_series(f.id(), "theta_s");
-      if (!theta_s.v.empty()) write_f32(s.id(), "theta_s", thin(theta_s), keep.size(), 1);
       const Series crystal = read_series(f.id(), "crystalline_fraction");
       if (!crystal.v.empty()) {
         write_f32(s.id(), "crystalline_fraction_time_s", crystal.t, crystal.t.size(), 1);
