@@ -43,3 +43,6 @@ add_test(NAME paper_figures COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_paper_figur
 set_tests_properties(paper_figures PROPERTIES LABELS unit TIMEOUT 300)
 target_compile_definitions(test_sweep PRIVATE VD_RUNNER="$<TARGET_FILE:vibrodem>")
 add_dependencies(test_sweep vibrodem)
+# the null test of C(Theta_c, theta) against random walks (tools/covariance_null.py)
+add_test(NAME covariance_null COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_covariance_null.py)
+set_tests_properties(covariance_null PROPERTIES LABELS unit)

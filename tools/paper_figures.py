@@ -18,11 +18,14 @@ import sys
 
 import h5py
 import matplotlib
+import matplotlib.lines
 import matplotlib.ticker
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+import covariance_null  # noqa: E402  (tools/covariance_null.py, beside this file)
 
 COLUMN_IN = 3.4
 NS = [300, 700, 1300, 1600, 2000, 2600]
@@ -253,6 +256,120 @@ def fig_c_vs_n(s, out, made):
     fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=3)
     fig.tight_layout()
     save(fig, out, "fig3B_C_vs_N_by_height", made)
+
+
+def null_tests(s):
+    """point -> the surrogate null test of C(Theta_c, theta) and C(Theta_far, theta) on the
+    thinned series, with the increments' correlation at 1 and 10 s (tools/covariance_null.py)"""
+    tests = {}
+    for r in s.rows:
+        if not r["blade"]:
+            continue
+        t, th = s.curve(r, "series/time_s"), s.curve(r, "series/probe_theta")
+        tc, tf = s.curve(r, "series/theta_c"), s.curve(r, "series/theta_c_far")
+        if t is None or th is None or tc is None or len(t) < 100:
+            continue
+        step_s = float(np.median(np.diff(t)))
+        lags = tuple(max(1, round(lag_s / step_s)) for lag_s in (1.0, 10.0))
+        usable = tuple(lag for lag in lags if lag < len(t) // 10)  # ten independent increments at least
+        tests[r["point"]] = {"lags": lags, "c": covariance_null.null_test(tc, th, lags=usable),
+                             "far": covariance_null.null_test(tf, th, lags=usable) if tf is not None else None}
+    return tests
+
+
+def fig_c_null(s, tests, out, made, gamma=39.8):
+    """C(Theta_c, theta) of every seed against what independent angles give (the surrogate
+    null's 5-95 % band) and the bound B set by the two angles' spreads; one panel per height"""
+    heights = [z for z in s.heights() if any(r["point"] in tests for r in s.pick(blade=True, gamma=gamma, z=z))]
+    if not heights:
+        return print(f"C null: no blade points at Gamma {gamma}")
+    fig, axes = plt.subplots(1, len(heights), figsize=(COLUMN_IN * 1.35, 2.3), sharey=True, squeeze=False)
+    for ax, z in zip(axes[0], heights):
+        for r in s.pick(blade=True, gamma=gamma, z=z):
+            t = tests.get(r["point"])
+            if not t:
+                continue
+            x = r["N"] * 1.06 ** (r["seed"] - 2)
+            c = t["c"]
+            ax.plot([x, x], [c["q05"], c["q95"]], color="0.75", lw=2.2, solid_capstyle="butt", zorder=1)
+            ax.plot(x, c["B"], "_", color="0.3", ms=5, mew=0.8, zorder=2)
+            ax.plot(x, c["C"], "o", ms=3, color=n_colour(r["N"]), mec="k" if c["p"] < 0.05 else "none", mew=0.6,
+                    zorder=3)
+        ax.axvspan(1300, 1600, color="0.93", zorder=0)
+        ax.axhline(0, color="0.6", lw=0.5)
+        ax.set_xscale("log")
+        ax.set_xticks([300, 700, 1300, 2600])
+        ax.set_xticklabels(["300", "700", "1300", "2600"])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xlabel("N (seeds side by side)")
+        ax.set_ylim(-1.05, 1.05)
+        ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
+    axes[0][0].set_ylabel(r"$C(\Theta_c,\theta)$")
+    handles = [matplotlib.lines.Line2D([], [], color="0.75", lw=2.2, label="independent angles, 5-95 %"),
+               matplotlib.lines.Line2D([], [], ls="none", marker="_", color="0.3", ms=5, label="bound $B$ from the spreads"),
+               matplotlib.lines.Line2D([], [], ls="none", marker="o", ms=3, color="0.5", mec="k", mew=0.6,
+                                       label="C, outside the null at 5 %")]
+    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=3,
+               title=f"$\\Gamma$ = {gamma:g}; grey: N = 1300-1600, the paper's $N_c$", title_fontsize=6.5)
+    fig.tight_layout()
+    save(fig, out, f"fig3B_C_against_null_G{gamma:g}", made)
+
+
+def fig_null_vs_length(s, out, made, gamma=39.8):
+    """the 95 % quantile of C between independent angles against the length of the run it is
+    measured over (the first T seconds of each seed-1 run): it does not shrink"""
+    heights = [z for z in s.heights() if s.pick(blade=True, gamma=gamma, z=z, seed=1)]
+    if not heights:
+        return print(f"null vs length: no blade points at Gamma {gamma}")
+    fig, axes = plt.subplots(1, len(heights), figsize=(COLUMN_IN * 1.35, 2.1), sharey=True, squeeze=False)
+    for ax, z in zip(axes[0], heights):
+        for r in s.pick(blade=True, gamma=gamma, z=z, seed=1):
+            t, th, tc = (s.curve(r, f"series/{k}") for k in ("time_s", "probe_theta", "theta_c"))
+            if t is None or th is None or len(t) < 100:
+                continue
+            duration = float(t[-1] - t[0])
+            lengths = [duration / 2 ** k for k in range(4, -1, -1)]
+            q = [covariance_null.null_test(tc[t - t[0] <= T], th[t - t[0] <= T], count=1000)["q95"] for T in lengths]
+            ax.plot(lengths, q, "-o", ms=2.5, color=n_colour(r["N"]), label=f"N = {r['N']}")
+        ax.set_xscale("log")
+        ax.set_xticks([20, 50, 100, 300])
+        ax.set_xticklabels(["20", "50", "100", "300"])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xlabel("length of the run T (s)")
+        ax.set_ylim(0, 1.05)
+        ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
+    axes[0][0].set_ylabel("95 % quantile of C,\nindependent angles")
+    handles, labels = {}, {}
+    for ax in axes[0]:
+        for h, l in zip(*ax.get_legend_handles_labels()):
+            handles[l] = h
+    order = sorted(handles, key=lambda l: int(l.split("= ")[1]))
+    fig.legend([handles[l] for l in order], order, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=6,
+               title=f"$\\Gamma$ = {gamma:g}, seed 1, the first T s of each run", title_fontsize=6.5)
+    fig.tight_layout()
+    save(fig, out, f"C_null_vs_run_length_G{gamma:g}", made)
+
+
+def significance_table(s, tests, out, made):
+    with open(out / "covariance_significance.md", "w") as f:
+        f.write("C = rho B against independent angles (tools/covariance_null.py, 2000 surrogate pairs of the thinned "
+                "series): B the bound from the two angles' spreads, rho the paths' correlation, the null's 5-95 % "
+                "range and p = P(C_null >= C); the increments' correlation at 1 and 10 s with the 95 % quantile of "
+                "its null in brackets\n\n| Gamma | blade edge (mm) | N | seed | C | B | rho | null 5-95 % | p | "
+                "C(Theta_far) | p | increments, 1 s | 10 s | increments far, 1 s | 10 s |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+        for r in sorted(s.rows, key=lambda r: (-r["gamma"], r["z"] or 0, r["N"], r["seed"])):
+            t = tests.get(r["point"])
+            if not t:
+                continue
+            c, far, (l1, l10) = t["c"], t["far"], t["lags"]
+            inc = lambda d, lag: (f"{d[f'incr_{lag}']:.2f} ({d[f'incr_{lag}_q95']:.2f})"  # noqa: E731
+                                  if d and f"incr_{lag}" in d else "-")
+            f.write(f"| {r['gamma']:g} | {r['z'] * 1e3:g} | {r['N']} | {r['seed']} | {c['C']:.2f} | {c['B']:.2f} | "
+                    f"{c['rho']:.2f} | {c['q05']:.2f} ... {c['q95']:.2f} | {c['p']:.3f} | "
+                    f"{far['C'] if far else math.nan:.2f} | {far['p'] if far else math.nan:.3f} | {inc(c, l1)} | "
+                    f"{inc(c, l10)} | {inc(far, l1)} | {inc(far, l10)} |\n")
+    made.append("covariance_significance.md")
 
 
 def fig_c_vs_height(s, out, made, gamma=39.8):
@@ -540,6 +657,11 @@ def main():
     for g in (39.8, 19.5):
         fig_parametric(s, out, made, g)
     fig_c_vs_n(s, out, made)
+    tests = null_tests(s)
+    for g in (39.8, 19.5):
+        fig_c_null(s, tests, out, made, g)
+    fig_null_vs_length(s, out, made)
+    significance_table(s, tests, out, made)
     fig_c_vs_height(s, out, made)
     fig_c_vs_height(s, out, made, gamma=19.5)
     fig_thetac_blade_free(s, out, made)
