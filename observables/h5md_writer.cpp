@@ -347,70 +347,119 @@ void H5mdWriter::flush() {
   if (H5Fflush(m.file.id(), H5F_SCOPE_GLOBAL) < 0) throw h5::Error("HDF5: flushing " + m.path + h5::cause());
 }
 
+namespace {
+
+// /xdmf/frame_K/NAME: an HDF5 virtual dataset (no data of its own) that is frame K of
+// /particles/grains/NAME/value, (frames, n, 3)
+void frame_view(hid_t file, const std::string& name, std::size_t frame, std::size_t frames, std::size_t n) {
+  const std::string source = std::string("/") + kGrains + "/" + name + "/value";
+  const std::string view = "xdmf/frame_" + std::to_string(frame);
+  h5::Handle group = h5::require_group(file, view);
+  const hsize_t view_dims[2] = {n, 3};
+  const hsize_t source_dims[3] = {frames, n, 3};
+  const hsize_t start[3] = {frame, 0, 0}, count[3] = {1, n, 3};
+  h5::Handle view_space(H5Screate_simple(2, view_dims, nullptr), H5Sclose, "dataspace");
+  h5::Handle source_space(H5Screate_simple(3, source_dims, nullptr), H5Sclose, "dataspace");
+  if (H5Sselect_hyperslab(source_space.id(), H5S_SELECT_SET, start, nullptr, count, nullptr) < 0)
+    throw h5::Error("HDF5: selecting frame " + std::to_string(frame) + " of " + source + h5::cause());
+  h5::Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose, "dataset properties");
+  if (H5Pset_virtual(dcpl.id(), view_space.id(), ".", source.c_str(), source_space.id()) < 0)
+    throw h5::Error("HDF5: mapping " + view + "/" + name + " onto " + source + h5::cause());
+  h5::Handle set(H5Dcreate2(group.id(), name.c_str(), H5T_IEEE_F64LE, view_space.id(), H5P_DEFAULT, dcpl.id(),
+                            H5P_DEFAULT),
+                 H5Dclose, "creating " + view + "/" + name);
+}
+
+}  // namespace
+
+std::string xdmf_companion(const std::string& h5md_path) {
+  return std::filesystem::path(h5md_path).replace_extension(".xdmf").string();
+}
+
 void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path) {
   namespace fs = std::filesystem;
-  h5::Handle file = h5::open_file_read(h5md_path);
-  const std::string g = std::string("/") + kGrains;
-  if (!h5::exists(file.id(), g.substr(1) + "/position/value"))
-    throw h5::Error(h5md_path + ": no snapshots (" + g + "/position/value) to describe");
-  std::vector<std::size_t> tdims;
-  const std::vector<double> times = h5::read_dataset(file.id(), g + "/position/time", tdims);
-  h5::Handle pos = h5::open_dataset(file.id(), g + "/position/value");
-  const std::vector<hsize_t> dims = h5::extent(pos.id());
-  const std::size_t frames = std::min<std::size_t>(dims[0], times.size());
-  const std::size_t n = dims[1];
-  const bool has_velocity = h5::exists(file.id(), g.substr(1) + "/velocity/value") &&
-                            h5::extent(h5::open_dataset(file.id(), g + "/velocity/value").id())[0] >= frames;
-  const bool has_radius = h5::exists(file.id(), g.substr(1) + "/radius");
+  h5::Handle file = h5::open_file_rw(h5md_path);
+  const std::string g = kGrains;
+  const bool has_snapshots = h5::exists(file.id(), g + "/position/value");
+  if (!has_snapshots && !h5::exists(file.id(), "state/position_m"))
+    throw h5::Error(h5md_path + ": neither snapshots (/" + g + "/position/value) nor a /state to describe");
 
   // datasets are named relative to the XDMF file, so the pair can be moved together
   fs::path h5_rel = fs::absolute(h5md_path);
-  const fs::path xdmf_dir = fs::absolute(xdmf_path).parent_path();
-  const fs::path rel = h5_rel.lexically_relative(xdmf_dir);
+  const fs::path rel = h5_rel.lexically_relative(fs::absolute(xdmf_path).parent_path());
   if (!rel.empty()) h5_rel = rel;
   const std::string h5_name = xml_escape(h5_rel.string());
-  const std::string N = std::to_string(n), S = std::to_string(dims[0]);
 
   std::ostringstream x;
   x.precision(17);
-  auto slab = [&](const std::string& dataset, std::size_t k) {
-    x << "        <DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " << N << " 3\" Type=\"HyperSlab\">\n"
-      << "          <DataItem Dimensions=\"3 3\" NumberType=\"UInt\" Format=\"XML\">" << k
-      << " 0 0 1 1 1 1 " << N << " 3</DataItem>\n"
-      << "          <DataItem Dimensions=\"" << S << " " << N << " 3\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
-      << h5_name << ":" << g << "/" << dataset << "/value</DataItem>\n"
-      << "        </DataItem>\n";
+  std::string n_text;
+  auto item = [&](const std::string& dataset, bool vector) {
+    x << "        <DataItem Dimensions=\"" << n_text << (vector ? " 3" : "")
+      << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" << h5_name << ":/" << dataset << "</DataItem>\n";
   };
-  x << "<?xml version=\"1.0\" ?>\n"
-    << "<Xdmf Version=\"3.0\">\n"
-    << "  <Domain>\n"
-    << "    <Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-  for (std::size_t k = 0; k < frames; ++k) {
-    x << "    <Grid Name=\"snapshot_" << k << "\" GridType=\"Uniform\">\n"
-      << "      <Time Value=\"" << times[k] << "\"/>\n"
-      << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N
-      << "\" NodesPerElement=\"1\"/>\n"
+  auto grid = [&](const std::string& name, double time_s, const std::string& position, const std::string& radius,
+                  const std::string& velocity) {
+    x << "    <Grid Name=\"" << name << "\" GridType=\"Uniform\">\n"
+      << "      <Time Value=\"" << time_s << "\"/>\n"
+      << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n_text << "\" NodesPerElement=\"1\"/>\n"
       << "      <Geometry GeometryType=\"XYZ\">\n";
-    slab("position", k);
+    item(position, true);
     x << "      </Geometry>\n";
-    if (has_radius)
-      x << "      <Attribute Name=\"radius\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-        << "        <DataItem Dimensions=\"" << N << "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">"
-        << h5_name << ":" << g << "/radius</DataItem>\n"
-        << "      </Attribute>\n";
-    if (has_velocity) {
-      x << "      <Attribute Name=\"velocity\" AttributeType=\"Vector\" Center=\"Node\">\n";
-      slab("velocity", k);
+    if (!radius.empty()) {
+      x << "      <Attribute Name=\"radius_m\" AttributeType=\"Scalar\" Center=\"Node\">\n";
+      item(radius, false);
+      x << "      </Attribute>\n";
+    }
+    if (!velocity.empty()) {
+      x << "      <Attribute Name=\"velocity_m_s\" AttributeType=\"Vector\" Center=\"Node\">\n";
+      item(velocity, true);
       x << "      </Attribute>\n";
     }
     x << "    </Grid>\n";
+  };
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n  <Domain>\n";
+  if (has_snapshots) {
+    std::vector<std::size_t> tdims;
+    const std::vector<double> times = h5::read_dataset(file.id(), g + "/position/time", tdims);
+    const std::vector<hsize_t> dims = h5::extent(h5::open_dataset(file.id(), g + "/position/value").id());
+    const std::size_t frames = std::min<std::size_t>(dims[0], times.size());
+    n_text = std::to_string(dims[1]);
+    const bool has_velocity = h5::exists(file.id(), g + "/velocity/value") &&
+                              h5::extent(h5::open_dataset(file.id(), g + "/velocity/value").id())[0] >= frames;
+    const std::string radius = h5::exists(file.id(), g + "/radius") ? g + "/radius" : "";
+    h5::remove(file.id(), "xdmf");
+    {
+      h5::Handle views = h5::create_group(file.id(), "xdmf");
+      h5::write_attribute(views.id(), "description",
+                          std::string("frame_K/{position,velocity}: frame K of /particles/grains/*/value as an HDF5 "
+                                      "virtual dataset (no data of its own), for XDMF readers that cannot slice"));
+    }
+    for (std::size_t k = 0; k < frames; ++k) {
+      frame_view(file.id(), "position", k, dims[0], dims[1]);
+      if (has_velocity) frame_view(file.id(), "velocity", k, dims[0], dims[1]);
+    }
+    x << "    <Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (std::size_t k = 0; k < frames; ++k) {
+      const std::string frame = "xdmf/frame_" + std::to_string(k) + "/";
+      grid("snapshot_" + std::to_string(k), times[k], frame + "position", radius,
+           has_velocity ? frame + "velocity" : "");
+    }
+    x << "    </Grid>\n";
+  } else {
+    h5::Handle state = h5::open_group(file.id(), "state");
+    n_text = std::to_string(h5::extent(h5::open_dataset(state.id(), "position_m").id())[0]);
+    grid("state", h5::read_double_attribute(state.id(), "time_s"), "state/position_m", "state/radius_m",
+         "state/velocity_m_s");
   }
-  x << "    </Grid>\n  </Domain>\n</Xdmf>\n";
+  x << "  </Domain>\n</Xdmf>\n";
+  file.close();
 
-  std::ofstream out(xdmf_path);
+  const std::string part = xdmf_path + ".part";
+  std::ofstream out(part);
   out << x.str();
   out.close();
-  if (!out) throw h5::Error("writing " + xdmf_path + " failed");
+  if (!out) throw h5::Error("writing " + part + " failed");
+  fs::rename(part, xdmf_path);
 }
 
 }  // namespace vd

@@ -62,11 +62,18 @@ class H5mdWriter {
   std::unique_ptr<Impl> impl_;
 };
 
-// A ParaView-readable XDMF file describing the snapshots of an H5MD file written above.
 // /h5md (version, author, creator) and /parameters (the scene, the engine's version, the run's
 // length and command line): the header of every file vibrodem writes
 void write_h5md_header(std::int64_t h5_file, const H5mdMetadata& meta);
 
+// The XDMF 3 companion of a file written here, which ParaView's default XDMF reader opens: a
+// temporal collection of the snapshots (position, radius_m, velocity_m_s), or the one /state
+// of a `fill` output. ParaView 5.11's XDMF 3 readers read HyperSlab items as empty, so the
+// file gains /xdmf/frame_K/{position,velocity}, HDF5 virtual datasets that are views of one
+// frame each. Opens the file read-write; the XDMF file appears whole or not at all.
 void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path);
+
+// where run and fill put that companion: the output's path with .xdmf for its extension
+std::string xdmf_companion(const std::string& h5md_path);
 
 }  // namespace vd

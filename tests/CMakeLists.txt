@@ -46,3 +46,8 @@ add_dependencies(test_sweep vibrodem)
 # the null test of C(Theta_c, theta) against random walks (tools/covariance_null.py)
 add_test(NAME covariance_null COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_covariance_null.py)
 set_tests_properties(covariance_null PROPERTIES LABELS unit)
+# the XDMF companions of run and fill as ParaView's default reader opens them (pvpython:
+# tools/setup.sh --paraview); run alone with ctest -L paraview, left out of the default run
+add_test(NAME paraview_xdmf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paraview/test_paraview.sh $<TARGET_FILE:vibrodem>
+         ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/paraview_xdmf)
+set_tests_properties(paraview_xdmf PROPERTIES LABELS paraview TIMEOUT 300)

@@ -6,7 +6,7 @@
 Runs write_sample_h5md, then (a) walks the file with h5py, reading every dataset and checking
 shapes and the H5MD attributes, (b) opens the snapshots with MDAnalysis's H5MD reader and
 compares positions, (c) parses the XDMF companion and checks every dataset it names exists
-with the dimensions it claims, (d) runs tools/plot.py on the file (twice, as two runs) and on
+with the dimensions it claims and each frame's view is that frame, (d) runs tools/plot.py on the file (twice, as two runs) and on
 a file with nothing to plot.
 """
 import os
@@ -141,24 +141,21 @@ def check_xdmf(xdmf_path):
             if grid.find("Geometry").get("GeometryType") != "XYZ":
                 fail(f"XDMF grid {k}: geometry is not XYZ")
             names = {a.get("Name") for a in grid.findall("Attribute")}
-            if names != {"radius", "velocity"}:
+            if names != {"radius_m", "velocity_m_s"}:
                 fail(f"XDMF grid {k}: attributes {names}")
             for item in grid.iter("DataItem"):
-                if item.get("ItemType") == "HyperSlab":
-                    selection, source = item.findall("DataItem")
-                    start, stride, count = np.array(selection.text.split(), dtype=int).reshape(3, 3)
-                    shape = check_hdf_item(source, xdmf_dir, cache)
-                    if tuple(count) != dims(item) or start[0] != k:
-                        fail(f"XDMF grid {k}: hyperslab {selection.text} for {dims(item)}")
-                    if np.any(start + (count - 1) * stride >= np.array(shape)):
-                        fail(f"XDMF grid {k}: hyperslab {selection.text} outside {shape}")
-            for attr in grid.findall("Attribute"):
-                if attr.get("Name") == "radius":
-                    check_hdf_item(attr.find("DataItem"), xdmf_dir, cache)
+                if item.get("ItemType") not in (None, "Uniform"):
+                    fail(f"XDMF grid {k}: a {item.get('ItemType')} item (ParaView 5.11's XDMF 3 reader reads them as empty)")
+                check_hdf_item(item, xdmf_dir, cache)
+            # each frame's view is that frame of the H5MD datasets
+            f = next(iter(cache.values()))
+            for what in ("position", "velocity"):
+                if not np.array_equal(f[f"xdmf/frame_{k}/{what}"][()], f[f"particles/grains/{what}/value"][k]):
+                    fail(f"XDMF grid {k}: /xdmf/frame_{k}/{what} is not frame {k} of {what}")
     finally:
         for f in cache.values():
             f.close()
-    print(f"check_h5md: XDMF well-formed, {SNAPSHOTS} grids naming existing datasets")
+    print(f"check_h5md: XDMF well-formed, {SNAPSHOTS} grids naming existing datasets, each its frame")
 
 
 def check_plot(plot_py, path, work):

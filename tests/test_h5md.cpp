@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -241,10 +242,20 @@ TEST(H5md, XdmfNamesEverySnapshot) {
        p = text.find("TopologyType=\"Polyvertex\"", p + 1))
     ++grids;
   EXPECT_EQ(grids, 3u);
-  // the HDF5 file is named relative to the XDMF file (same directory here)
-  EXPECT_NE(text.find(fs::path(path).filename().string() + ":/particles/grains/position/value"), std::string::npos);
+  // the HDF5 file is named relative to the XDMF file (same directory here), each frame by its view
+  EXPECT_NE(text.find(fs::path(path).filename().string() + ":/xdmf/frame_2/position"), std::string::npos);
   EXPECT_NE(text.find(":/particles/grains/radius"), std::string::npos);
   EXPECT_NE(text.find("<Time Value=\"0.5\"/>"), std::string::npos);
+  // a view reads as its frame
+  h5::Handle f = h5::open_file_read(path);
+  std::size_t rows = 0, cols = 0;
+  const std::vector<double> view = h5::read_dataset(f.id(), "xdmf/frame_2/position", rows, cols);
+  std::vector<std::size_t> dims;
+  const std::vector<double> all = h5::read_dataset(f.id(), "particles/grains/position/value", dims);
+  ASSERT_EQ(dims.size(), 3u);
+  ASSERT_EQ(view.size(), dims[1] * dims[2]);
+  EXPECT_TRUE(std::equal(view.begin(), view.end(), all.begin() + 2 * dims[1] * dims[2]));
+  f.close();
   fs::remove(path);
   fs::remove(xdmf);
 }

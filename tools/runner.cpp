@@ -521,6 +521,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   writer->flush();
   writer.reset();
   write_final(out, s, w, steps, loop_s, c.segments + 1, oc);
+  if (snapshot_every) write_xdmf(out, xdmf_companion(out));
   std::filesystem::remove(ckpt);  // the run is complete: nothing to resume
 
   const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
@@ -535,7 +536,8 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
                   b.mean_height_m * 1e3, b.kinetic_translational_j / n, b.kinetic_rotational_j / n));
   if (w.blade) say(fmt::format("  blade: theta = {:.4g} rad, omega = {:.4g} rad/s", w.blade->theta(), w.blade->omega()));
   say(fmt::format("  neighbour-list builds {}, Morton sorts {}", e.counters().list_builds, e.counters().sorts));
-  say(fmt::format("  observers: {} samples; output: {}", observers.samples(), out));
+  say(fmt::format("  observers: {} samples; output: {}{}", observers.samples(), out,
+                  snapshot_every ? fmt::format(" (ParaView: {})", xdmf_companion(out)) : ""));
   return 0;
 }
 

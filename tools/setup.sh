@@ -2,12 +2,19 @@
 # Installs what a fresh Debian 12 machine lacks to build and test vibrodem (run as root).
 # The python3-* packages serve tools/plot.py, tools/paper_figures.py and the H5MD check
 # (tests/check_h5md.py). With --slurm, also Slurm and munge, for the Slurm test suite
-# (ctest -L slurm), which starts a one-node Slurm on loopback.
+# (ctest -L slurm), which starts a one-node Slurm on loopback; with --paraview, ParaView's
+# pvpython, for the XDMF suite (ctest -L paraview).
 set -euo pipefail
 packages=(g++ cmake make libgtest-dev libgmock-dev libbenchmark-dev
           libeigen3-dev libxsimd-dev libhdf5-dev libtomlplusplus-dev libcli11-dev libfmt-dev
           python3-h5py python3-mdanalysis python3-matplotlib)
-[ "${1:-}" = --slurm ] && packages+=(slurm-wlm munge)
+for option in "$@"; do
+  case $option in
+    --slurm) packages+=(slurm-wlm munge) ;;
+    --paraview) packages+=(paraview python3-paraview) ;;
+    *) echo "setup: unknown option $option (allowed: --slurm, --paraview)" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

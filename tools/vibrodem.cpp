@@ -145,7 +145,9 @@ int cmd_fill(const std::string& scene_path, const std::string& out, const std::s
   }
   std::filesystem::rename(part, out);
   guard.keep = true;
-  say(fmt::format("filled bed written to {} (use it with [grains] initial_state = \"{}\")", out, out));
+  write_xdmf(out, xdmf_companion(out));
+  say(fmt::format("filled bed written to {} (use it with [grains] initial_state = \"{}\"; ParaView: {})", out, out,
+                  xdmf_companion(out)));
   return 0;
 }
 
