@@ -51,3 +51,4 @@ set_tests_properties(covariance_null PROPERTIES LABELS unit)
 add_test(NAME paraview_xdmf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paraview/test_paraview.sh $<TARGET_FILE:vibrodem>
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/paraview_xdmf)
 set_tests_properties(paraview_xdmf PROPERTIES LABELS paraview TIMEOUT 300)
+vd_test(test_hard_cases validation test_hard_cases.cpp)

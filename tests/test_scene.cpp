@@ -139,6 +139,10 @@ TEST_F(SceneFiles, OutOfRangeValuesAreRejectedWithTheRange) {
   write("tiny.csv", "x_m,y_m,z_m,diameter_m\n0,0,0.02,0.004\n0.01,0,0.02,0.0001\n");
   expect_error(variant("count = 60", "initial_csv = \"tiny.csv\""),
                {"[time] dt_s = 1.35e-05", "of the smallest grain, explicit grain 2 (diameter 0.0001 m)"});
+  // a contact the step cannot resolve: grain-grain stiffness 1000 times the paper's, whose
+  // impacts at the floor's speed last under 3 steps although dt is below the Rayleigh time
+  expect_error(variant("kn_pa = 153e6", "kn_pa = 153e9"),
+               {"[time] dt_s = 1.35e-05", "an impact of two of the smallest grains", "must be >= 3 steps"});
   expect_error(variant("funnel_depth_m = 0.005", "funnel_depth_m = 0.05"), {"[container] funnel_depth_m", "[0, 0.04)"});
   expect_error(variant("dt_s = 1.35e-5", "dt_s = 1.35e-5\ncollision = \"exact\""),
                {"scene.toml: [time] collision", "\"exact\"", "\"verlet\"", "\"resolved\""});

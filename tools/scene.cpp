@@ -512,6 +512,19 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
     if (s.dt_s > t_r)
       r.fail("dt_s", fmt::format("must be <= the Rayleigh time {:.4g} s of the smallest grain, {} (the paper uses 0.2 t_R = "
                                  "{:.4g} s)", t_r, smallest, 0.2 * t_r));
+    // and an impact of two of the smallest grains at the floor's speed must last 3 steps:
+    // at 1-1.3 steps a contact's restitution is off by 50-100 % and it may leave nearly twice
+    // as fast as it came (tests/test_hard_cases.cpp); the contact time is Hertz's, t_c ~ r v^(-1/5)
+    const double v_floor = s.vibration_frequency_hz > 0 ? 2 * M_PI * s.vibration_frequency_hz * s.vibration_amplitude_m : 0.1;
+    const double m_min = density * 4.0 / 3.0 * M_PI * r_min * r_min * r_min;
+    s.smallest_radius_m = r_min, s.smallest_mass_kg = m_min, s.smallest_grain = smallest;
+    const double kn = s.contact(gm, gm).kn_pa;
+    const double xi_max = std::pow(5 * (m_min / 2) * v_floor * v_floor / (4 * kn * std::sqrt(r_min / 2)), 0.4);
+    const double tc_min = 0.8 * std::beta(0.4, 0.5) * xi_max / v_floor;
+    if (s.dt_s > tc_min / 3)
+      r.fail("dt_s", fmt::format("an impact of two of the smallest grains ({}) at the floor's {:.3g} m/s lasts {:.3g} s, "
+                                 "{:.1f} steps: must be >= 3 steps, so dt_s <= {:.4g} s", smallest, v_floor, tc_min,
+                                 tc_min / s.dt_s, tc_min / 3));
   }
 
   if (const auto* t = top.table("neighbor")) {

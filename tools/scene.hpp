@@ -118,6 +118,10 @@ struct Scene {
   Vec3 gravity_m_s2{0, 0, -9.81};
   double dt_s = 1.35e-5;
   double duration_s = 1.0;
+  // the smallest grain present (the scene's, its distribution's or an explicit one), whose
+  // contacts are the shortest the step must resolve
+  double smallest_radius_m = 0, smallest_mass_kg = 0;
+  std::string smallest_grain;
   Collision collision = Collision::verlet;  // [time] collision
   double skin_m = 0.5e-3;
   int sort_every_builds = 20;
