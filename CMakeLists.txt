@@ -7,7 +7,7 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE Release CACHE STRING "Release, Debug, RelWithDebInfo or Sanitize" FORCE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Release, Debug, RelWithDebInfo, Sanitize or Fuzz" FORCE)
 endif()
 # The instruction set the build targets: native for this machine. A cluster whose compute
 # nodes differ from the build host takes a portable level, e.g. -DVIBRODEM_ARCH=x86-64-v3
@@ -18,6 +18,10 @@ set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -march=${VIBRODEM_ARCH} -g -DNDEBUG")
 # tests under address and undefined-behaviour sanitizers: cmake -DCMAKE_BUILD_TYPE=Sanitize
 set(CMAKE_CXX_FLAGS_SANITIZE "-O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined")
 set(CMAKE_EXE_LINKER_FLAGS_SANITIZE "-fsanitize=address,undefined")
+# libFuzzer targets under the same sanitizers, with clang: cmake -DCMAKE_BUILD_TYPE=Fuzz
+# -DCMAKE_CXX_COMPILER=clang++-14 (builds fuzz/ only)
+set(CMAKE_CXX_FLAGS_FUZZ "-O1 -g -march=${VIBRODEM_ARCH} -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -Wno-pass-failed")
+set(CMAKE_EXE_LINKER_FLAGS_FUZZ "-fsanitize=address,undefined")
 add_compile_options(-Wall -Wextra -Wpedantic)
 # nothing reads errno: without this GCC keeps every std::sqrt of a loop scalar (its errno
 # path), and the per-grain loops lose their vectors (the near lists' budgets in kick_drift)
@@ -44,8 +48,12 @@ add_subdirectory(observables)
 add_subdirectory(tools)
 
 enable_testing()
-add_subdirectory(tests)
-add_subdirectory(bench)
+if(CMAKE_BUILD_TYPE STREQUAL "Fuzz")
+  add_subdirectory(fuzz)
+else()
+  add_subdirectory(tests)
+  add_subdirectory(bench)
+endif()
 
 # cmake --install build --prefix PREFIX: PREFIX/bin/vibrodem, the plotting tools and scenes in
 # PREFIX/share/vibrodem

@@ -91,11 +91,11 @@ void Blade::save_state(const GrainState&, std::vector<double>& out) const {
   save_history(history(), out);
 }
 
-void Blade::load_state(const GrainState&, const double*& in) {
-  theta_ = *in++;
-  omega_ = *in++;
-  torque_ = *in++;
-  kept_torque_ = *in++;
+void Blade::load_state(const GrainState&, StateReader& in) {
+  theta_ = in.value("the blade's angle");
+  omega_ = in.value("the blade's angular velocity");
+  torque_ = in.value("the blade's torque");
+  kept_torque_ = in.value("the blade's kept torque");
   load_history(saved_, in);
 }
 

@@ -72,7 +72,7 @@ class Blade : public Boundary {
   void kick_drift(double dt_s) override;
   void finish_step(double half_dt_s) override;
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
-  void load_state(const GrainState& grains, const double*& in) override;
+  void load_state(const GrainState& grains, StateReader& in) override;
   void add_energy(EnergyLedger& ledger) const override;
   double account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) override;
   void clear_work() override {

@@ -245,13 +245,13 @@ void Walls::save_state(const GrainState& g, std::vector<double>& out) const {
   }
 }
 
-void Walls::load_state(const GrainState& g, const double*& in) {
+void Walls::load_state(const GrainState& g, StateReader& in) {
   load_history(saved_, in);
   radial_.assign(2 * g.size(), 0.0);
   for (std::size_t id = 0; id < g.size(); ++id) {
     const std::size_t i = g.slot_of_id[id];
-    radial_[2 * i] = *in++;
-    radial_[2 * i + 1] = *in++;
+    radial_[2 * i] = in.value("the funnel's side memory");
+    radial_[2 * i + 1] = in.value("the funnel's side memory");
   }
 }
 

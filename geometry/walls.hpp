@@ -82,7 +82,7 @@ class Walls : public Boundary {
                const SlotRanges& owned) override;
   void add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step, int part) override;
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
-  void load_state(const GrainState& grains, const double*& in) override;
+  void load_state(const GrainState& grains, StateReader& in) override;
   void add_energy(EnergyLedger& ledger) const override;
   double account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) override;
   void clear_work() override {

@@ -268,7 +268,8 @@ void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_ne
     const double* __restrict mass = g.mass_kg.data();
     double* __restrict fx = f.fx; double* __restrict fy = f.fy; double* __restrict fz = f.fz;
     double* __restrict tx = f.tx; double* __restrict ty = f.ty; double* __restrict tz = f.tz;
-    for (const auto& [i0, i1] : P.owned) {
+    for (const auto& range : P.owned) {
+      const std::size_t i0 = range.first, i1 = range.second;  // not bindings: clang 14 cannot use them in omp simd
 #pragma omp simd
       for (std::size_t i = i0; i < i1; ++i) {
         fx[i] = mass[i] * grav.x; fy[i] = mass[i] * grav.y; fz[i] = mass[i] * grav.z;
@@ -432,7 +433,8 @@ void Engine::add_shares_and_kick(int p, bool kick) {
   double* __restrict wx = g.wx.data(); double* __restrict wy = g.wy.data(); double* __restrict wz = g.wz.data();
   const double* __restrict inv_m = g.inv_mass.data();
   const double* __restrict inv_i = g.inv_inertia.data();
-  for (const auto& [i0, i1] : P.owned) {
+  for (const auto& range : P.owned) {
+    const std::size_t i0 = range.first, i1 = range.second;  // not bindings: clang 14 cannot use them in omp simd
 #pragma omp simd
     for (std::size_t i = i0; i < i1; ++i) {
       vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
@@ -460,7 +462,8 @@ void Engine::kick_drift(int p, std::uint64_t step) {
     double* __restrict ax = g.ax.data(); double* __restrict ay = g.ay.data(); double* __restrict az = g.az.data();
     const double* __restrict ex = g.excess_fx.data(); const double* __restrict ey = g.excess_fy.data();
     const double* __restrict ez = g.excess_fz.data();
-    for (const auto& [i0, i1] : P.owned) {
+    for (const auto& range : P.owned) {
+      const std::size_t i0 = range.first, i1 = range.second;  // not bindings: clang 14 cannot use them in omp simd
 #pragma omp simd
       for (std::size_t i = i0; i < i1; ++i) {
         ax[i] = (fx[i] - ex[i]) * inv_m[i]; ay[i] = (fy[i] - ey[i]) * inv_m[i]; az[i] = (fz[i] - ez[i]) * inv_m[i];
@@ -477,7 +480,8 @@ void Engine::kick_drift(int p, std::uint64_t step) {
   double power = 0;  // of the forces but gravity (see account_previous)
   const Vec3 grav = settings_.gravity_m_s2;
   const double* __restrict mass = g.mass_kg.data();
-  for (const auto& [i0, i1] : P.owned) {
+  for (const auto& range : P.owned) {
+    const std::size_t i0 = range.first, i1 = range.second;  // not bindings: clang 14 cannot use them in omp simd
 #pragma omp simd reduction(max : moved2, outrun, budget_max) reduction(+ : sum, power)
   for (std::size_t i = i0; i < i1; ++i) {
     vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
@@ -632,9 +636,10 @@ void put_key(std::vector<double>& out, PairKey k) {
   out.push_back(static_cast<double>(k >> 32));
   out.push_back(static_cast<double>(k & 0xffffffffu));
 }
-PairKey get_key(const double*& in) {
-  const auto hi = static_cast<std::uint64_t>(*in++);
-  return hi << 32 | static_cast<std::uint64_t>(*in++);
+PairKey get_key(StateReader& in) {
+  // each half below 2^32 - 1: (2^32 - 1, 2^32 - 1) is the tables' empty slot
+  const std::uint64_t hi = in.count("a contact's key", 4294967294.0);
+  return hi << 32 | in.count("a contact's key", 4294967294.0);
 }
 }  // namespace
 
@@ -647,13 +652,15 @@ void save_history(const ContactHistory& h, std::vector<double>& out) {
   }
 }
 
-void load_history(ContactHistory& h, const double*& in) {
+void load_history(ContactHistory& h, StateReader& in) {
   h.clear();
-  const auto n = static_cast<std::size_t>(*in++);
-  for (std::size_t k = 0; k < n; ++k) {
+  const std::uint64_t n = in.count("the number of contacts", static_cast<double>(in.left() / 5));  // 5 numbers each
+  for (std::uint64_t k = 0; k < n; ++k) {
     const PairKey key = get_key(in);
     Vec3& s = h.touch(key, 0);
-    s.x = *in++; s.y = *in++; s.z = *in++;
+    s.x = in.value("a contact's shear");
+    s.y = in.value("a contact's shear");
+    s.z = in.value("a contact's shear");
   }
 }
 
@@ -705,21 +712,24 @@ void Engine::restore(const std::vector<double>& state) {
   step_ = static_cast<std::uint64_t>(in[2]);
   counters_.list_builds = static_cast<std::uint64_t>(in[3]);
   counters_.sorts = static_cast<std::uint64_t>(in[4]);
-  in += 5;
+  StateReader r(state);
+  for (int k = 0; k < 5; ++k) r.value("the header");
   for (std::size_t id = 0; id < g.size(); ++id) {
     const std::size_t i = g.slot_of_id[id];
     for (auto* a : {&g.x, &g.y, &g.z, &g.vx, &g.vy, &g.vz, &g.wx, &g.wy, &g.wz, &g.fx, &g.fy, &g.fz, &g.tx, &g.ty, &g.tz,
                     &g.excess_fx, &g.excess_fy, &g.excess_fz})
-      (*a)[i] = *in++;
+      (*a)[i] = r.value("a grain's state");
   }
-  load_history(parts_[0].saved, in);  // build_partition() looks in every partition's
+  // everything below is read into the engine's own tables: a checkpoint refused from here on
+  // leaves the engine to be discarded, as the runner does
+  load_history(parts_[0].saved, r);  // build_partition() looks in every partition's
   parts_[1].saved.clear();
-  for (auto& b : boundaries_) b->load_state(g, in);
-  work_before_.contact_work_j = *in++;
-  work_before_.wall_work_j = *in++;
+  for (auto& b : boundaries_) b->load_state(g, r);
+  work_before_.contact_work_j = r.value("the contacts' work");
+  work_before_.wall_work_j = r.value("the walls' work");
   for (Partition& P : parts_) P.energy.contact_work_j = P.energy.wall_work_j = 0;
   for (auto& b : boundaries_) b->clear_work();
-  if (in != state.data() + state.size())
+  if (r.left() != 0)
     throw std::invalid_argument("Engine::restore: the checkpoint does not match this engine's boundaries");
   // the forces of the checkpoint are those of its step; the lists are rebuilt, sorted, from
   // the loaded histories, as rebuild_now() did in the run that wrote it

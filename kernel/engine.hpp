@@ -40,6 +40,7 @@
 #include "kernel/grains.hpp"
 #include "kernel/hertz_mindlin.hpp"
 #include "kernel/neighbor_list.hpp"
+#include "kernel/state_reader.hpp"
 
 namespace vd {
 
@@ -113,7 +114,7 @@ class Boundary {
   // grain id, its own degrees of freedom), as flat doubles. load_state() is called before
   // a rebuild; the histories it loads replace those save_histories() would have taken.
   virtual void save_state(const GrainState& grains, std::vector<double>& out) const = 0;
-  virtual void load_state(const GrainState& grains, const double*& in) = 0;
+  virtual void load_state(const GrainState& grains, StateReader& in) = 0;
   // the partitions' ledgers, added in partition order (elastic: at the last evaluation)
   virtual void add_energy(EnergyLedger& ledger) const = 0;
   // zero the cumulative work of the ledgers (the engine keeps their sum, see checkpoint())
@@ -168,7 +169,7 @@ struct EngineCounters {
 
 // flat form of a history table, for checkpoints
 void save_history(const ContactHistory& h, std::vector<double>& out);
-void load_history(ContactHistory& h, const double*& in);
+void load_history(ContactHistory& h, StateReader& in);
 
 class Engine {
  public:

@@ -67,10 +67,14 @@ TEST(HardCase, FastImpactsStayWithinTheStepsBound) {
                     "(bound %.2e)%s\n", st.name, wall ? "wall" : "pair", v, ref.contact_time_s / dt, ref.restitution,
                     e_max, err_max, bound, e_max > 1 ? "  LEAVES FASTER" : "");
         EXPECT_LE(err_max, bound) << st.name << (wall ? " wall" : " pair") << " v=" << v;
-        if (wall) EXPECT_LT(e_max, 1.0) << st.name << " v=" << v;
+        if (wall) {
+          EXPECT_LT(e_max, 1.0) << st.name << " v=" << v;
+        }
         // at 1 m/s (14 steps per contact under Verlet, 4.8 resolved at 3 dt) no pair gains
         // energy: the step counts above which `check` does not warn (tools/vibrodem.cpp)
-        if (!wall && v == 1.0) EXPECT_LT(e_max, 1.0) << st.name;
+        if (!wall && v == 1.0) {
+          EXPECT_LT(e_max, 1.0) << st.name;
+        }
       }
 }
 

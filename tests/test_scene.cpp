@@ -139,6 +139,9 @@ TEST_F(SceneFiles, OutOfRangeValuesAreRejectedWithTheRange) {
   write("tiny.csv", "x_m,y_m,z_m,diameter_m\n0,0,0.02,0.004\n0.01,0,0.02,0.0001\n");
   expect_error(variant("count = 60", "initial_csv = \"tiny.csv\""),
                {"[time] dt_s = 1.35e-05", "of the smallest grain, explicit grain 2 (diameter 0.0001 m)"});
+  // a device or FIFO in place of a file: refused, not read (it could block or never end)
+  expect_error(variant("count = 60", "initial_csv = \"/dev/zero\""), {"initial_csv = \"/dev/zero\"", "not a regular file"});
+  expect_error(variant("count = 60", "initial_state = \"/dev/zero\""), {"initial_state", "not a regular file"});
   // a contact the step cannot resolve: grain-grain stiffness 1000 times the paper's, whose
   // impacts at the floor's speed last under 3 steps although dt is below the Rayleigh time
   expect_error(variant("kn_pa = 153e6", "kn_pa = 153e9"),

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -157,6 +158,9 @@ std::string relative_to(const std::string& scene_path, const std::string& p) {
 // x_m,y_m,z_m are required; vx_m_s,vy_m_s,vz_m_s, wx_rad_s,wy_rad_s,wz_rad_s and
 // diameter_m are optional.
 std::vector<ExplicitGrain> read_grain_csv(const std::string& scene_file, const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))  // a FIFO or a device could block or never end
+    throw SceneError(fmt::format("{}: [grains] initial_csv = \"{}\": not a regular file", scene_file, path));
   std::ifstream in(path);
   if (!in) throw SceneError(fmt::format("{}: [grains] initial_csv = \"{}\": cannot open the file", scene_file, path));
   const std::vector<std::string> known = {"x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s",
@@ -367,6 +371,9 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
     if (g.diameter_std_fraction > 0 && has_mass) r.fail("mass_kg", "a polydisperse bed needs density_kg_m3, not one mass");
     r.finish();
     if (!g.initial_csv.empty()) s.explicit_grains = read_grain_csv(f, relative_to(f, g.initial_csv));
+    if (!g.initial_state.empty() && std::filesystem::exists(relative_to(f, g.initial_state)) &&
+        !std::filesystem::is_regular_file(relative_to(f, g.initial_state)))
+      r.fail("initial_state", "not a regular file");
     if (!g.initial_state.empty()) s.explicit_grains = read_state_grains(relative_to(f, g.initial_state), s.material_names, s.state_time_s, &s.state_blade);
     if (explicit_positions) {
       if (g.count != 0 && g.count != static_cast<int>(s.explicit_grains.size()))

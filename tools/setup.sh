@@ -3,7 +3,8 @@
 # The python3-* packages serve tools/plot.py, tools/paper_figures.py and the H5MD check
 # (tests/check_h5md.py). With --slurm, also Slurm and munge, for the Slurm test suite
 # (ctest -L slurm), which starts a one-node Slurm on loopback; with --paraview, ParaView's
-# pvpython, for the XDMF suite (ctest -L paraview).
+# pvpython, for the XDMF suite (ctest -L paraview); with --fuzz, clang 14 and libFuzzer, for
+# the fuzz targets (fuzz/, a build of CMAKE_BUILD_TYPE=Fuzz, ctest -L fuzz).
 set -euo pipefail
 packages=(g++ cmake make libgtest-dev libgmock-dev libbenchmark-dev
           libeigen3-dev libxsimd-dev libhdf5-dev libtomlplusplus-dev libcli11-dev libfmt-dev
@@ -12,7 +13,8 @@ for option in "$@"; do
   case $option in
     --slurm) packages+=(slurm-wlm munge) ;;
     --paraview) packages+=(paraview python3-paraview) ;;
-    *) echo "setup: unknown option $option (allowed: --slurm, --paraview)" >&2; exit 2 ;;
+    --fuzz) packages+=(clang-14 libfuzzer-14-dev libomp-14-dev) ;;
+    *) echo "setup: unknown option $option (allowed: --slurm, --paraview, --fuzz)" >&2; exit 2 ;;
   esac
 done
 missing=()

@@ -289,9 +289,11 @@ Sweep load_sweep(const std::string& path) {
   const auto defer = tables_at(root, "defer", path);
   for (const auto& [what, tables] : {std::pair{"exclude", &exclude}, {"defer", &defer}})
     for (const toml::table* e : *tables)
-      for (const auto& [k, v] : *e)
-        if (k.str() != "base" && std::none_of(axes.begin(), axes.end(), [&](const Axis& a) { return a.key == k.str(); }))
-          throw SceneError(fmt::format("{}: [[{}]] \"{}\": not an axis (it names axes' values, or base)", path, what, k.str()));
+      for (const auto& entry : *e) {
+        const std::string key(entry.first.str());
+        if (key != "base" && std::none_of(axes.begin(), axes.end(), [&](const Axis& a) { return a.key == key; }))
+          throw SceneError(fmt::format("{}: [[{}]] \"{}\": not an axis (it names axes' values, or base)", path, what, key));
+      }
   std::vector<char> deferred;  // per point: run after the others
 
   // the product of the axes, the last axis fastest

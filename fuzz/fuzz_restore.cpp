@@ -1,0 +1,58 @@
+// libFuzzer target: Engine::restore on a checkpoint altered by the input. The input is a list
+// of (index, value) pairs, each overwriting one number of a valid checkpoint of three grains
+// in the paper's container with its blade (a checkpoint's CRC can be forged; its contents
+// must still be checked). restore must refuse what is not a state of this engine with
+// std::invalid_argument; what it accepts must step without a crash, or stop with the
+// stability guard's StabilityError.
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <stdexcept>
+#include <vector>
+
+#include "kernel/engine.hpp"
+#include "tools/scene.hpp"
+#include "tools/world.hpp"
+
+namespace {
+
+vd::World three_grains() {
+  const vd::Scene s = vd::load_scene(VD_SOURCE_DIR "/scenes/paper-blade/blade_N300_G39.8.toml");
+  vd::GrainState g;
+  const double r = s.grains.diameter_m / 2, m = s.grains.density_kg_m3 * 4.0 / 3.0 * 3.14159265358979 * r * r * r;
+  g.add(0.030, 0.0, 0.025, r, m, 0);
+  g.add(-0.030, 0.0, 0.025, r, m, 0);
+  g.add(0.0, 0.035, 0.030, r, m, 0);
+  return vd::make_world(s, std::move(g), 0.0);
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const std::vector<double> valid = [] {
+    vd::World w = three_grains();
+    w.engine->run(10);
+    return w.engine->checkpoint();
+  }();
+  std::vector<double> state = valid;
+  constexpr std::size_t kPair = sizeof(std::uint16_t) + sizeof(double);
+  for (std::size_t k = 0; k + kPair <= size; k += kPair) {
+    std::uint16_t index;
+    double value;
+    std::memcpy(&index, data + k, sizeof index);
+    std::memcpy(&value, data + k + sizeof index, sizeof value);
+    if (index < state.size()) state[index] = value;
+    else state.resize(index % (2 * valid.size()), value);  // longer or shorter checkpoints too
+  }
+  vd::World w = three_grains();
+  try {
+    w.engine->restore(state);
+  } catch (const std::invalid_argument&) {
+    return 0;
+  }
+  try {
+    w.engine->run(20);
+  } catch (const vd::StabilityError&) {
+  }
+  return 0;
+}
