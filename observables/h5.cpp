@@ -132,7 +132,7 @@ std::vector<std::string> members(hid_t group) {
     return 0;
   };
   if (H5Literate(group, H5_INDEX_NAME, H5_ITER_INC, nullptr, collect, &out) < 0)
-    throw Error("HDF5: listing a group");
+    throw Error("HDF5: listing a group" + cause());
   return out;
 }
 void remove(hid_t parent, const std::string& path) {
@@ -323,19 +323,19 @@ void append_rows(hid_t dataset, hid_t mem_type, const void* data, std::size_t ro
   start[0] = dims[0];
   count[0] = rows;
   dims[0] += rows;
-  if (H5Dset_extent(dataset, dims.data()) < 0) throw Error("HDF5: extending a dataset");
+  if (H5Dset_extent(dataset, dims.data()) < 0) throw Error("HDF5: extending a dataset" + cause());
   Handle file_space(H5Dget_space(dataset), H5Sclose, "dataset space");
   H5Sselect_hyperslab(file_space.id(), H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
   Handle mem_space(H5Screate_simple(static_cast<int>(count.size()), count.data(), nullptr), H5Sclose,
                    "memory space");
   if (H5Dwrite(dataset, mem_type, mem_space.id(), file_space.id(), H5P_DEFAULT, data) < 0)
-    throw Error("HDF5: appending to a dataset");
+    throw Error("HDF5: appending to a dataset" + cause());
 }
 void set_rows(hid_t dataset, std::size_t rows) {
   std::vector<hsize_t> dims = extent(dataset);
   if (dims.empty()) throw Error("HDF5: resizing a scalar dataset");
   dims[0] = rows;
-  if (H5Dset_extent(dataset, dims.data()) < 0) throw Error("HDF5: resizing a dataset");
+  if (H5Dset_extent(dataset, dims.data()) < 0) throw Error("HDF5: resizing a dataset" + cause());
 }
 
 }  // namespace vd::h5

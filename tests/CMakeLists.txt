@@ -52,3 +52,7 @@ add_test(NAME paraview_xdmf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paraview/test_pa
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/paraview_xdmf)
 set_tests_properties(paraview_xdmf PROPERTIES LABELS paraview TIMEOUT 300)
 vd_test(test_hard_cases validation test_hard_cases.cpp)
+# a run whose output cannot be written: exit 4 with the file and the cause
+add_test(NAME write_failure COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_write_failure.sh $<TARGET_FILE:vibrodem>
+         ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/write_failure)
+set_tests_properties(write_failure PROPERTIES LABELS unit TIMEOUT 300)

@@ -161,7 +161,14 @@ int cmd_run(const std::string& scene_path, RunOptions o) {
   if (o.duration_s > 0 && !o.resume) s.duration_s = o.duration_s;  // what the header says is what runs
   if (o.resume_or_start) o.resume = std::filesystem::exists(checkpoint_path(s, output_path(s, o)));
   describe(s);
-  return run_scene(s, o, say);
+  const std::string out = output_path(s, o);
+  try {
+    return run_scene(s, o, say);
+  } catch (const h5::Error& e) {  // name the file: the HDF5 layer does not know it
+    throw h5::Error(fmt::format("writing {}: {} (what was flushed before may be readable; once there is space, "
+                                "resume from the last checkpoint if one was written: vibrodem run {} --resume-or-start{})",
+                                out, e.what(), s.file, o.out.empty() ? "" : " --out " + o.out));
+  }
 }
 
 std::string self_executable() {
@@ -303,6 +310,12 @@ int main(int argc, char** argv) {
   } catch (const vd::SceneError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
+  } catch (const vd::h5::Error& e) {  // a file that could not be read or written: the disk, not the input
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 4;
+  } catch (const std::filesystem::filesystem_error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 4;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
