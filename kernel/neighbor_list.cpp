@@ -204,13 +204,4 @@ void NeighborList::build(GrainState& g, double skin_m) {
   }
 }
 
-bool NeighborList::needs_rebuild(const GrainState& g, double skin_m) {
-  const double limit2 = 0.25 * skin_m * skin_m;
-  for (std::size_t i = 0; i < g.size(); ++i) {
-    const double dx = g.x[i] - g.x_built[i], dy = g.y[i] - g.y_built[i], dz = g.z[i] - g.z_built[i];
-    if (dx * dx + dy * dy + dz * dz > limit2) return true;
-  }
-  return false;
-}
-
 }  // namespace vd

@@ -48,8 +48,6 @@ class NeighborList {
   // own cell shared evenly between the two (which of them scans the other depends on their
   // slots; this count does not): the candidate test's work before the distance cut
   std::vector<double> scans_per_grain() const;
-  // True when some grain moved more than half the skin since the last build.
-  static bool needs_rebuild(const GrainState& grains, double skin_m);
 
   std::size_t size() const { return neighbors_.size(); }
   // neighbours of slot i: [begin(i), end(i)) into data()

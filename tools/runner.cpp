@@ -346,7 +346,25 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   std::unique_ptr<H5mdWriter> writer;
   const SeriesSink series = [&](const std::string& name, std::uint64_t step, double t, const double* v, std::size_t width,
                                 const std::string& unit) { writer->append_series(name, step, t, v, width, unit); };
+  // impacts the step resolves too coarsely to keep them from gaining energy: two grains meet
+  // at most at twice the fastest grain's speed; said once, the first time it happens
+  double max_speed_m_s = 0;
+  bool said_fast = false;
+  const auto watch_speed = [&] {
+    const GrainState& g = e.grains();
+    double v2 = 0;
+    for (std::size_t i = 0; i < g.size(); ++i) v2 = std::max(v2, g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
+    max_speed_m_s = std::max(max_speed_m_s, std::sqrt(v2));
+    const double steps = v2 > 0 ? smallest_impact_time_s(s, 2 * std::sqrt(v2)) / s.dt_s : INFINITY;
+    if (!said_fast && steps < min_steps_per_contact(s.collision)) {
+      said_fast = true;
+      say(fmt::format("warning: at t = {:.4g} s a grain moves at {:.3g} m/s: an impact at up to {:.3g} m/s lasts {:.1f} steps, "
+                      "fewer than {:g}, and may leave faster than it came (docs/model.md); said once", e.time_s(),
+                      std::sqrt(v2), 2 * std::sqrt(v2), steps, min_steps_per_contact(s.collision)));
+    }
+  };
   const auto sample = [&] {
+    watch_speed();
     const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
     std::optional<ProbeReading> probe;
     if (w.blade) probe = ProbeReading{w.blade->theta(), w.blade->omega()};
@@ -535,6 +553,9 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   say(fmt::format("  bed at the end: mean height {:.4g} mm above the apex, kinetic energy per grain {:.3g} J translational, {:.3g} J rotational",
                   b.mean_height_m * 1e3, b.kinetic_translational_j / n, b.kinetic_rotational_j / n));
   if (w.blade) say(fmt::format("  blade: theta = {:.4g} rad, omega = {:.4g} rad/s", w.blade->theta(), w.blade->omega()));
+  say(fmt::format("  fastest grain at the samples: {:.3g} m/s; an impact at twice that lasts {:.1f} steps{}", max_speed_m_s,
+                  smallest_impact_time_s(s, 2 * std::max(max_speed_m_s, 1e-9)) / s.dt_s,
+                  said_fast ? " (warned above)" : ""));
   say(fmt::format("  neighbour-list builds {}, Morton sorts {}", e.counters().list_builds, e.counters().sorts));
   say(fmt::format("  observers: {} samples; output: {}{}", observers.samples(), out,
                   snapshot_every ? fmt::format(" (ParaView: {})", xdmf_companion(out)) : ""));

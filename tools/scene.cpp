@@ -282,6 +282,15 @@ std::vector<std::pair<double, double>> diameter_distribution(const GrainsDef& g)
   return out;
 }
 
+double smallest_impact_time_s(const Scene& s, double v_m_s) {
+  const int gm = s.material_id(s.grains.material);
+  const double kn = s.contact(gm, gm).kn_pa, r_eff = s.smallest_radius_m / 2, m_eff = s.smallest_mass_kg / 2;
+  const double xi_max = std::pow(5 * m_eff * v_m_s * v_m_s / (4 * kn * std::sqrt(r_eff)), 0.4);
+  return 0.8 * std::beta(0.4, 0.5) * xi_max / v_m_s;  // t_c = (4/5) B(2/5, 1/2) xi_max / v
+}
+
+double min_steps_per_contact(Collision c) { return c == Collision::resolved ? 4.5 : 13.0; }
+
 Scene load_scene(const std::string& path) { return load_scene_text(slurp(path), path); }
 
 Scene load_scene_text(const std::string& text, const std::string& path) {
@@ -525,9 +534,7 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
     const double v_floor = s.vibration_frequency_hz > 0 ? 2 * M_PI * s.vibration_frequency_hz * s.vibration_amplitude_m : 0.1;
     const double m_min = density * 4.0 / 3.0 * M_PI * r_min * r_min * r_min;
     s.smallest_radius_m = r_min, s.smallest_mass_kg = m_min, s.smallest_grain = smallest;
-    const double kn = s.contact(gm, gm).kn_pa;
-    const double xi_max = std::pow(5 * (m_min / 2) * v_floor * v_floor / (4 * kn * std::sqrt(r_min / 2)), 0.4);
-    const double tc_min = 0.8 * std::beta(0.4, 0.5) * xi_max / v_floor;
+    const double tc_min = smallest_impact_time_s(s, v_floor);
     if (s.dt_s > tc_min / 3)
       r.fail("dt_s", fmt::format("an impact of two of the smallest grains ({}) at the floor's {:.3g} m/s lasts {:.3g} s, "
                                  "{:.1f} steps: must be >= 3 steps, so dt_s <= {:.4g} s", smallest, v_floor, tc_min,

@@ -143,6 +143,13 @@ struct Scene {
 
 // Reads and validates a scene; throws SceneError.
 Scene load_scene(const std::string& path);
+
+// Hertz's duration of a head-on impact of two of the scene's smallest grains at relative
+// speed v_m_s (s): the shortest contact the step must resolve
+double smallest_impact_time_s(const Scene& s, double v_m_s);
+// the steps per contact below which a grain-grain impact of the paper's weakly damped law
+// may leave faster than it came, per scheme (tests/test_hard_cases.cpp, docs/model.md)
+double min_steps_per_contact(Collision c);
 // the same for a scene's text, read as if it were the file `path` (relative paths, messages)
 Scene load_scene_text(const std::string& text, const std::string& path);
 

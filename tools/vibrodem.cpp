@@ -102,11 +102,9 @@ void describe(const Scene& s) {
                       "than 10, and its restitution's error grows as (dt / t_c)^2 (it may leave faster than it came): "
                       "lower dt_s", fastest + 1, v_max, tc / s.dt_s));
   }
-  // impacts of the smallest grains at three times the floor's speed: with the paper's weakly
-  // damped grain-grain contacts (e = 0.9995) an impact may leave faster than it came below 13
-  // steps per contact under Verlet, 4.5 under the resolved scheme (tests/test_hard_cases.cpp)
-  const double fast = 3 * v_typ, min_steps = s.collision == Collision::resolved ? 4.5 : 13.0;
-  const double tc_fast = hertz_tc(s.smallest_radius_m / 2, s.smallest_mass_kg / 2, gg.kn_pa) * std::pow(v_typ / fast, 0.2);
+  // impacts of the smallest grains at three times the floor's speed
+  const double fast = 3 * v_typ, min_steps = min_steps_per_contact(s.collision);
+  const double tc_fast = smallest_impact_time_s(s, fast);
   if (tc_fast / s.dt_s < min_steps)
     say(fmt::format("  warning: a grain-grain impact of the smallest grains ({}) at {:.2g} m/s lasts {:.1f} steps, fewer "
                     "than {:g}: at this step it may leave faster than it came (its restitution's error grows as "
