@@ -350,6 +350,70 @@ def fig_null_vs_length(s, out, made, gamma=39.8):
     save(fig, out, f"C_null_vs_run_length_G{gamma:g}", made)
 
 
+def fig_c_by_window(s, out, made, min_duration_s=300.0):
+    """C(Theta_c, theta) over the non-overlapping windows of length T of each long run (one
+    dot a window), against T: how far one run of length T decides C; the line is the whole
+    run's C, the band the null's 5-95 % over the windows of each T (independent angles)"""
+    rows = [r for r in s.rows if r["blade"] and float(r["duration_s"]) >= min_duration_s]
+    if not rows:
+        return print(f"C by window: no blade runs of {min_duration_s:g} s or more")
+    heights = sorted({r["z"] for r in rows})
+    fig, axes = plt.subplots(1, len(heights), figsize=(COLUMN_IN * (1.35 if len(heights) > 1 else 1), 2.3),
+                             sharey=True, squeeze=False)
+    table = ["C(Theta_c, theta) over the windows of length T of each long run: mean +- std over the windows "
+             "(windows), and the null's 95 % quantile for independent angles (tools/covariance_null.py)\n",
+             "| Gamma | blade edge (mm) | N | seed | T (s) | C over windows | null 95 % |", "|---|---|---|---|---|---|---|"]
+    for ax, z in zip(axes[0], heights):
+        for r in sorted((r for r in rows if r["z"] == z), key=lambda r: r["N"]):
+            t, th, tc = (s.curve(r, f"series/{k}") for k in ("time_s", "probe_theta", "theta_c"))
+            if t is None or th is None or len(t) < 100:
+                continue
+            t = t - t[0]
+            duration = float(t[-1])
+            lengths = [T for T in (50.0, 100.0, 300.0, 600.0) if T <= duration / 2] + [duration]
+            colour = n_colour(r["N"])
+            for T in lengths:
+                cs, q95 = [], []
+                for k in range(int(duration / T + 0.01)):  # the last window may be a sample short
+                    sel = (t >= k * T) & (t <= (k + 1) * T)
+                    if sel.sum() < 30:
+                        continue
+                    test = covariance_null.null_test(tc[sel], th[sel], count=500)
+                    cs.append(test["C"])
+                    q95.append(test["q95"])
+                if not cs:
+                    continue
+                x = T * (1 + 0.04 * (NS.index(r["N"]) - 2.5) if r["N"] in NS else 1)
+                ax.plot([x] * len(cs), cs, "o", ms=2, color=colour, alpha=0.7, mec="none")
+                ax.plot([x, x], [-float(np.mean(q95)), float(np.mean(q95))], color=colour, lw=0.6, alpha=0.35)
+                table.append(f"| {r['gamma']:g} | {z * 1e3:g} | {r['N']} | {r['seed']} | {T:.0f} | {fmt_spread(cs)} | "
+                             f"{np.mean(q95):.2f} |")
+            if f"N = {r['N']}" not in ax.get_legend_handles_labels()[1]:
+                ax.plot([], [], "o", ms=3, color=colour, label=f"N = {r['N']}")
+        ax.set_xscale("log")
+        ticks = [T for T in (50, 100, 300, 600, 1800) if T <= 1.1 * max(float(r["duration_s"]) for r in rows)]
+        ax.set_xticks(ticks)
+        ax.set_xticklabels([str(T) for T in ticks])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xlabel("window T (s)")
+        ax.set_ylim(-1.05, 1.05)
+        ax.axhline(0, color="0.6", lw=0.5)
+        ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
+    axes[0][0].set_ylabel(r"$C(\Theta_c,\theta)$ over a window")
+    legend = {}
+    for ax in axes[0]:
+        for h, l in zip(*ax.get_legend_handles_labels()):
+            legend[l] = h
+    order = sorted(legend, key=lambda l: int(l.split("= ")[1]))
+    fig.legend([legend[l] for l in order], order, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=6,
+               title="one dot a window; bars: the null's 95 % (independent angles)", title_fontsize=6.5)
+    fig.tight_layout()
+    save(fig, out, "C_by_window_length", made)
+    with open(out / "C_by_window.md", "w") as f:
+        f.write("\n".join(table) + "\n")
+    made.append("C_by_window.md")
+
+
 def significance_table(s, tests, out, made):
     with open(out / "covariance_significance.md", "w") as f:
         f.write("C = rho B against independent angles (tools/covariance_null.py, 2000 surrogate pairs of the thinned "
@@ -661,6 +725,7 @@ def main():
     for g in (39.8, 19.5):
         fig_c_null(s, tests, out, made, g)
     fig_null_vs_length(s, out, made)
+    fig_c_by_window(s, out, made)
     significance_table(s, tests, out, made)
     fig_c_vs_height(s, out, made)
     fig_c_vs_height(s, out, made, gamma=19.5)
