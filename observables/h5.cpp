@@ -87,6 +87,12 @@ Handle create_file(const std::string& path) {
   return Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id()), H5Fclose,
                 "creating file " + path);
 }
+Handle create_file_v110(const std::string& path) {
+  const Handle fapl = file_access();
+  if (H5Pset_libver_bounds(fapl.id(), H5F_LIBVER_V110, H5F_LIBVER_LATEST) < 0)
+    throw Error("HDF5: the 1.10 file format" + cause());
+  return Handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.id()), H5Fclose, "creating file " + path);
+}
 Handle open_file_read(const std::string& path) {
   const Handle fapl = file_access();  // as the writer's: HDF5 refuses a file open twice with different locking
   return Handle(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.id()), H5Fclose, "opening " + path);

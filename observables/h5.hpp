@@ -38,6 +38,9 @@ class Handle {
 std::string cause();
 
 Handle create_file(const std::string& path);  // truncates
+// the same in HDF5 1.10's format (smaller object headers, no index for a one-chunk dataset:
+// a third of a summary's bytes); HDF5 1.8 cannot read it
+Handle create_file_v110(const std::string& path);
 Handle open_file_read(const std::string& path);
 Handle open_file_rw(const std::string& path);
 Handle create_group(hid_t parent, const std::string& name);

@@ -4,6 +4,8 @@
 // only gain points; a run-point run is resumable, and a done point is never rerun; the
 // summary reads what the runs wrote.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -239,9 +241,14 @@ base = "blade.toml"
   EXPECT_NE(header.find("C_thetac_theta"), std::string::npos);
   EXPECT_EQ(row.rfind("seed=3,done,1,60,30,0.006,3,", 0), 0u) << row;
   h5::Handle f = h5::open_file_read((fs::path(out) / "summary.h5").string());
-  for (const char* d : {"msd/theta/lag_s", "msd/theta/msd", "msd/theta_c/lag_s", "spectrum/omega_c/frequency_hz", "series/time_s"})
+  for (const char* d : {"msd", "spectrum", "series"})
     EXPECT_TRUE(h5::exists(f.id(), std::string("points/seed=3/") + d)) << d;
-  EXPECT_TRUE(h5::exists(f.id(), "points/seed=3/series/probe_theta"));
+  // the series table: its columns named, the probe's among them
+  h5::Handle series = h5::open_dataset(f.id(), "points/seed=3/series");
+  const std::vector<std::string> columns = h5::read_string_array_attribute(series.id(), "columns");
+  EXPECT_EQ(columns.front(), "time_s");
+  EXPECT_NE(std::find(columns.begin(), columns.end(), "probe_theta"), columns.end());
+  EXPECT_EQ(h5::extent(series.id()).at(1), columns.size());
 }
 
 // the local pool stopped by SIGINT: its workers checkpoint, it exits 130 promptly, and the

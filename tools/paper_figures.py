@@ -79,8 +79,30 @@ class Sweep:
         return sorted(out, key=lambda r: (r["N"], r["gamma"], r["z"] or 0, r["seed"]))
 
     def curve(self, row, path):
+        """a curve by its name: series/NAME, msd/NAME/{lag_s,msd,msd_per_grain},
+        spectrum/NAME/{frequency_hz,power}, or a dataset of the point (displacements/...);
+        the first three are columns of summary.h5's tables"""
         g = self.h5["points"][row["point"]]
+        part = path.split("/")
+        if part[0] == "series" and part[1].startswith("crystalline_fraction"):
+            return self.column(g, "crystalline_fraction", "time_s" if part[1].endswith("time_s") else part[1])
+        if part[0] == "series":
+            return self.column(g, "series", part[1])
+        if part[0] == "msd" and part[2] == "msd_per_grain":
+            return g["msd_per_grain"][()] if "msd_per_grain" in g else None
+        if part[0] in ("msd", "spectrum"):  # the abscissa only where the variable is there
+            if self.column(g, part[0], part[1]) is None:
+                return None
+            axis = "lag_s" if part[0] == "msd" else "frequency_hz"
+            return self.column(g, part[0], axis if part[2] == axis else part[1])
         return g[path][()] if path in g else None
+
+    @staticmethod
+    def column(g, table, name):
+        if table not in g:
+            return None
+        columns = [c.decode() if isinstance(c, bytes) else str(c) for c in g[table].attrs["columns"]]
+        return g[table][:, columns.index(name)] if name in columns else None
 
     def msd(self, row, name, per_grain=False):
         """lags and msd, the lags up to a tenth of the run: beyond, fewer than ten independent
@@ -588,10 +610,12 @@ def fig_displacements(s, out, made):
         ax.set_yscale("log")
         ax.set_ylim(1e-5, 1)
         ax.set_xlim(-6, 6)
-        ax.set_xlabel(f"{what}: (displacement - mean) / std")
-        ax.legend(fontsize=5, loc="lower center")
+        ax.set_xlabel(r"displacement $(\Delta - \langle\Delta\rangle) / \sigma$")
+        ax.set_title(f"{what} over lag T", fontsize=7)
     axes[0].set_ylabel("probability density")
-    fig.suptitle(r"blade-free, N = 2600, $\Gamma$ = 39.8", fontsize=7)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=5, fontsize=5.5, handletextpad=0.2)
+    fig.text(0.5, 1.1, r"blade-free, N = 2600, $\Gamma$ = 39.8", ha="center", fontsize=7)
     fig.tight_layout()
     save(fig, out, "supp_displacement_distributions", made)
 

@@ -37,7 +37,7 @@ struct LagWindow {
 constexpr LagWindow kMsdWindows[] = {{0.002, 0.02, "0.002-0.02s"}, {0.02, 0.2, "0.02-0.2s"}, {0.2, 2, "0.2-2s"},
                                      {2, 20, "2-20s"}, {20, 200, "20-200s"}};
 constexpr double kCovarianceWindowS = 50;   // C over windows of this length, for its spread
-constexpr std::size_t kThinnedRows = 1500;  // series rows kept in summary.h5
+constexpr std::size_t kThinnedRows = 1000;  // series rows kept in summary.h5
 
 struct Series {
   std::vector<double> t, v;  // one column
@@ -179,10 +179,13 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
   std::ostringstream csv;
   for (std::size_t i = 0; i < header.size(); ++i) csv << (i ? "," : "") << header[i];
   csv << "\n";
-  h5::Handle out = h5::create_file(h5_path + ".part");
+  h5::Handle out = h5::create_file_v110(h5_path + ".part");
   h5::write_attribute(out.id(), "description",
-                      std::string("vibrodem summary of a sweep: /points/POINT holds each finished point's curves "
-                                  "(msd, spectra, displacement distributions, thinned series); summary.csv its numbers"));
+                      std::string("vibrodem summary of a sweep: /points/POINT holds each finished point's curves as "
+                                  "float32 tables whose attribute `columns` names their columns (msd: lag_s and one column a "
+                                  "variable; spectrum: frequency_hz, omega_c, omega_s; series: time_s, theta_c, probe_theta, "
+                                  "theta_c_far, omega_s, thinned; crystalline_fraction), and for the blade-free beds "
+                                  "msd_per_grain and displacements/; summary.csv its numbers"));
   h5::Handle all = h5::create_group(out.id(), "points");
   std::size_t done = 0;
   for (const PointStatus& p : points) {
@@ -275,24 +278,47 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
       h5::Handle g = h5::create_group(all.id(), p.name);
       for (const char* key : {"N", "gamma", "blade", "blade_z_bottom_m", "seed", "duration_s", "dt_s", "collision"})
         h5::write_attribute(g.id(), key, row[key]);
-      for (const char* v : {"theta", "theta_c", "theta_s", "theta_i", "heterogeneity"}) {
-        const std::string src = std::string("results/msd/") + v;
-        if (!h5::exists(f.id(), src + "/lag_s")) continue;
-        h5::Handle m = h5::require_group(g.id(), std::string("msd/") + v);
-        copy_f32(f.id(), src + "/lag_s", m.id(), "lag_s");
-        copy_f32(f.id(), src + "/msd", m.id(), "msd");
+      // a few tables a point rather than a dataset a curve: each HDF5 dataset costs about 3 kB
+      // of headers and index, more than a thinned curve's data. Columns named in `columns`.
+      const auto table = [&](const std::string& name, const std::vector<std::string>& columns,
+                             const std::vector<std::vector<double>>& data) {
+        const std::size_t rows = data.empty() ? 0 : data[0].size();
+        if (rows == 0) return;
+        std::vector<double> flat;
+        flat.reserve(rows * data.size());
+        for (std::size_t i = 0; i < rows; ++i)
+          for (const auto& c : data) flat.push_back(i < c.size() ? c[i] : kNaN);
+        write_f32(g.id(), name, flat, rows, data.size());
+        h5::write_attribute(h5::open_dataset(g.id(), name).id(), "columns", columns);
+      };
+      const auto result = [&](const std::string& path) {
+        std::size_t r = 0, c = 0;
+        return h5::exists(f.id(), path) ? h5::read_dataset(f.id(), path, r, c) : std::vector<double>{};
+      };
+      {  // msd: the lags (one grid for all), then one column a variable
+        std::vector<std::string> columns{"lag_s"};
+        std::vector<std::vector<double>> data{result("results/msd/theta_c/lag_s")};
+        for (const char* v : {"theta", "theta_c", "theta_s", "theta_i", "heterogeneity"})
+          if (h5::exists(f.id(), std::string("results/msd/") + v + "/msd")) {
+            columns.push_back(v);
+            data.push_back(result(std::string("results/msd/") + v + "/msd"));
+          }
+        table("msd", columns, data);
         // the 100 grains' own msd (50 kB a point) only of the blade-free beds, which Fig. 5 shows
-        if (row["blade"] == "0" && h5::exists(f.id(), src + "/msd_per_grain"))
-          copy_f32(f.id(), src + "/msd_per_grain", m.id(), "msd_per_grain");
+        if (row["blade"] == "0" && h5::exists(f.id(), "results/msd/heterogeneity/msd_per_grain"))
+          copy_f32(f.id(), "results/msd/heterogeneity/msd_per_grain", g.id(), "msd_per_grain");
       }
-      for (const char* v : {"omega_c", "omega_s"}) {
-        const std::string src = std::string("results/spectrum/") + v;
-        if (!h5::exists(f.id(), src + "/power")) continue;
-        h5::Handle m = h5::require_group(g.id(), std::string("spectrum/") + v);
-        copy_f32(f.id(), src + "/frequency_hz", m.id(), "frequency_hz");
-        copy_f32(f.id(), src + "/power", m.id(), "power");
+      {  // spectra on one frequency grid
+        std::vector<std::string> columns{"frequency_hz"};
+        std::vector<std::vector<double>> data{result("results/spectrum/omega_c/frequency_hz")};
+        for (const char* v : {"omega_c", "omega_s"})
+          if (h5::exists(f.id(), std::string("results/spectrum/") + v + "/power")) {
+            columns.push_back(v);
+            data.push_back(result(std::string("results/spectrum/") + v + "/power"));
+          }
+        table("spectrum", columns, data);
       }
-      // the displacement histograms (~4000 bins each, 240 kB a point) only of the blade-free beds,
+      // the displacement histograms (~4000 bins each: theta_i's heavy tails need them) only of the blade-free beds,
       // which the supplement shows; every point's are in its run.h5
       if (row["blade"] == "0" && h5::exists(f.id(), "results/displacements")) {
         h5::Handle src = h5::open_group(f.id(), "results/displacements");
@@ -301,23 +327,25 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
           for (const char* k : {"u", "density", "moments"}) copy_f32(src.id(), d + "/" + k, m.id(), k);
         }
       }
-      h5::Handle s = h5::create_group(g.id(), "series");
-      const std::vector<std::size_t> keep = thinned_rows(theta_c.t.size());
-      const auto thin = [&](const Series& x) {
-        std::vector<double> v;
-        for (std::size_t i : keep) v.push_back(i < x.v.size() ? x.v[i] : kNaN);
-        return v;
-      };
-      std::vector<double> time_s;
-      for (std::size_t i : keep) time_s.push_back(theta_c.t[i]);
-      write_f32(s.id(), "time_s", time_s, time_s.size(), 1);
-      for (const auto& [name, x] : {std::pair<const char*, const Series*>{"theta_c", &theta_c}, {"probe_theta", &theta},
-                                    {"theta_c_far", &theta_far}, {"omega_s", &omega_s}})
-        if (!x->v.empty()) write_f32(s.id(), name, thin(*x), keep.size(), 1);
-      const Series crystal = read_series(f.id(), "crystalline_fraction");
-      if (!crystal.v.empty()) {
-        write_f32(s.id(), "crystalline_fraction_time_s", crystal.t, crystal.t.size(), 1);
-        write_f32(s.id(), "crystalline_fraction", crystal.v, crystal.v.size(), 1);
+      {  // the thinned series
+        const std::vector<std::size_t> keep = thinned_rows(theta_c.t.size());
+        const auto thin = [&](const Series& x) {
+          std::vector<double> v;
+          for (std::size_t i : keep) v.push_back(i < x.v.size() ? x.v[i] : kNaN);
+          return v;
+        };
+        std::vector<std::string> columns{"time_s"};
+        std::vector<std::vector<double>> data(1);
+        for (std::size_t i : keep) data[0].push_back(theta_c.t[i]);
+        for (const auto& [name, x] : {std::pair<const char*, const Series*>{"theta_c", &theta_c}, {"probe_theta", &theta},
+                                      {"theta_c_far", &theta_far}, {"omega_s", &omega_s}})
+          if (!x->v.empty()) {
+            columns.push_back(name);
+            data.push_back(thin(*x));
+          }
+        table("series", columns, data);
+        const Series crystal = read_series(f.id(), "crystalline_fraction");
+        if (!crystal.v.empty()) table("crystalline_fraction", {"time_s", "crystalline_fraction"}, {crystal.t, crystal.v});
       }
       ++done;
     }
