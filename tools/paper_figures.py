@@ -436,6 +436,45 @@ def fig_c_by_window(s, out, made, min_duration_s=300.0):
     made.append("C_by_window.md")
 
 
+def fig_increments_by_lag(s, out, made, gamma=39.8):
+    """the correlation of the increments of theta and Theta_c (solid) and Theta_far (dotted)
+    against the lag, one curve a point (seeds averaged), one panel a height: how strongly and
+    how far in time the probe follows the grains"""
+    lags = [0.01, 0.1, 1.0, 10.0]
+    heights = [z for z in s.heights() if s.pick(blade=True, gamma=gamma, z=z)]
+    if not heights:
+        return print(f"increments by lag: no blade points at Gamma {gamma}")
+    fig, axes = plt.subplots(1, len(heights), figsize=(COLUMN_IN * 1.35, 2.2), sharey=True, squeeze=False)
+    for ax, z in zip(axes[0], heights):
+        for n in NS:
+            pts = s.pick(blade=True, gamma=gamma, z=z, N=n)
+            if not pts:
+                continue
+            for key, style in (("increments_corr_{}s", "-o"), ("increments_corr_far_{}s", ":")):
+                ys = [np.nanmean([number(r, key.format(f"{lag:g}")) for r in pts]) for lag in lags]
+                ax.plot(lags, ys, style, ms=2.5, color=n_colour(n), label=f"N = {n}" if style == "-o" else None)
+        ax.set_xscale("log")
+        ax.set_xticks(lags)
+        ax.set_xticklabels(["0.01", "0.1", "1", "10"])
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xlabel("lag (s)")
+        ax.set_ylim(-0.1, 1.0)
+        ax.axhline(0, color="0.6", lw=0.5)
+        ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
+    axes[0][0].set_ylabel("correlation of the increments")
+    legend = {}
+    for ax in axes[0]:
+        for h, l in zip(*ax.get_legend_handles_labels()):
+            legend[l] = h
+    order = sorted(legend, key=lambda l: int(l.split("= ")[1]))
+    fig.legend([legend[l] for l in order], order, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=6,
+               title=f"$\\Gamma$ = {gamma:g}: theta with $\\Theta_c$ (solid), with $\\Theta_{{far}}$ (dotted); "
+               "seeds averaged;\nindependent angles' 95 %: 0.08-0.22 at 1 s, 0.2-0.5 at 10 s (covariance_significance.md)",
+               title_fontsize=6.5)
+    fig.tight_layout()
+    save(fig, out, f"increments_correlation_by_lag_G{gamma:g}", made)
+
+
 def significance_table(s, tests, out, made):
     with open(out / "covariance_significance.md", "w") as f:
         f.write("C = rho B against independent angles (tools/covariance_null.py, 2000 surrogate pairs of the thinned "
@@ -750,6 +789,7 @@ def main():
         fig_c_null(s, tests, out, made, g)
     fig_null_vs_length(s, out, made)
     fig_c_by_window(s, out, made)
+    fig_increments_by_lag(s, out, made)
     significance_table(s, tests, out, made)
     fig_c_vs_height(s, out, made)
     fig_c_vs_height(s, out, made, gamma=19.5)
