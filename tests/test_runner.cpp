@@ -389,6 +389,7 @@ TEST_F(Runner, SigintWritesACheckpointAndResumeCompletes) {
   for (std::size_t i = 1; i < rows; ++i) ASSERT_GT(time[i], time[i - 1]) << i;  // no gap, no repeat
   h5::Handle st = h5::open_group(f.id(), "state");
   EXPECT_NEAR(h5::read_double_attribute(st.id(), "time_s"), 6.0, 1.35e-5);
+  EXPECT_EQ(h5::read_string_attribute(h5::open_dataset(st.id(), "velocity_m_s").id(), "unit_si"), "m s-1");
   EXPECT_TRUE(h5::exists(f.id(), "results/msd/theta_c/msd"));
 }
 

@@ -283,6 +283,10 @@ void write_state(std::int64_t parent, const GrainState& g, double t_s, std::uint
     h5::Handle m = h5::open_dataset(grp.id(), "material");
     h5::write_attribute(m.id(), "names", material_names);
   }
+  // each dataset's SI unit, as the H5MD groups carry theirs (the names say it too)
+  for (const auto& [name, unit] : {std::pair<const char*, const char*>{"position_m", "m"}, {"velocity_m_s", "m s-1"},
+                                   {"spin_rad_s", "rad s-1"}, {"radius_m", "m"}, {"mass_kg", "kg"}})
+    h5::write_attribute(h5::open_dataset(grp.id(), name).id(), "unit_si", std::string(unit));
   if (blade) {
     h5::Handle b = h5::create_group(grp.id(), "blade");
     h5::write_attribute(b.id(), "theta_rad", blade->theta());
