@@ -15,6 +15,7 @@
 
 #include "observables/h5.hpp"
 #include "tools/scene.hpp"
+#include "tools/state_file.hpp"
 #include "tools/world.hpp"
 #include "tests/scene_text.hpp"
 

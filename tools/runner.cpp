@@ -19,6 +19,7 @@
 #include "observables/bed_summary.hpp"
 #include "observables/h5.hpp"
 #include "observables/h5md_writer.hpp"
+#include "tools/state_file.hpp"
 #include "vibrodem_version.hpp"
 
 namespace vd {

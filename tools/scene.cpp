@@ -11,6 +11,8 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "tools/state_file.hpp"
+
 namespace vd {
 
 namespace {
@@ -218,10 +220,6 @@ std::vector<ExplicitGrain> read_grain_csv(const std::string& scene_file, const s
 }
 
 }  // namespace
-
-// tools/world.cpp
-std::vector<ExplicitGrain> read_state_grains(const std::string& path, const std::vector<std::string>& scene_materials,
-                                             double& time_s, std::optional<BladeState>* blade);
 
 int Scene::material_id(const std::string& n) const {
   for (std::size_t i = 0; i < material_names.size(); ++i)

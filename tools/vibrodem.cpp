@@ -29,6 +29,7 @@
 #include "tools/scene.hpp"
 #include "tools/summary.hpp"
 #include "tools/sweep.hpp"
+#include "tools/state_file.hpp"
 #include "tools/world.hpp"
 #include "vibrodem_version.hpp"
 

@@ -52,14 +52,4 @@ World fill(const Scene& s, const ProgressFn& progress, const StopFn& stop = null
 // The scene's starting bed: explicit grains if given, else filled
 World initial_world(const Scene& s, const ProgressFn& progress, const StopFn& stop = nullptr);
 
-// writes grains, clock and, given a blade, its angle and angular velocity (group
-// state/blade) to group `where` of an open HDF5 file; and reads them back (the blade's
-// into *blade when the file has one)
-// into *blade when the file has one). Materials are stored by name and matched by name
-// against the reading scene's; every dataset's shape and value is checked before use.
-void write_state(std::int64_t h5_parent, const GrainState& g, double t_s, std::uint64_t step,
-                 const std::vector<std::string>& material_names, const Blade* blade = nullptr);
-std::vector<ExplicitGrain> read_state_grains(const std::string& path, const std::vector<std::string>& scene_materials,
-                                             double& time_s, std::optional<BladeState>* blade = nullptr);
-
 }  // namespace vd
