@@ -372,12 +372,11 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     observers.sample(e.grains(), e.step_index(), e.time_s(), z_c, probe, series);
     if (oc.groups.bed) {  // the energy budget, see EnergyLedger: everything cumulative from t = 0
       const GrainState& g = e.grains();
-      double kinetic = e.boundary_kinetic_energy_j(), potential = 0;
-      for (std::size_t i = 0; i < g.size(); ++i) {
-        kinetic += 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]) +
-                   0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
+      const BedSummary bed = summarize(g, s.gravity_m_s2.z, z_c);
+      const double kinetic = e.boundary_kinetic_energy_j() + bed.kinetic_translational_j + bed.kinetic_rotational_j;
+      double potential = 0;  // in any direction of gravity, not only z as the bed's summary
+      for (std::size_t i = 0; i < g.size(); ++i)
         potential -= g.mass_kg[i] * (s.gravity_m_s2.x * g.x[i] + s.gravity_m_s2.y * g.y[i] + s.gravity_m_s2.z * g.z[i]);
-      }
       const EnergyLedger l = e.energy();
       const double budget[5] = {l.wall_work_j, l.contact_work_j, l.elastic_j, kinetic, potential};
       writer->append_series("energy_budget", e.step_index(), e.time_s(), budget, 5, "J");
