@@ -59,10 +59,12 @@ def run_label(f, path):
 
 
 def duration_s(f):
+    """the run's length; infinite when the file does not say (absent, or 0)"""
     try:
-        return float(f["parameters"].attrs["duration_s"])
+        d = float(f["parameters"].attrs["duration_s"])
     except (KeyError, TypeError, ValueError):
         return math.inf
+    return d if d > 0 else math.inf
 
 
 def series(f, name):
