@@ -351,28 +351,25 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   // at most at twice the fastest grain's speed; said once, the first time it happens
   double max_speed_m_s = 0;
   bool said_fast = false;
-  const auto watch_speed = [&] {
-    const GrainState& g = e.grains();
-    double v2 = 0;
-    for (std::size_t i = 0; i < g.size(); ++i) v2 = std::max(v2, g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
-    max_speed_m_s = std::max(max_speed_m_s, std::sqrt(v2));
-    const double steps = v2 > 0 ? smallest_impact_time_s(s, 2 * std::sqrt(v2)) / s.dt_s : INFINITY;
+  const auto watch_speed = [&](double v_m_s) {
+    max_speed_m_s = std::max(max_speed_m_s, v_m_s);
+    const double steps = v_m_s > 0 ? smallest_impact_time_s(s, 2 * v_m_s) / s.dt_s : INFINITY;
     if (!said_fast && steps < min_steps_per_contact(s.collision)) {
       said_fast = true;
       say(fmt::format("warning: at t = {:.4g} s a grain moves at {:.3g} m/s: an impact at up to {:.3g} m/s lasts {:.1f} steps, "
                       "fewer than {:g}, and may leave faster than it came (docs/model.md); said once", e.time_s(),
-                      std::sqrt(v2), 2 * std::sqrt(v2), steps, min_steps_per_contact(s.collision)));
+                      v_m_s, 2 * v_m_s, steps, min_steps_per_contact(s.collision)));
     }
   };
   const auto sample = [&] {
-    watch_speed();
     const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
+    const BedSummary bed = summarize(e.grains(), s.gravity_m_s2.z, z_c);
+    watch_speed(bed.max_speed_m_s);
     std::optional<ProbeReading> probe;
     if (w.blade) probe = ProbeReading{w.blade->theta(), w.blade->omega()};
     observers.sample(e.grains(), e.step_index(), e.time_s(), z_c, probe, series);
     if (oc.groups.bed) {  // the energy budget, see EnergyLedger: everything cumulative from t = 0
       const GrainState& g = e.grains();
-      const BedSummary bed = summarize(g, s.gravity_m_s2.z, z_c);
       const double kinetic = e.boundary_kinetic_energy_j() + bed.kinetic_translational_j + bed.kinetic_rotational_j;
       double potential = 0;  // in any direction of gravity, not only z as the bed's summary
       for (std::size_t i = 0; i < g.size(); ++i)
