@@ -132,6 +132,16 @@ def save(fig, out, name, made):
     made.append(name)
 
 
+def legend_by_n(fig, axes, **kw):
+    """one legend for the panels' "N = ..." lines, each N once, in N's order"""
+    handles = {}
+    for ax in axes:
+        for h, l in zip(*ax.get_legend_handles_labels()):
+            handles[l] = h
+    order = sorted(handles, key=lambda l: int(l.split("= ")[1]))
+    fig.legend([handles[l] for l in order], order, **kw)
+
+
 def legend_above(ax, ncol=3, **kw):
     ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.02), ncol=ncol, borderaxespad=0, columnspacing=1.0,
               handlelength=1.6, **kw)
@@ -225,12 +235,7 @@ def fig_parametric(s, out, made, gamma):
         ax.set_xlabel(r"$\Theta_c$ (rad)")
         ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
     axes[0][0].set_ylabel(r"$\theta$ (rad)")
-    handles, labels = {}, {}
-    for ax in axes[0]:
-        for h, l in zip(*ax.get_legend_handles_labels()):
-            handles[l] = h
-    order = sorted(handles, key=lambda l: int(l.split("= ")[1]))
-    fig.legend([handles[l] for l in order], order, loc="upper center", ncol=6, bbox_to_anchor=(0.5, 1.0),
+    legend_by_n(fig, axes[0], loc="upper center", ncol=6, bbox_to_anchor=(0.5, 1.0),
                title=f"$\\Gamma$ = {gamma:g}, 300 s, seed 1", title_fontsize=7)
     fig.tight_layout(rect=(0, 0, 1, 0.78))
     save(fig, out, f"fig3A_theta_vs_thetac_G{gamma:g}", made)
@@ -361,12 +366,7 @@ def fig_null_vs_length(s, out, made, gamma=39.8):
         ax.set_ylim(0, 1.05)
         ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
     axes[0][0].set_ylabel("95 % quantile of C,\nindependent angles")
-    handles, labels = {}, {}
-    for ax in axes[0]:
-        for h, l in zip(*ax.get_legend_handles_labels()):
-            handles[l] = h
-    order = sorted(handles, key=lambda l: int(l.split("= ")[1]))
-    fig.legend([handles[l] for l in order], order, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=6,
+    legend_by_n(fig, axes[0], loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=6,
                title=f"$\\Gamma$ = {gamma:g}, seed 1, the first T s of each run", title_fontsize=6.5)
     fig.tight_layout()
     save(fig, out, f"C_null_vs_run_length_G{gamma:g}", made)
@@ -422,12 +422,7 @@ def fig_c_by_window(s, out, made, min_duration_s=300.0):
         ax.axhline(0, color="0.6", lw=0.5)
         ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
     axes[0][0].set_ylabel(r"$C(\Theta_c,\theta)$ over a window")
-    legend = {}
-    for ax in axes[0]:
-        for h, l in zip(*ax.get_legend_handles_labels()):
-            legend[l] = h
-    order = sorted(legend, key=lambda l: int(l.split("= ")[1]))
-    fig.legend([legend[l] for l in order], order, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=6,
+    legend_by_n(fig, axes[0], loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=6,
                title="one dot a window; bars: the null's 95 % (independent angles)", title_fontsize=6.5)
     fig.tight_layout()
     save(fig, out, "C_by_window_length", made)
@@ -462,12 +457,7 @@ def fig_increments_by_lag(s, out, made, gamma=39.8):
         ax.axhline(0, color="0.6", lw=0.5)
         ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
     axes[0][0].set_ylabel("correlation of the increments")
-    legend = {}
-    for ax in axes[0]:
-        for h, l in zip(*ax.get_legend_handles_labels()):
-            legend[l] = h
-    order = sorted(legend, key=lambda l: int(l.split("= ")[1]))
-    fig.legend([legend[l] for l in order], order, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=6,
+    legend_by_n(fig, axes[0], loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=6,
                title=f"$\\Gamma$ = {gamma:g}: theta with $\\Theta_c$ (solid), with $\\Theta_{{far}}$ (dotted); "
                "seeds averaged;\nindependent angles' 95 %: 0.08-0.22 at 1 s, 0.2-0.5 at 10 s (covariance_significance.md)",
                title_fontsize=6.5)
