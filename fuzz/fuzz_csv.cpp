@@ -1,55 +1,32 @@
-// libFuzzer target: an initial_csv file (the input) read into a scene of the paper's steel
-// grains in its container, through every check of the grains it lists (columns, numbers,
-// overlaps, inside the container). A bad file must end in a SceneError naming the file, the
-// line and the column; anything else is a finding.
+// libFuzzer target: an initial_csv file (the input) read into the paper's blade-free scene,
+// through every check of the grains it lists (columns, numbers, overlaps, inside the
+// container). A bad file must end in a SceneError naming the file, the line and the column;
+// anything else is a finding.
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
+
+#include <unistd.h>
 
 #include "tools/scene.hpp"
 #include "tools/world.hpp"
 
 namespace {
 
-const std::string kScene = R"([scene]
-name = "fuzz_csv"
-[container]
-radius_m = 0.045
-height_m = 0.047
-funnel_depth_m = 0.0127
-material = "plexiglas"
-[grains]
-diameter_m = 0.004
-density_kg_m3 = 8057.2
-material = "steel"
-initial_csv = "fuzz-grains.csv"
-[materials.steel]
-youngs_modulus_pa = 210e6
-poisson_ratio = 0.293
-[materials.plexiglas]
-youngs_modulus_pa = 33e6
-poisson_ratio = 0.370
-[[contact]]
-between = ["steel", "steel"]
-kn_pa = 153e6
-kt_pa = 355e6
-gamma_n_per_s_m = 3e4
-gamma_t_per_s_m = 1e4
-mu = 0.5
-[[contact]]
-between = ["steel", "plexiglas"]
-kn_pa = 61.1e6
-kt_pa = 132e6
-gamma_n_per_s_m = 3e7
-gamma_t_per_s_m = 1e5
-mu = 0.5
-[time]
-dt_s = 1.35e-5
-duration_s = 0.01
-)";
+// the shipped blade-free paper scene, its grains from the CSV instead of a pour
+std::string csv_scene() {
+  std::ifstream in(VD_SOURCE_DIR "/scenes/paper/blade-free_N2600_G39.8.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string count = "count = 2600";
+  const auto at = text.find(count);
+  if (at == std::string::npos) std::abort();  // the shipped scene changed: this target must follow it
+  return text.replace(at, count.size(), "initial_csv = \"fuzz-grains.csv\"");
+}
 
 }  // namespace
 
@@ -64,7 +41,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     csv.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   }
   try {
-    const vd::Scene s = vd::load_scene_text(kScene, (dir / "scene.toml").string());
+    static const std::string scene = csv_scene();
+    const vd::Scene s = vd::load_scene_text(scene, (dir / "scene.toml").string());
     vd::explicit_grains(s);
   } catch (const vd::SceneError&) {
   }
