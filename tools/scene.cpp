@@ -280,11 +280,14 @@ std::vector<std::pair<double, double>> diameter_distribution(const GrainsDef& g)
   return out;
 }
 
+double hertz_impact_time_s(double r_eff_m, double m_eff_kg, double kn_pa, double v_m_s) {
+  const double xi_max = std::pow(5 * m_eff_kg * v_m_s * v_m_s / (4 * kn_pa * std::sqrt(r_eff_m)), 0.4);
+  return 0.8 * std::beta(0.4, 0.5) * xi_max / v_m_s;  // t_c = (4/5) B(2/5, 1/2) xi_max / v
+}
+
 double smallest_impact_time_s(const Scene& s, double v_m_s) {
   const int gm = s.material_id(s.grains.material);
-  const double kn = s.contact(gm, gm).kn_pa, r_eff = s.smallest_radius_m / 2, m_eff = s.smallest_mass_kg / 2;
-  const double xi_max = std::pow(5 * m_eff * v_m_s * v_m_s / (4 * kn * std::sqrt(r_eff)), 0.4);
-  return 0.8 * std::beta(0.4, 0.5) * xi_max / v_m_s;  // t_c = (4/5) B(2/5, 1/2) xi_max / v
+  return hertz_impact_time_s(s.smallest_radius_m / 2, s.smallest_mass_kg / 2, s.contact(gm, gm).kn_pa, v_m_s);
 }
 
 double min_steps_per_contact(Collision c) { return c == Collision::resolved ? 4.5 : 13.0; }

@@ -144,8 +144,10 @@ struct Scene {
 // Reads and validates a scene; throws SceneError.
 Scene load_scene(const std::string& path);
 
-// Hertz's duration of a head-on impact of two of the scene's smallest grains at relative
-// speed v_m_s (s): the shortest contact the step must resolve
+// Hertz's duration of a head-on impact at relative speed v_m_s of a pair of reduced radius
+// and mass r_eff_m, m_eff_kg under the law's k_n (s), and that of two of the scene's smallest
+// grains: the shortest contact the step must resolve
+double hertz_impact_time_s(double r_eff_m, double m_eff_kg, double kn_pa, double v_m_s);
 double smallest_impact_time_s(const Scene& s, double v_m_s);
 // the steps per contact below which a grain-grain impact of the paper's weakly damped law
 // may leave faster than it came, per scheme (tests/test_hard_cases.cpp, docs/model.md)

@@ -69,10 +69,7 @@ void describe(const Scene& s) {
   }
   const double v_typ = s.vibration_frequency_hz > 0 ? 2 * M_PI * s.vibration_frequency_hz * s.vibration_amplitude_m : 0.1;
   const auto& gg = s.contact(gm, gm);
-  const auto hertz_tc = [&](double r_eff, double m_eff, double kn) {
-    const double xi = std::pow(5 * m_eff * v_typ * v_typ / (4 * kn * std::sqrt(r_eff)), 0.4);
-    return 0.8 * std::beta(0.4, 0.5) * xi / v_typ;
-  };
+  const auto hertz_tc = [&](double r_eff, double m_eff, double kn) { return hertz_impact_time_s(r_eff, m_eff, kn, v_typ); };
   const double tc_gg = hertz_tc(r / 2, m / 2, gg.kn_pa);
   say(fmt::format("  time: dt = {:.4g} s = {:.3f} t_Rayleigh (t_R = {:.4g} s), duration {} s = {} steps, {} collisions",
                   s.dt_s, s.dt_s / t_r, t_r, s.duration_s, s.steps(),
