@@ -146,6 +146,10 @@ void remove(hid_t parent, const std::string& path) {
     throw Error("HDF5: removing " + path);
 }
 
+void copy(hid_t from, const std::string& path, hid_t to, const std::string& name) {
+  if (H5Ocopy(from, path.c_str(), to, name.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0) throw Error("HDF5: copying " + path);
+}
+
 void write_attribute(hid_t obj, const std::string& name, const std::string& value) {
   Handle type = string_type(value.size());
   Handle space(H5Screate(H5S_SCALAR), H5Sclose, "scalar space");

@@ -53,6 +53,8 @@ bool is_group(hid_t parent, const std::string& path);
 std::vector<std::string> members(hid_t group);
 // removes a link (a dataset or a whole group) if it exists
 void remove(hid_t parent, const std::string& path);
+// copies an object (a dataset or a whole group, with its attributes) into another file or group
+void copy(hid_t from, const std::string& path, hid_t to, const std::string& name);
 
 void write_attribute(hid_t obj, const std::string& name, const std::string& value);
 void write_attribute(hid_t obj, const std::string& name, double value);

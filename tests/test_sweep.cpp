@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstring>
 #include <fcntl.h>
 
 #include <filesystem>
@@ -249,6 +250,37 @@ base = "blade.toml"
   EXPECT_EQ(columns.front(), "time_s");
   EXPECT_NE(std::find(columns.begin(), columns.end(), "probe_theta"), columns.end());
   EXPECT_EQ(h5::extent(series.id()).at(1), columns.size());
+  std::size_t r = 0, c = 0;
+  const std::vector<double> kept_series = h5::read_dataset(f.id(), "points/seed=3/series", r, c);
+  series = h5::Handle();
+  f = h5::Handle();
+
+  // the run's output removed (the directory kept without its large files): the summary
+  // written again keeps the point's row and curves as they were
+  fs::remove(fs::path(point) / "run.h5");
+  EXPECT_EQ(run_point(point, 1), 0);  // still done: not run again
+  EXPECT_FALSE(fs::exists(fs::path(point) / "run.h5"));
+  ASSERT_EQ(write_summary(out, nullptr), 0);
+  std::ifstream csv_again(fs::path(out) / "summary.csv");
+  std::string header_again, row_again;
+  std::getline(csv_again, header_again);
+  std::getline(csv_again, row_again);
+  EXPECT_EQ(header_again, header);
+  EXPECT_EQ(row_again, row);
+  h5::Handle g = h5::open_file_read((fs::path(out) / "summary.h5").string());
+  const std::vector<double> series_again = h5::read_dataset(g.id(), "points/seed=3/series", r, c);
+  ASSERT_EQ(series_again.size(), kept_series.size());  // the same bits (the series hold NaNs: no omega_s yet)
+  EXPECT_EQ(std::memcmp(series_again.data(), kept_series.data(), kept_series.size() * sizeof(double)), 0);
+  EXPECT_EQ(h5::read_string_array_attribute(h5::open_dataset(g.id(), "points/seed=3/series").id(), "columns"), columns);
+  g = h5::Handle();
+
+  // and with the earlier summary gone too, the point is reported lost, not done with empty cells
+  fs::remove(fs::path(out) / "summary.h5");
+  ASSERT_EQ(write_summary(out, nullptr), 0);
+  std::ifstream csv_lost(fs::path(out) / "summary.csv");
+  std::getline(csv_lost, header_again);
+  std::getline(csv_lost, row_again);
+  EXPECT_EQ(row_again.rfind("seed=3,lost,", 0), 0u) << row_again;
 }
 
 // the local pool stopped by SIGINT: its workers checkpoint, it exits 130 promptly, and the

@@ -160,6 +160,34 @@ std::string scene_value(const toml::table& t, const std::string& key) {
 
 std::string cell(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; }
 
+// one line of summary.csv split into its cells (a cell holding a comma is quoted)
+std::vector<std::string> csv_cells(const std::string& line) {
+  std::vector<std::string> cells(1);
+  bool quoted = false;
+  for (char c : line) {
+    if (c == '"') quoted = !quoted;
+    else if (c == ',' && !quoted) cells.emplace_back();
+    else cells.back() += c;
+  }
+  return cells;
+}
+
+// the done points' rows of an earlier summary.csv, by point name, each cell by its column
+std::map<std::string, std::map<std::string, std::string>> done_rows(const fs::path& csv_path) {
+  std::map<std::string, std::map<std::string, std::string>> rows;
+  std::ifstream in(csv_path);
+  std::string line;
+  if (!std::getline(in, line)) return rows;
+  const std::vector<std::string> header = csv_cells(line);
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = csv_cells(line);
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
+    if (row["state"] == "done") rows[row["point"]] = row;
+  }
+  return rows;
+}
+
 }  // namespace
 
 int write_summary(const std::string& dir, const std::function<void(const std::string&)>& say) {
@@ -187,7 +215,14 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
                                   "theta_c_far, omega_s, thinned; crystalline_fraction), and for the blade-free beds "
                                   "msd_per_grain and displacements/; summary.csv its numbers"));
   h5::Handle all = h5::create_group(out.id(), "points");
-  std::size_t done = 0;
+  // A done point whose run.h5 is gone (a sweep directory kept without its large outputs, or
+  // carried to another machine) keeps its row and curves from the summary written before.
+  const fs::path kept_h5_path = fs::path(dir) / "summary.h5";
+  const auto kept_rows = fs::exists(kept_h5_path) ? done_rows(fs::path(dir) / "summary.csv")
+                                                  : std::map<std::string, std::map<std::string, std::string>>{};
+  h5::Handle kept_h5 = kept_rows.empty() ? h5::Handle() : h5::open_file_read(kept_h5_path.string());
+  std::size_t done = 0, kept = 0;
+  std::vector<std::string> lost;
   for (const PointStatus& p : points) {
     toml::table scene;
     try {
@@ -348,6 +383,15 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
         if (!crystal.v.empty()) table("crystalline_fraction", {"time_s", "crystalline_fraction"}, {crystal.t, crystal.v});
       }
       ++done;
+    } else if (p.state == PointState::kDone && kept_rows.count(p.name) &&
+               h5::exists(kept_h5.id(), "points/" + p.name)) {
+      for (const auto& [column, value] : kept_rows.at(p.name))
+        if (row[column].empty()) row[column] = value;
+      h5::copy(kept_h5.id(), "points/" + p.name, all.id(), p.name);
+      ++done, ++kept;
+    } else if (p.state == PointState::kDone) {
+      lost.push_back(p.name);
+      row["state"] = "lost";
     }
     for (std::size_t i = 0; i < header.size(); ++i) {
       const std::string& v = row[header[i]];
@@ -356,13 +400,19 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
     csv << "\n";
   }
   out = h5::Handle();
+  kept_h5 = h5::Handle();
   fs::rename(h5_path + ".part", h5_path);
   {
     std::ofstream o(csv_path + ".part", std::ios::trunc);
     o << csv.str();
   }
   fs::rename(csv_path + ".part", csv_path);
-  if (say) say(fmt::format("summary: {} of {} points done; wrote {} and {}", done, points.size(), csv_path, h5_path));
+  if (say) {
+    say(fmt::format("summary: {} of {} points done ({} kept from the summary before: their run.h5 is gone); wrote {} and {}",
+                    done, points.size(), kept, csv_path, h5_path));
+    for (const std::string& name : lost)
+      say(fmt::format("summary: point {} is done but neither its run.h5 nor an earlier summary holds its results", name));
+  }
   return 0;
 }
 

@@ -470,10 +470,11 @@ int run_point(const std::string& point_dir, int threads) {
     ::close(fd);
     throw std::runtime_error(fmt::format("{}: another process is running this point", point_dir));
   }
-  {  // a done point is never run again (the pool's queue may be older than another worker's finish)
+  {  // a done point is never run again (the pool's queue may be older than another worker's finish),
+     // even when its run.h5 is gone: the summary then holds its results
     std::ifstream in(status);
     std::string line;
-    if (std::getline(in, line) && line == "done" && fs::exists(out)) {
+    if (std::getline(in, line) && line == "done") {
       ::close(fd);
       return 0;
     }
