@@ -1,7 +1,8 @@
-// libFuzzer target: Engine::restore on a checkpoint altered by the input. The input is a list
-// of (index, value) pairs, each overwriting one number of a valid checkpoint of three grains
-// in the paper's container with its blade (a checkpoint's CRC can be forged; its contents
-// must still be checked). restore must refuse what is not a state of this engine with
+// libFuzzer target: Engine::restore on a snapshot altered by the input. The input is a list
+// of (index, value) pairs, each overwriting one number of a valid snapshot of three grains
+// in the paper's container with its blade, its parts laid end to end (grains, contacts'
+// shears and ids, each boundary's block), or resizing a part (a checkpoint's CRC can be
+// forged; its contents must still be checked). restore must refuse what is not a state of this engine with
 // std::invalid_argument; what it accepts must step without a crash, or stop with the
 // stability guard's StabilityError.
 #include <cstddef>
@@ -29,21 +30,39 @@ vd::World three_grains() {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const std::vector<double> valid = [] {
+  static const vd::EngineSnapshot valid = [] {
     vd::World w = three_grains();
     w.engine->run(10);
-    return w.engine->checkpoint();
+    return w.engine->snapshot();
   }();
-  std::vector<double> state = valid;
+  vd::EngineSnapshot state = valid;
+  std::vector<double> keys(state.contact_keys.size());  // the keys' bits, as the fuzzer's doubles
+  std::memcpy(keys.data(), state.contact_keys.data(), keys.size() * sizeof(double));
+  std::vector<std::vector<double>*> parts{&state.grains, &state.contact_shear_m, &keys};
+  for (vd::NamedState& b : state.boundaries) parts.push_back(&b.values);
   constexpr std::size_t kPair = sizeof(std::uint16_t) + sizeof(double);
   for (std::size_t k = 0; k + kPair <= size; k += kPair) {
     std::uint16_t index;
     double value;
     std::memcpy(&index, data + k, sizeof index);
     std::memcpy(&value, data + k + sizeof index, sizeof value);
-    if (index < state.size()) state[index] = value;
-    else state.resize(index % (2 * valid.size()), value);  // longer or shorter checkpoints too
+    std::size_t i = index;
+    bool done = false;
+    for (std::vector<double>* p : parts) {
+      if (i < p->size()) {
+        (*p)[i] = value;
+        done = true;
+        break;
+      }
+      i -= p->size();
+    }
+    if (!done) {  // past the end: resize one part (longer or shorter)
+      std::vector<double>& p = *parts[index % parts.size()];
+      p.resize((index / parts.size()) % (2 * p.size() + 2), value);
+    }
   }
+  state.contact_keys.assign(keys.size(), 0);  // any 64-bit pattern
+  std::memcpy(state.contact_keys.data(), keys.data(), keys.size() * sizeof(double));
   vd::World w = three_grains();
   try {
     w.engine->restore(state);

@@ -71,6 +71,7 @@ class Blade : public Boundary {
   // kick with the torque at the new angle
   void kick_drift(double dt_s) override;
   void finish_step(double half_dt_s) override;
+  const char* state_name() const override { return "blade"; }
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, StateReader& in) override;
   void add_energy(EnergyLedger& ledger) const override;

@@ -81,6 +81,7 @@ class Walls : public Boundary {
   void rebuild(const GrainState& grains, double t_s, double skin_m, int part,
                const SlotRanges& owned) override;
   void add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step, int part) override;
+  const char* state_name() const override { return "walls"; }
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, StateReader& in) override;
   void add_energy(EnergyLedger& ledger) const override;

@@ -626,12 +626,6 @@ void Engine::rebuild_serial() {
 }
 
 namespace {
-// checkpoint layout: a tag and version, then sections in a fixed order
-// "vd" checkpoint, version 3 (version 1 lacked the resolved scheme's excess forces, version
-// 2 the blade's kept torque)
-constexpr double kCheckpointBase = 7.0440e6;
-constexpr int kCheckpointVersion = 3;
-constexpr double kCheckpointTag = kCheckpointBase + kCheckpointVersion;
 void put_key(std::vector<double>& out, PairKey k) {
   out.push_back(static_cast<double>(k >> 32));
   out.push_back(static_cast<double>(k & 0xffffffffu));
@@ -664,20 +658,29 @@ void load_history(ContactHistory& h, StateReader& in) {
   }
 }
 
-std::vector<double> Engine::checkpoint() {
+EngineSnapshot Engine::snapshot() {
   if (!forces_ready_) compute_forces();
   rebuild_now();
   const GrainState& g = grains_;
-  std::vector<double> out{kCheckpointTag, static_cast<double>(g.size()), static_cast<double>(step_),
-                          static_cast<double>(counters_.list_builds), static_cast<double>(counters_.sorts)};
+  EngineSnapshot out;
+  out.step = step_;
+  out.list_builds = counters_.list_builds;
+  out.sorts = counters_.sorts;
+  out.grains.reserve(g.size() * EngineSnapshot::kGrainColumns.size());
   for (std::size_t id = 0; id < g.size(); ++id) {
     const std::size_t i = g.slot_of_id[id];
-    out.insert(out.end(), {g.x[i], g.y[i], g.z[i], g.vx[i], g.vy[i], g.vz[i], g.wx[i], g.wy[i], g.wz[i],
-                           g.fx[i], g.fy[i], g.fz[i], g.tx[i], g.ty[i], g.tz[i], g.excess_fx[i], g.excess_fy[i],
-                           g.excess_fz[i]});
+    out.grains.insert(out.grains.end(), {g.x[i], g.y[i], g.z[i], g.vx[i], g.vy[i], g.vz[i], g.wx[i], g.wy[i], g.wz[i],
+                                         g.fx[i], g.fy[i], g.fz[i], g.tx[i], g.ty[i], g.tz[i], g.excess_fx[i],
+                                         g.excess_fy[i], g.excess_fz[i]});
   }
-  save_history(pair_history(), out);
-  for (const auto& b : boundaries_) b->save_state(g, out);
+  for (const auto& e : pair_history().entries()) {
+    out.contact_keys.push_back(e.key);
+    out.contact_shear_m.insert(out.contact_shear_m.end(), {e.shear.x, e.shear.y, e.shear.z});
+  }
+  for (const auto& b : boundaries_) {
+    out.boundaries.push_back({b->state_name(), {}});
+    b->save_state(g, out.boundaries.back().values);
+  }
   // the cumulative work restarts from one sum in this run and in the one that resumes it,
   // so that both add the same numbers in the same order from here on
   const EnergyLedger total = energy();
@@ -685,52 +688,75 @@ std::vector<double> Engine::checkpoint() {
   work_before_.wall_work_j = total.wall_work_j;
   for (Partition& P : parts_) P.energy.contact_work_j = P.energy.wall_work_j = 0;
   for (auto& b : boundaries_) b->clear_work();
-  out.insert(out.end(), {work_before_.contact_work_j, work_before_.wall_work_j});
+  out.contact_work_j = work_before_.contact_work_j;
+  out.wall_work_j = work_before_.wall_work_j;
   return out;
 }
 
-void Engine::restore(const std::vector<double>& state) {
+void Engine::restore(const EngineSnapshot& in) {
   GrainState& g = grains_;
-  const double* in = state.data();
-  const double version = state.empty() ? 0.0 : in[0] - kCheckpointBase;
-  if (state.size() >= 5 && in[0] != kCheckpointTag && version >= 1 && version < 100 && version == std::floor(version))
-    throw std::invalid_argument("Engine::restore: a checkpoint of format version " + std::to_string(static_cast<int>(version)) +
-                                "; this build reads version " + std::to_string(kCheckpointVersion) +
-                                ": resume it with the build that wrote it, or start the run again");
-  if (state.size() < 5 || in[0] != kCheckpointTag || in[1] != static_cast<double>(g.size()))
-    throw std::invalid_argument("Engine::restore: not a checkpoint of this engine's " + std::to_string(g.size()) + " grains");
-  for (int k = 2; k < 5; ++k)
-    if (!(in[k] >= 0 && in[k] < 9007199254740992.0 && in[k] == std::floor(in[k])))
-      throw std::invalid_argument("Engine::restore: the checkpoint's counters are not counts (corrupted)");
-  constexpr std::size_t kPerGrain = 18;
-  if (state.size() < 5 + kPerGrain * g.size() + 2)
-    throw std::invalid_argument("Engine::restore: the checkpoint is shorter than its " + std::to_string(g.size()) + " grains");
-  for (std::size_t k = 5; k < 5 + kPerGrain * g.size(); ++k)  // a NaN would crash the rebuild's binning
-    if (!std::isfinite(in[k]))
-      throw std::invalid_argument("Engine::restore: grain " + std::to_string((k - 5) / kPerGrain) +
-                                  " has a non-finite value in the checkpoint (corrupted)");
-  step_ = static_cast<std::uint64_t>(in[2]);
-  counters_.list_builds = static_cast<std::uint64_t>(in[3]);
-  counters_.sorts = static_cast<std::uint64_t>(in[4]);
-  StateReader r(state);
-  for (int k = 0; k < 5; ++k) r.value("the header");
+  const auto refuse = [](const std::string& what) { throw std::invalid_argument("checkpoint: " + what); };
+  constexpr std::size_t kColumns = EngineSnapshot::kGrainColumns.size();
+  // every part checked before anything is changed
+  for (std::uint64_t c : {in.step, in.list_builds, in.sorts})
+    if (c >= (std::uint64_t{1} << 53)) refuse("a counter is " + std::to_string(c) + ", beyond any run (corrupted)");
+  if (in.grains.size() != kColumns * g.size())
+    refuse("holds " + std::to_string(in.grains.size() / kColumns) + " grains' rows of " + std::to_string(kColumns) +
+           " numbers (" + std::to_string(in.grains.size()) + " numbers); this scene has " + std::to_string(g.size()) +
+           " grains");
+  for (std::size_t k = 0; k < in.grains.size(); ++k)  // a NaN would crash the rebuild's binning
+    if (!std::isfinite(in.grains[k]))
+      refuse("grain " + std::to_string(k / kColumns) + ": " + EngineSnapshot::kGrainColumns[k % kColumns] +
+             " is not finite (corrupted)");
+  if (in.contact_shear_m.size() != 3 * in.contact_keys.size())
+    refuse(std::to_string(in.contact_keys.size()) + " contacts with " + std::to_string(in.contact_shear_m.size()) +
+           " shear components (3 each)");
+  for (std::size_t k = 0; k < in.contact_keys.size(); ++k) {
+    const std::uint64_t hi = in.contact_keys[k] >> 32, lo = in.contact_keys[k] & 0xffffffffu;  // pair_key's order
+    if (!(lo < hi && hi < g.size()))
+      refuse("contact " + std::to_string(k) + " joins grains " + std::to_string(lo) + " and " + std::to_string(hi) +
+             ": not two grains of this scene's " + std::to_string(g.size()) + " (corrupted)");
+    for (int c = 0; c < 3; ++c)
+      if (!std::isfinite(in.contact_shear_m[3 * k + c])) refuse("contact " + std::to_string(k) + ": shear not finite");
+  }
+  if (in.boundaries.size() != boundaries_.size())
+    refuse("holds " + std::to_string(in.boundaries.size()) + " boundaries; this scene has " +
+           std::to_string(boundaries_.size()));
+  for (std::size_t k = 0; k < boundaries_.size(); ++k)
+    if (in.boundaries[k].name != boundaries_[k]->state_name())
+      refuse("boundary " + std::to_string(k) + " is '" + in.boundaries[k].name + "'; this scene's is '" +
+             boundaries_[k]->state_name() + "'");
+  if (!std::isfinite(in.contact_work_j) || !std::isfinite(in.wall_work_j)) refuse("the work done is not finite");
+
+  step_ = in.step;
+  counters_.list_builds = in.list_builds;
+  counters_.sorts = in.sorts;
   for (std::size_t id = 0; id < g.size(); ++id) {
     const std::size_t i = g.slot_of_id[id];
+    const double* row = in.grains.data() + kColumns * id;
+    std::size_t c = 0;
     for (auto* a : {&g.x, &g.y, &g.z, &g.vx, &g.vy, &g.vz, &g.wx, &g.wy, &g.wz, &g.fx, &g.fy, &g.fz, &g.tx, &g.ty, &g.tz,
                     &g.excess_fx, &g.excess_fy, &g.excess_fz})
-      (*a)[i] = r.value("a grain's state");
+      (*a)[i] = row[c++];
   }
-  // everything below is read into the engine's own tables: a checkpoint refused from here on
-  // leaves the engine to be discarded, as the runner does
-  load_history(parts_[0].saved, r);  // build_partition() looks in every partition's
+  // build_partition() looks in every partition's saved histories
+  parts_[0].saved.clear();
   parts_[1].saved.clear();
-  for (auto& b : boundaries_) b->load_state(g, r);
-  work_before_.contact_work_j = r.value("the contacts' work");
-  work_before_.wall_work_j = r.value("the walls' work");
+  for (std::size_t k = 0; k < in.contact_keys.size(); ++k) {
+    Vec3& s = parts_[0].saved.touch(in.contact_keys[k], 0);
+    s = {in.contact_shear_m[3 * k], in.contact_shear_m[3 * k + 1], in.contact_shear_m[3 * k + 2]};
+  }
+  // a boundary's block refused from here on leaves the engine to be discarded, as the runner does
+  for (std::size_t k = 0; k < boundaries_.size(); ++k) {
+    StateReader r(in.boundaries[k].values);
+    boundaries_[k]->load_state(g, r);
+    if (r.left() != 0)
+      refuse("boundary '" + in.boundaries[k].name + "' holds " + std::to_string(r.left()) + " numbers more than it reads");
+  }
+  work_before_.contact_work_j = in.contact_work_j;
+  work_before_.wall_work_j = in.wall_work_j;
   for (Partition& P : parts_) P.energy.contact_work_j = P.energy.wall_work_j = 0;
   for (auto& b : boundaries_) b->clear_work();
-  if (r.left() != 0)
-    throw std::invalid_argument("Engine::restore: the checkpoint does not match this engine's boundaries");
   // the forces of the checkpoint are those of its step; the lists are rebuilt, sorted, from
   // the loaded histories, as rebuild_now() did in the run that wrote it
   restored_ = true;

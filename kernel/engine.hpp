@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "kernel/contact_history.hpp"
+#include "kernel/engine_snapshot.hpp"
 #include "kernel/contact_kernel.hpp"
 #include "kernel/gap_buckets.hpp"
 #include "kernel/grains.hpp"
@@ -113,11 +114,13 @@ class Boundary {
   // Checkpoints: everything the boundary needs to continue exactly (contact histories by
   // grain id, its own degrees of freedom), as flat doubles. load_state() is called before
   // a rebuild; the histories it loads replace those save_histories() would have taken.
+  // state_name(): the name of its part in a checkpoint ("walls", "blade"), one per engine.
+  virtual const char* state_name() const = 0;
   virtual void save_state(const GrainState& grains, std::vector<double>& out) const = 0;
   virtual void load_state(const GrainState& grains, StateReader& in) = 0;
   // the partitions' ledgers, added in partition order (elastic: at the last evaluation)
   virtual void add_energy(EnergyLedger& ledger) const = 0;
-  // zero the cumulative work of the ledgers (the engine keeps their sum, see checkpoint())
+  // zero the cumulative work of the ledgers (the engine keeps their sum, see snapshot())
   virtual void clear_work() = 0;
   // the budget's half of the last forces against the half-step velocities (EnergyLedger),
   // before the lists are rebuilt; t_mid_s is the half-step time. Returns the power (W) of
@@ -202,13 +205,14 @@ class Engine {
   double boundary_kinetic_energy_j() const;
 
   // Exact resume. rebuild_now() re-sorts and rebuilds every list at the current step without
-  // touching forces or histories; checkpoint() calls it, then writes the whole dynamic state
+  // touching forces or histories; snapshot() calls it, then takes the whole dynamic state
   // (grains by id with their forces, histories, counters, boundaries). A run restored with
-  // restore() and one that wrote the checkpoint then continue bit for bit alike: both start
-  // from the same sorted rebuild. Call restore() on an engine built for the same scene.
+  // restore() and one that took the snapshot then continue bit for bit alike: both start
+  // from the same sorted rebuild. Call restore() on an engine built for the same scene; it
+  // refuses (std::invalid_argument, naming the part) a snapshot that does not fit it.
   void rebuild_now();
-  std::vector<double> checkpoint();
-  void restore(const std::vector<double>& state);
+  EngineSnapshot snapshot();
+  void restore(const EngineSnapshot& snapshot);
 
  private:
   // aligned to a cache line: each thread writes its partition every step, and a line shared

@@ -76,7 +76,7 @@ void GrainAngles::save(std::vector<double>& out) const {
   out.insert(out.end(), thetadot_.begin(), thetadot_.end());
 }
 
-void GrainAngles::load(const double*& in) {
+void GrainAngles::load(flat::Cursor& in) {
   if (next(in) != kTag)
     throw std::invalid_argument("GrainAngles::load: the saved state is not a GrainAngles'");
   if (next(in) != r_min_m_)

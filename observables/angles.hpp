@@ -29,6 +29,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "observables/flat_state.hpp"
 #include "kernel/grains.hpp"
 
 namespace vd {
@@ -58,7 +59,7 @@ class GrainAngles {
   }
 
   void save(std::vector<double>& out) const;
-  void load(const double*& in);
+  void load(flat::Cursor& in);
 
  private:
   double r_min_m_;

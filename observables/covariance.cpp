@@ -30,7 +30,7 @@ void RunningVariance::save(std::vector<double>& out) const {
   out.insert(out.end(), {kTagVariance, static_cast<double>(n_), shift_, mean_, m2_});
 }
 
-void RunningVariance::load(const double*& in) {
+void RunningVariance::load(flat::Cursor& in) {
   if (next(in) != kTagVariance)
     throw std::invalid_argument("RunningVariance::load: the saved state is not a RunningVariance's");
   n_ = next_count(in, "RunningVariance");
@@ -72,7 +72,7 @@ void Covariance::save(std::vector<double>& out) const {
               m2y_, cxy_});
 }
 
-void Covariance::load(const double*& in) {
+void Covariance::load(flat::Cursor& in) {
   if (next(in) != kTagCovariance)
     throw std::invalid_argument("Covariance::load: the saved state is not a Covariance's");
   n_ = next_count(in, "Covariance");

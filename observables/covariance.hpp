@@ -11,6 +11,8 @@
 // C = 2 <x'y'> / (<x'^2> + <y'^2>) (as the paper notes), which coefficient() evaluates.
 #pragma once
 
+#include "observables/flat_state.hpp"
+
 #include <cstdint>
 #include <vector>
 
@@ -24,7 +26,7 @@ class RunningVariance {
   double variance() const { return n_ ? m2_ / static_cast<double>(n_) : 0.0; }  // 1/N
 
   void save(std::vector<double>& out) const;
-  void load(const double*& in);
+  void load(flat::Cursor& in);
 
  private:
   std::uint64_t n_ = 0;
@@ -45,7 +47,7 @@ class Covariance {
   double coefficient() const;
 
   void save(std::vector<double>& out) const;
-  void load(const double*& in);
+  void load(flat::Cursor& in);
 
  private:
   double per_n(double s) const { return n_ ? s / static_cast<double>(n_) : 0.0; }

@@ -174,7 +174,7 @@ void DisplacementHistogram::save(std::vector<double>& out) const {
   }
 }
 
-void DisplacementHistogram::load(const double*& in) {
+void DisplacementHistogram::load(flat::Cursor& in) {
   check(next(in) == kTag, "load: the saved state is not a DisplacementHistogram's");
   bool same = next(in) == static_cast<double>(k_);
   same = next(in) == cfg_.bins && same;

@@ -19,6 +19,8 @@
 // K grains pooled costs K times that), plus B + P doubles per lag.
 #pragma once
 
+#include "observables/flat_state.hpp"
+
 #include <cstdint>
 #include <vector>
 
@@ -55,7 +57,7 @@ class DisplacementHistogram {
   std::uint64_t non_finite() const { return non_finite_; }  // skipped displacements
 
   void save(std::vector<double>& out) const;
-  void load(const double*& in);
+  void load(flat::Cursor& in);
 
  private:
   struct Lag {

@@ -30,7 +30,7 @@ void FarCollective::save(std::vector<double>& out) const {
   out.insert(out.end(), {kTag, static_cast<double>(samples_), omega_, theta_, theta_comp_, t_last_s_, in_reach_});
 }
 
-void FarCollective::load(const double*& in) {
+void FarCollective::load(flat::Cursor& in) {
   if (flat::next(in) != kTag) throw std::invalid_argument("FarCollective::load: the saved state is not a FarCollective's");
   samples_ = flat::next_count(in, "FarCollective");
   omega_ = flat::next(in);

@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "observables/flat_state.hpp"
 #include "kernel/grains.hpp"
 
 namespace vd {
@@ -37,7 +38,7 @@ class FarCollective {
   double grains_in_reach() const { return in_reach_; }
 
   void save(std::vector<double>& out) const;
-  void load(const double*& in);
+  void load(flat::Cursor& in);
 
  private:
   ProbeReach reach_;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace vd::flat {
 
@@ -17,10 +18,28 @@ inline void add_compensated(double& sum, double& comp, double x) {
   sum = t;
 }
 
-inline double next(const double*& in) { return *in++; }
+// a saved state being read: every read is checked against its end, so a state shorter than
+// what its counts imply is refused (std::invalid_argument), never read past
+class Cursor {
+ public:
+  Cursor(const double* begin, const double* end) : in_(begin), end_(end) {}
+  explicit Cursor(const std::vector<double>& v) : Cursor(v.data(), v.data() + v.size()) {}
+  double next() {
+    if (in_ == end_) throw std::invalid_argument("saved state: ends early (truncated or corrupted)");
+    return *in_++;
+  }
+  const double* position() const { return in_; }
+  bool at_end() const { return in_ == end_; }
+
+ private:
+  const double* in_;
+  const double* end_;
+};
+
+inline double next(Cursor& in) { return in.next(); }
 
 // integers go through doubles exactly below 2^53
-inline std::uint64_t next_count(const double*& in, const char* who) {
+inline std::uint64_t next_count(Cursor& in, const char* who) {
   const double v = next(in);
   if (!(v >= 0 && v < 9007199254740992.0 && v == std::floor(v)))
     throw std::invalid_argument(std::string(who) + "::load: corrupt count in saved state");

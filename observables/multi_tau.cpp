@@ -166,7 +166,7 @@ void MultiTauMsd::save(std::vector<double>& out) const {
   for (auto n : pairs_) out.push_back(static_cast<double>(n));
 }
 
-void MultiTauMsd::load(const double*& in) {
+void MultiTauMsd::load(flat::Cursor& in) {
   check(next(in) == kTag, "load: the saved state is not a MultiTauMsd's");
   const double k = next(in), p = next(in), m = next(in), L = next(in), ko = next(in);
   check(k == static_cast<double>(k_) && p == p_ && m == m_ && L == levels_ &&

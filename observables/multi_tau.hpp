@@ -40,6 +40,8 @@
 // compensated-summed: ~90 ns for K = 1, ~0.6 ns per channel and pair for K in the thousands.
 #pragma once
 
+#include "observables/flat_state.hpp"
+
 #include <cstdint>
 #include <vector>
 
@@ -80,7 +82,7 @@ class MultiTauMsd {
 
   // Exact state as flat doubles; load() into an object built with the same config.
   void save(std::vector<double>& out) const;
-  void load(const double*& in);
+  void load(flat::Cursor& in);
 
  private:
   void push(int level, const double* v);

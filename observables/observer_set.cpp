@@ -11,6 +11,7 @@
 #include "observables/bed_summary.hpp"
 #include "observables/covariance.hpp"
 #include "observables/displacement_histogram.hpp"
+#include "observables/flat_state.hpp"
 #include "observables/multi_tau.hpp"
 #include "observables/slow_component.hpp"
 #include "observables/spectrum.hpp"
@@ -18,8 +19,6 @@
 namespace vd {
 
 namespace {
-// marks the start of a saved set, so that a state from something else is refused
-constexpr double kStateTag = 0x0B5E7;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }  // namespace
 
@@ -298,50 +297,62 @@ std::vector<ResultDataset> ObserverSet::results() const {
   return r;
 }
 
-void ObserverSet::save(std::vector<double>& out) const {
-  const Parts& p = *p_;
-  out.push_back(kStateTag);
-  out.push_back(static_cast<double>(samples_));
-  out.push_back(static_cast<double>(picked_.size()));
-  for (std::uint32_t id : picked_) out.push_back(id);
-  if (p.angles) p.angles->save(out);
-  for (const auto* s : {&p.slow_c, &p.slow_probe})
-    if (*s) (*s)->save(out);
-  for (const auto* m : {&p.msd_probe, &p.msd_theta_c, &p.msd_theta_s, &p.msd_theta_i, &p.msd_het})
-    if (*m) (*m)->save(out);
-  if (p.cov) p.cov->save(out), p.omega_var->save(out);
-  if (p.far) p.far->save(out), p.cov_far->save(out);
-  for (const auto* s : {&p.spec_c, &p.spec_s})
-    if (*s) (*s)->save(out);
-  for (const auto* h : {&p.disp_c, &p.disp_i})
-    if (*h) (*h)->save(out);
-  out.push_back(kStateTag);
+namespace {
+// every observer present, under its name in a checkpoint, in a fixed order
+template <class Parts, class Visit>
+void for_each_observer(Parts& p, Visit&& visit) {
+  if (p.angles) visit("angles", *p.angles);
+  if (p.slow_c) visit("slow_omega_c", *p.slow_c);
+  if (p.slow_probe) visit("slow_probe_omega", *p.slow_probe);
+  if (p.msd_probe) visit("msd_theta", *p.msd_probe);
+  if (p.msd_theta_c) visit("msd_theta_c", *p.msd_theta_c);
+  if (p.msd_theta_s) visit("msd_theta_s", *p.msd_theta_s);
+  if (p.msd_theta_i) visit("msd_theta_i", *p.msd_theta_i);
+  if (p.msd_het) visit("msd_heterogeneity", *p.msd_het);
+  if (p.cov) visit("covariance", *p.cov), visit("omega_variance", *p.omega_var);
+  if (p.far) visit("far_from_probe", *p.far), visit("covariance_far", *p.cov_far);
+  if (p.spec_c) visit("spectrum_omega_c", *p.spec_c);
+  if (p.spec_s) visit("spectrum_omega_s", *p.spec_s);
+  if (p.disp_c) visit("displacements_theta_c", *p.disp_c);
+  if (p.disp_i) visit("displacements_theta_i", *p.disp_i);
+}
+}  // namespace
+
+std::vector<NamedState> ObserverSet::save() const {
+  std::vector<NamedState> out{{"set", {static_cast<double>(samples_)}}};
+  for (std::uint32_t id : picked_) out[0].values.push_back(id);
+  for_each_observer(*p_, [&](const char* name, const auto& o) {
+    out.push_back({name, {}});
+    o.save(out.back().values);
+  });
+  return out;
 }
 
-void ObserverSet::load(const std::vector<double>& in) {
-  Parts& p = *p_;
+void ObserverSet::load(const std::vector<NamedState>& in) {
   const auto fail = [](const std::string& what) {
-    throw std::runtime_error("observers: the saved state does not fit this scene's observers (" + what + ")");
+    throw std::invalid_argument("checkpoint: the observers' state does not fit this scene's observers (" + what + ")");
   };
-  if (in.size() < 4 || in[0] != kStateTag) fail("no observer state");
-  const double* c = in.data() + 1;
-  samples_ = static_cast<std::uint64_t>(*c++);
-  const auto k = static_cast<std::size_t>(*c++);
-  if (k != picked_.size()) fail("heterogeneity grains");
-  if (static_cast<std::size_t>(in.size()) < 3 + k) fail("truncated");
-  for (std::size_t i = 0; i < k; ++i) picked_[i] = static_cast<std::uint32_t>(*c++);
-  if (p.angles) p.angles->load(c);
-  for (auto* s : {&p.slow_c, &p.slow_probe})
-    if (*s) (*s)->load(c);
-  for (auto* m : {&p.msd_probe, &p.msd_theta_c, &p.msd_theta_s, &p.msd_theta_i, &p.msd_het})
-    if (*m) (*m)->load(c);
-  if (p.cov) p.cov->load(c), p.omega_var->load(c);
-  if (p.far) p.far->load(c), p.cov_far->load(c);
-  for (auto* s : {&p.spec_c, &p.spec_s})
-    if (*s) (*s)->load(c);
-  for (auto* h : {&p.disp_c, &p.disp_i})
-    if (*h) (*h)->load(c);
-  if (c != in.data() + in.size() - 1 || *c != kStateTag) fail("size");
+  // every part in this set's order, each read within its bounds and to its end
+  const std::vector<NamedState> mine = save();
+  if (in.size() != mine.size()) fail(std::to_string(in.size()) + " parts, this scene's have " + std::to_string(mine.size()));
+  for (std::size_t k = 0; k < in.size(); ++k)
+    if (in[k].name != mine[k].name)
+      fail("part " + std::to_string(k) + " is '" + in[k].name + "', this scene's is '" + mine[k].name + "'");
+  const auto read = [&](std::size_t k, const auto& load) {
+    flat::Cursor c(in[k].values);
+    try {
+      load(c);
+    } catch (const std::invalid_argument& e) {
+      fail("part " + in[k].name + ": " + e.what());
+    }
+    if (!c.at_end()) fail("part " + in[k].name + " holds more numbers than it reads");
+  };
+  read(0, [&](flat::Cursor& c) {
+    samples_ = flat::next_count(c, "observers");
+    for (std::uint32_t& id : picked_) id = static_cast<std::uint32_t>(flat::next_count(c, "observers"));
+  });
+  std::size_t k = 1;
+  for_each_observer(*p_, [&](const char*, auto& o) { read(k++, [&](flat::Cursor& c) { o.load(c); }); });
 }
 
 }  // namespace vd

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "kernel/engine_snapshot.hpp"
 #include "kernel/grains.hpp"
 #include "observables/crystal_order.hpp"
 #include "observables/far_collective.hpp"
@@ -121,10 +122,11 @@ class ObserverSet {
   // the packing fraction's definition, for the output's metadata
   static const char* packing_fraction_definition();
 
-  // exact state, the observers' states concatenated; load() into a set built with the same
-  // config (throws std::runtime_error on a size mismatch)
-  void save(std::vector<double>& out) const;
-  void load(const std::vector<double>& in);
+  // exact state, one named part an observer (and "set": the samples and the heterogeneity
+  // grains); load() into a set built with the same config checks every part's name and size
+  // first (std::invalid_argument)
+  std::vector<NamedState> save() const;
+  void load(const std::vector<NamedState>& in);
 
  private:
   struct Parts;

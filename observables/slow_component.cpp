@@ -70,7 +70,7 @@ void SlowComponent::save(std::vector<double>& out) const {
   out.push_back(theta_comp_);
 }
 
-void SlowComponent::load(const double*& in) {
+void SlowComponent::load(flat::Cursor& in) {
   if (next(in) != kTag)
     throw std::invalid_argument("SlowComponent::load: the saved state is not a SlowComponent's");
   const double w = next(in);

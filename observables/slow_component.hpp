@@ -21,6 +21,8 @@
 // 0.8 MB; sample every few steps to shrink it).
 #pragma once
 
+#include "observables/flat_state.hpp"
+
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -46,7 +48,7 @@ class SlowComponent {
   double theta_s() const { return theta_s_ + theta_comp_; }  // at the last output
 
   void save(std::vector<double>& out) const;
-  void load(const double*& in);
+  void load(flat::Cursor& in);
 
  private:
   double dt_s_;

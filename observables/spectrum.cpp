@@ -133,16 +133,15 @@ void Spectrum::save(std::vector<double>& out) const {
     out.insert(out.end(), v->begin(), v->end());
 }
 
-void Spectrum::load(const double*& in) {
+void Spectrum::load(flat::Cursor& in) {
   if (next(in) != kTag)
     throw std::invalid_argument("Spectrum::load: the saved state is not a Spectrum's");
   const double nf = next(in), dt = next(in);
   bool same = nf == static_cast<double>(f_hz_.size()) && dt == dt_s_;
-  for (std::size_t k = 0; same && k < f_hz_.size(); ++k) same = in[k] == f_hz_[k];
+  for (std::size_t k = 0; same && k < f_hz_.size(); ++k) same = next(in) == f_hz_[k];
   if (!same)
     throw std::invalid_argument("Spectrum::load: saved frequencies or sample interval differ "
                                 "from this object's");
-  in += f_hz_.size();
   const double n = next(in);
   if (!(n >= 0 && n < 9007199254740992.0 && n == std::floor(n)))
     throw std::invalid_argument("Spectrum::load: corrupt sample count in saved state");

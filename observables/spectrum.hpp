@@ -21,6 +21,8 @@
 // per frequency and sample, 0.3 us per sample for 200 frequencies.
 #pragma once
 
+#include "observables/flat_state.hpp"
+
 #include <cstdint>
 #include <vector>
 
@@ -45,7 +47,7 @@ class Spectrum {
   std::uint64_t samples() const { return n_; }
 
   void save(std::vector<double>& out) const;
-  void load(const double*& in);
+  void load(flat::Cursor& in);
 
  private:
   void anchor();

@@ -266,7 +266,7 @@ void check_resume(Collision scheme) {
   std::shared_ptr<Blade> blade_a, blade_b;
   Engine a = vibrated_bed_with_blade(2, &blade_a, kDt, scheme);
   a.run(6000);
-  const std::vector<double> state = a.checkpoint();
+  const EngineSnapshot state = a.snapshot();
   a.run(6000);
 
   Engine b = vibrated_bed_with_blade(1, &blade_b, kDt, scheme);  // another engine, another thread count
@@ -282,19 +282,50 @@ void check_resume(Collision scheme) {
   EXPECT_GT(a.counters().pair_contacts_last_step, 3u);
   EXPECT_GT(a.counters().list_builds, 100u);  // many rebuilds and sorts after the checkpoint
   EXPECT_EQ(a.counters().sorts, b.counters().sorts);
-  // a checkpoint of another engine is refused
+  ASSERT_GT(state.contact_keys.size(), 3u);
+  ASSERT_EQ(state.boundaries.size(), 2u);
+
+  // a snapshot that does not fit the engine is refused, naming the part, before anything changes
+  const auto refused = [&](const EngineSnapshot& bad, const std::string& says) {
+    Engine c = vibrated_bed_with_blade(1, nullptr, kDt, scheme);
+    const auto before = state_by_id(c);
+    try {
+      c.restore(bad);
+      ADD_FAILURE() << "accepted: " << says;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+    const auto after = state_by_id(c);
+    EXPECT_EQ(std::memcmp(before.data(), after.data(), before.size() * sizeof(double)), 0) << says;
+  };
   Engine small = two_grains(0.1, kDt, grain_grain());
-  EXPECT_THROW(small.restore(state), std::invalid_argument);
-  // and one of an older format, with a message that says so (version 2 lacked the blade's
-  // kept torque)
-  std::vector<double> older = state;
-  older[0] -= 1;
-  try {
-    b.restore(older);
-    ADD_FAILURE() << "an older checkpoint was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("format version 2; this build reads version 3"), std::string::npos) << e.what();
-  }
+  EXPECT_THROW(small.restore(state), std::invalid_argument);  // another engine's
+  EngineSnapshot bad = state;
+  bad.grains[18 * 7 + 4] = std::nan("");
+  refused(bad, "grain 7: vy_m_s is not finite");
+  bad = state;
+  bad.grains.resize(bad.grains.size() - 18);
+  refused(bad, "grains' rows");
+  bad = state;
+  bad.contact_keys[2] = pair_key(3, static_cast<std::uint32_t>(a.grains().size()));
+  refused(bad, "contact 2 joins grains 3 and");
+  bad = state;
+  bad.contact_shear_m.pop_back();
+  refused(bad, "shear components");
+  bad = state;
+  std::swap(bad.boundaries[0], bad.boundaries[1]);
+  refused(bad, "boundary 0 is '" + state.boundaries[1].name + "'");
+  bad = state;
+  bad.boundaries.pop_back();
+  refused(bad, "holds 1 boundaries");
+  bad = state;
+  bad.step = std::uint64_t{1} << 60;
+  refused(bad, "beyond any run");
+  // a boundary's block of the wrong length is refused too (the engine is then discarded)
+  bad = state;
+  bad.boundaries[1].values.push_back(0.0);
+  Engine c = vibrated_bed_with_blade(1, nullptr, kDt, scheme);
+  EXPECT_THROW(c.restore(bad), std::invalid_argument);
 }
 
 TEST(Checkpoint, ResumedRunIsBitwiseIdentical) { check_resume(Collision::verlet); }

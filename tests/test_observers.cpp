@@ -48,9 +48,13 @@ void check_resume(Make make, Feed feed, Out out, std::size_t n, std::size_t stop
   const std::size_t size = state.size() - 2;
   state.push_back(42.0);  // and after
   auto second = make();
-  const double* in = state.data() + 2;
+  flat::Cursor in(state.data() + 2, state.data() + state.size());
   second.load(in);
-  EXPECT_EQ(in, state.data() + 2 + size);
+  EXPECT_EQ(in.position(), state.data() + 2 + size);
+  // and a state cut short is refused, not read past its end
+  auto third = make();
+  flat::Cursor cut(state.data() + 2, state.data() + 2 + size - 1);
+  EXPECT_THROW(third.load(cut), std::invalid_argument);
   for (std::size_t i = stop; i < n; ++i) feed(second, i);
 
   EXPECT_TRUE(bitwise_equal(out(straight), out(second)));
@@ -187,17 +191,17 @@ TEST(ObserverResume, RefusesAnotherConfiguration) {
   a.save(s);
   c.points_per_level = 32;
   MultiTauMsd b(c);
-  const double* in = s.data();
+  flat::Cursor in(s);
   EXPECT_THROW(b.load(in), std::invalid_argument);
 
   SlowComponent sc(1e-3, 0.1);
   s.clear();
   sc.save(s);
   Spectrum sp = Spectrum::log_spaced(1e-3, 10.0, 20);
-  in = s.data();
+  in = flat::Cursor(s);
   EXPECT_THROW(sp.load(in), std::invalid_argument);  // wrong class
   SlowComponent other(1e-3, 0.2);
-  in = s.data();
+  in = flat::Cursor(s);
   EXPECT_THROW(other.load(in), std::invalid_argument);  // other window
 }
 

@@ -138,9 +138,9 @@ TEST(FarCollective, LeavesOutTheGrainsInTheProbesReach) {
   std::vector<double> saved;
   far.save(saved);
   FarCollective again(reach);
-  const double* in = saved.data();
+  flat::Cursor in(saved);
   again.load(in);
-  EXPECT_EQ(in, saved.data() + saved.size());
+  EXPECT_TRUE(in.at_end());
   EXPECT_EQ(again.theta_far(), far.theta_far());
   EXPECT_EQ(again.omega_far(), far.omega_far());
 }

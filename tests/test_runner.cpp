@@ -7,12 +7,14 @@
 #include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <zlib.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <random>
 #include <thread>
@@ -125,8 +127,7 @@ void Runner::expect_resume_is_bitwise(const std::string& extra_time) {
   ASSERT_TRUE(fs::exists(part.out + ".checkpoint"));
   {
     h5::Handle c = h5::open_file_read(part.out + ".checkpoint");
-    std::size_t rows = 0, cols = 0;
-    EXPECT_EQ(h5::read_dataset(c.id(), "runner", rows, cols)[0], static_cast<double>(half));
+    EXPECT_EQ(h5::read_int64_attribute(h5::open_group(c.id(), "runner").id(), "done"), static_cast<std::int64_t>(half));
   }
   part.stop_after_steps = 0;
   part.resume = true;
@@ -175,8 +176,9 @@ TEST_F(Runner, ResumeRefusesAnotherScene) {
   }
 }
 
-// a checkpoint whose bytes changed (one value of the engine's state, or a counter made NaN)
-// is refused before anything is restored
+// A checkpoint is named parts (h5ls lists them). One whose bytes changed (a grain's value, an
+// observer's, a boundary's), a part of the wrong shape with a forged checksum, an older
+// layout and a foreign file are each refused, naming the part, before anything is restored.
 TEST_F(Runner, ResumeRefusesAnAlteredCheckpoint) {
   const std::string scene = write("scene.toml", kScene);
   RunOptions o;
@@ -185,27 +187,52 @@ TEST_F(Runner, ResumeRefusesAnAlteredCheckpoint) {
   o.stop_after_steps = 100;
   ASSERT_EQ(run_scene(load_scene(scene), o, nullptr), kExitInterrupted);
   const std::string ckpt = path("out.h5.checkpoint");
-  for (const char* part : {"engine", "runner"}) {
-    fs::copy_file(ckpt, ckpt + ".good", fs::copy_options::overwrite_existing);
+  fs::copy_file(ckpt, ckpt + ".good");
+  o.resume = true;
+  o.stop_after_steps = 0;
+  const auto refused = [&](const std::string& change, const std::function<void(hid_t)>& alter, const std::string& says) {
+    fs::copy_file(ckpt + ".good", ckpt, fs::copy_options::overwrite_existing);
     {
       h5::Handle f = h5::open_file_rw(ckpt);
-      std::size_t rows = 0, cols = 0;
-      std::vector<double> v = h5::read_dataset(f.id(), part, rows, cols);
-      v[std::string(part) == "engine" ? 40 : 0] = std::nan("");
-      h5::Handle d = h5::open_dataset(f.id(), part);
-      H5Dwrite(d.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+      alter(f.id());
     }
-    o.resume = true;
-    o.stop_after_steps = 0;
     try {
       run_scene(load_scene(scene), o, nullptr);
-      ADD_FAILURE() << "resumed a checkpoint with an altered " << part;
+      ADD_FAILURE() << "resumed a checkpoint with " << change;
     } catch (const std::runtime_error& e) {
       const std::string m = e.what();
-      EXPECT_NE(m.find(std::string("dataset ") + part + " is truncated or altered"), std::string::npos) << m;
+      EXPECT_NE(m.find("out.h5.checkpoint: "), std::string::npos) << m;
+      EXPECT_NE(m.find(says), std::string::npos) << change << ": " << m;
     }
-    fs::rename(ckpt + ".good", ckpt);
-  }
+  };
+  const auto overwrite = [](hid_t f, const std::string& part, std::size_t k, double value) {
+    std::vector<std::size_t> dims;
+    std::vector<double> v = h5::read_dataset(f, part, dims);
+    v.at(k) = value;
+    h5::Handle d = h5::open_dataset(f, part);
+    H5Dwrite(d.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  };
+  for (const char* part : {"engine/grains", "engine/boundaries/walls", "observers/set", "observers/angles"})
+    refused(std::string("an altered ") + part, [&](hid_t f) { overwrite(f, part, 3, std::nan("")); },
+            std::string("dataset ") + part + " is altered");
+  // a shorter grains table whose checksum was forged: the shape is checked against the scene
+  refused("a forged, shorter grains table", [](hid_t f) {
+    std::vector<std::size_t> dims;
+    std::vector<double> v = h5::read_dataset(f, "engine/grains", dims);
+    v.resize(v.size() - 18);
+    h5::remove(f, "engine/grains");
+    h5::write_dataset(f, "engine/grains", v, v.size() / 18, 18);
+    h5::write_attribute(h5::open_dataset(f, "engine/grains").id(), "crc32",
+                        static_cast<std::int64_t>(::crc32(0L, reinterpret_cast<const Bytef*>(v.data()),
+                                                          static_cast<uInt>(v.size() * sizeof(double)))));
+  }, "grains' rows");
+  refused("an observer part missing", [](hid_t f) { h5::remove(f, "observers/angles"); }, "no dataset observers/angles");
+  refused("the older flat layout", [](hid_t f) { H5Adelete(f, "format_version"); }, "format version 3; this build reads version 4");
+  refused("another program's file", [](hid_t f) {
+    H5Adelete(f, "creator");
+    h5::write_attribute(f, "creator", std::string("someone else"));
+  }, "not a vibrodem checkpoint");
+  fs::rename(ckpt + ".good", ckpt);
   EXPECT_EQ(run_scene(load_scene(scene), o, nullptr), 0);  // the unaltered one resumes
 }
 
@@ -251,15 +278,19 @@ TEST_F(Runner, ObserverMemoryDoesNotGrowWithTheRun) {
                  ProbeReading{1e-3 * k, std::sin(1e-2 * k)}, none);
     }
     EXPECT_EQ(set.samples(), static_cast<std::uint64_t>(samples));
-    std::vector<double> state;
-    set.save(state);
+    const std::vector<NamedState> state = set.save();
     // and the state reloads into a fresh set
     ObserverSet again(c, ring(200));
     again.load(state);
-    std::vector<double> state2;
-    again.save(state2);
-    EXPECT_TRUE(bitwise_equal(state, state2));
-    return state.size();
+    const std::vector<NamedState> state2 = again.save();
+    std::size_t size = 0;
+    EXPECT_EQ(state.size(), state2.size());
+    for (std::size_t k = 0; k < state.size() && k < state2.size(); ++k) {
+      EXPECT_EQ(state[k].name, state2[k].name);
+      EXPECT_TRUE(bitwise_equal(state[k].values, state2[k].values)) << state[k].name;
+      size += state[k].values.size();
+    }
+    return size;
   };
   // past every displacement histogram's pilot (1000 displacements at lags up to 1000)
   const std::size_t l = state_size(2500), l10 = state_size(25000);

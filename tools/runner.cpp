@@ -8,7 +8,6 @@
 #include <cmath>
 #include <csignal>
 #include <fcntl.h>
-#include <zlib.h>
 #include <sys/file.h>
 #include <unistd.h>
 #include <filesystem>
@@ -19,6 +18,7 @@
 #include "observables/bed_summary.hpp"
 #include "observables/h5.hpp"
 #include "observables/h5md_writer.hpp"
+#include "tools/checkpoint_file.hpp"
 #include "tools/state_file.hpp"
 #include "vibrodem_version.hpp"
 
@@ -65,119 +65,6 @@ class StopSignals {
 };
 
 
-// the runner's own counters, in run steps (0 .. steps), saved with every checkpoint
-struct Counters {
-  std::uint64_t done = 0;            // steps of the run completed
-  std::uint64_t next_sample = 0, next_snapshot = 0, next_checkpoint = 0;
-  double wall_s = 0;                 // time-loop wall seconds of all the run's earlier segments (before each resume)
-  std::uint64_t segments = 0;        // segments before this one
-  std::vector<double> flat() const {
-    return {static_cast<double>(done), static_cast<double>(next_sample), static_cast<double>(next_snapshot),
-            static_cast<double>(next_checkpoint), wall_s, static_cast<double>(segments)};
-  }
-  static Counters from(const std::vector<double>& v) {
-    if (v.size() != 6) throw std::runtime_error("checkpoint: the runner's counters have the wrong size");
-    for (double x : v)
-      if (!(x >= 0 && x < 9007199254740992.0 && std::isfinite(x)))
-        throw std::runtime_error("checkpoint: the runner's counters are not counts (corrupted)");
-    const auto u = [&](int i) { return static_cast<std::uint64_t>(v[i]); };
-    return {u(0), u(1), u(2), u(3), v[4], u(5)};
-  }
-};
-
-std::uint32_t crc32_of(const std::vector<double>& v) {
-  return static_cast<std::uint32_t>(
-      ::crc32(0L, reinterpret_cast<const Bytef*>(v.data()), static_cast<uInt>(v.size() * sizeof(double))));
-}
-
-struct Checkpoint {
-  std::string scene_file, scene_toml, engine_version;
-  double duration_s = 0;
-  std::uint64_t sample_every_steps = 0;
-  std::vector<double> engine, observers;
-  Counters counters;
-};
-
-void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint& c) {
-  const std::string part = path + ".part";
-  {
-    h5::Handle f = h5::create_file(part);
-    h5::write_attribute(f.id(), "creator", std::string("vibrodem checkpoint"));
-    h5::write_attribute(f.id(), "engine_version", std::string(VIBRODEM_VERSION));
-    h5::write_attribute(f.id(), "scene_file", s.file);
-    h5::write_attribute(f.id(), "scene_toml", s.text);
-    h5::write_attribute(f.id(), "duration_s", c.duration_s);
-    h5::write_attribute(f.id(), "sample_every_steps", static_cast<std::int64_t>(c.sample_every_steps));
-    const auto counters = c.counters.flat();
-    for (const auto& [name, part] : {std::pair<const char*, const std::vector<double>*>{"engine", &c.engine},
-                                     {"observers", &c.observers}, {"runner", &counters}}) {
-      h5::write_dataset(f.id(), name, *part, part->size());
-      h5::Handle d = h5::open_dataset(f.id(), name);
-      h5::write_attribute(d.id(), "length", static_cast<std::int64_t>(part->size()));
-      h5::write_attribute(d.id(), "crc32", static_cast<std::int64_t>(crc32_of(*part)));
-    }
-    f.close();  // throws if the data did not reach the disk: the .part is then not renamed
-  }
-  std::filesystem::rename(part, path);  // atomic: a checkpoint that exists is whole
-}
-
-// the first line where two texts differ, for the error message
-std::string first_difference(const std::string& a, const std::string& b) {
-  std::istringstream sa(a), sb(b);
-  std::string la, lb;
-  for (int line = 1;; ++line) {
-    const bool ea = !std::getline(sa, la), eb = !std::getline(sb, lb);
-    if (ea && eb) return "the texts differ in line endings";
-    if (ea || eb || la != lb)
-      return fmt::format("first difference at line {}: checkpoint has '{}', the scene has '{}'", line,
-                         ea ? "<end>" : la, eb ? "<end>" : lb);
-  }
-}
-
-Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
-  if (!std::filesystem::exists(path))
-    throw std::runtime_error(fmt::format("{}: cannot resume: no such checkpoint (an interrupted run of {} writes it; "
-                                         "give the same --out as that run)", path, s.file));
-  Checkpoint c;
-  try {
-    h5::Handle f = h5::open_file_read(path);
-    for (const char* key : {"engine_version", "scene_toml", "scene_file", "duration_s", "sample_every_steps"})
-      if (!h5::has_attribute(f.id(), key))
-        throw std::runtime_error(fmt::format("{}: cannot resume: not a vibrodem checkpoint (no attribute {})", path, key));
-    c.engine_version = h5::read_string_attribute(f.id(), "engine_version");
-    c.scene_toml = h5::read_string_attribute(f.id(), "scene_toml");
-    c.scene_file = h5::read_string_attribute(f.id(), "scene_file");
-    if (c.engine_version != VIBRODEM_VERSION)
-      throw std::runtime_error(fmt::format("{}: cannot resume: written by engine version {}, this is {}", path,
-                                           c.engine_version, VIBRODEM_VERSION));
-    if (c.scene_toml != s.text)
-      throw std::runtime_error(fmt::format("{}: cannot resume {}: the checkpoint was written for another scene ({}): {}",
-                                           path, s.file, c.scene_file, first_difference(c.scene_toml, s.text)));
-    c.duration_s = h5::read_double_attribute(f.id(), "duration_s");
-    c.sample_every_steps = static_cast<std::uint64_t>(h5::read_int64_attribute(f.id(), "sample_every_steps"));
-    // each part whole and unaltered: its length and the CRC-32 of its bytes as written
-    const auto part = [&](const char* name) {
-      if (!h5::exists(f.id(), name)) throw std::runtime_error(fmt::format("{}: cannot resume: no dataset {}", path, name));
-      h5::Handle d = h5::open_dataset(f.id(), name);
-      if (!h5::has_attribute(d.id(), "crc32") || !h5::has_attribute(d.id(), "length"))
-        throw std::runtime_error(fmt::format("{}: cannot resume: dataset {} has no length and checksum (an older "
-                                             "checkpoint, or not vibrodem's)", path, name));
-      std::size_t rows = 0, cols = 0;
-      std::vector<double> v = h5::read_dataset(f.id(), name, rows, cols);
-      if (static_cast<std::int64_t>(v.size()) != h5::read_int64_attribute(d.id(), "length") ||
-          static_cast<std::int64_t>(crc32_of(v)) != h5::read_int64_attribute(d.id(), "crc32"))
-        throw std::runtime_error(fmt::format("{}: cannot resume: dataset {} is truncated or altered (length or CRC-32 "
-                                             "differ from what was written); remove the checkpoint to start again", path, name));
-      return v;
-    };
-    c.engine = part("engine");
-    c.observers = part("observers");
-    c.counters = Counters::from(part("runner"));
-  } catch (const h5::Error& e) {
-    throw std::runtime_error(fmt::format("{}: cannot read the checkpoint: {}", path, e.what()));
-  }
-  return c;
-}
 
 // /state (the final state, usable as initial_state), /run (throughput) and the root
 // attributes of the pre-H5MD output, added to the closed H5MD file
@@ -384,7 +271,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     observers.snapshot(e.grains(), e.step_index(), e.time_s(), series);
   };
 
-  Counters c;
+  RunCounters c;
   const auto name_columns = [&] {
     if (oc.groups.bed) {
       writer->set_series_columns("kinetic_energy", {"translational_per_grain", "rotational_per_grain"});
@@ -396,10 +283,10 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   if (o.resume) {
     try {
       e.restore(resumed.engine);
+      observers.load(resumed.observers);
     } catch (const std::invalid_argument& err) {  // name the file
       throw std::runtime_error(fmt::format("{}: {}", ckpt, err.what()));
     }
-    observers.load(resumed.observers);
     c = resumed.counters;
     if (c.done > steps || c.next_sample != c.done + se || e.step_index() < c.done)
       throw std::runtime_error(fmt::format("{}: cannot resume: its counters (step {} of {}, next sample {}) do not fit the run",
@@ -420,8 +307,8 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     Checkpoint k;
     k.duration_s = s.duration_s;
     k.sample_every_steps = se;
-    k.engine = e.checkpoint();
-    observers.save(k.observers);
+    k.engine = e.snapshot();
+    k.observers = observers.save();
     k.counters = c;
     k.counters.segments = c.segments + 1;  // segments before the one that resumes it
     // the output first: a checkpoint that exists never points past what the output holds
@@ -461,7 +348,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     try {
       e.run(target - c.done);
     } catch (const StabilityError& err) {
-      // keep the faulty state for a post-mortem, as it is: Engine::checkpoint() would sort
+      // keep the faulty state for a post-mortem, as it is: Engine::snapshot() would sort
       // and bin it, which a non-finite position cannot survive
       const std::string post_mortem = out + ".unstable.h5";
       {

@@ -8,10 +8,10 @@
 // likewise). At a step k the order is: sample, snapshot, checkpoint, stop.
 //
 // A checkpoint is an HDF5 file (written as FILE.part, then renamed: a checkpoint that exists
-// is whole) holding the scene text, the engine version, Engine::checkpoint(), the observers'
-// state and the runner's counters. Resuming from a scheduled checkpoint reproduces the
+// is whole) holding the scene text, the engine version, Engine::snapshot(), the observers'
+// state and the runner's counters (tools/checkpoint_file.hpp). Resuming from a scheduled checkpoint reproduces the
 // uninterrupted run bit for bit; one written on a signal, at an unscheduled step, continues
-// exactly from there, but Engine::checkpoint() re-sorts the grains, so that run then differs
+// exactly from there, but Engine::snapshot() re-sorts the grains, so that run then differs
 // from an uninterrupted one in the last bits.
 #pragma once
 
