@@ -11,7 +11,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 # The instruction set the build targets: native for this machine. A cluster whose compute
 # nodes differ from the build host takes a portable level, e.g. -DVIBRODEM_ARCH=x86-64-v3
-# (AVX2) or x86-64-v4 (AVX-512), which xsimd then uses as its batch width (docs/cluster.md).
+# (AVX2) or x86-64-v4 (AVX-512), which xsimd then uses as its batch width (docs/sweeps.md, "Building for a cluster").
 set(VIBRODEM_ARCH "native" CACHE STRING "the -march the build targets: native, x86-64-v3, x86-64-v4, ...")
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -march=${VIBRODEM_ARCH} -DNDEBUG")
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -march=${VIBRODEM_ARCH} -g -DNDEBUG")

@@ -1,7 +1,7 @@
 # libFuzzer targets (cmake -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=Fuzz): the scene
 # parser, the initial_csv reader, a checkpoint's restore. `ctest -L fuzz` runs each for
 # VIBRODEM_FUZZ_SECONDS on its seed corpus and every input that ever crashed it
-# (fuzz/regressions/TARGET/); docs/design.md says how to run them longer.
+# (fuzz/regressions/TARGET/); docs/testing.md says how to run them longer.
 set(VIBRODEM_FUZZ_SECONDS 60 CACHE STRING "seconds each fuzz target runs under ctest -L fuzz")
 foreach(target fuzz_scene fuzz_csv fuzz_restore)
   add_executable(${target} ${target}.cpp)

@@ -1,4 +1,4 @@
-// The probe: a rigid box that turns freely about the container's vertical axis (docs/model.md
+// The probe: a rigid box that turns freely about the container's vertical axis (docs/physics.md
 // section 1, the paper's blade), with its one degree of freedom integrated alongside the
 // grains.
 //
@@ -9,7 +9,7 @@
 //
 // Contacts are those of a grain with the closest point of the box (a face, an edge or a
 // corner), through the same Hertz-Mindlin law as grain pairs with the blade as a locally
-// flat, infinitely massive body (R_eff = R_i, m_eff = m_i, as the walls; docs/model.md: the contact law).
+// flat, infinitely massive body (R_eff = R_i, m_eff = m_i, as the walls; docs/physics.md: the contact law).
 // The blade's surface velocity omega e_z x c at the contact point c enters the relative
 // velocity; the reaction -(c x F)_z on the blade is summed per partition and collected in a
 // fixed order, so 1 and 2 threads give bitwise-identical results. For the resolved scheme a

@@ -2,7 +2,7 @@
 //
 // A wall is a surface with an inward normal; a grain touches it where its distance to the
 // surface is below its radius. The contact law is the same function as for grain pairs,
-// with the wall as a flat body of infinite radius and mass (docs/model.md: the contact law), the wall's
+// with the wall as a flat body of infinite radius and mass (docs/physics.md: the contact law), the wall's
 // own velocity entering the relative velocity.
 //
 // All walls of a container share one rigid motion, the vibration z_c(t) = A sin(2 pi nu t),

@@ -1,6 +1,6 @@
 // The xsimd contact kernel, at the widest double batch of the build's target (AVX-512 on
 // the development machine: 8 lanes). Gathers are no faster than scalar loads on this core
-// (docs/hardware.md); the gain is in the square roots, divisions and the law's arithmetic.
+// (docs/performance.md); the gain is in the square roots, divisions and the law's arithmetic.
 #include <xsimd/xsimd.hpp>
 
 // GCC 12's AVX-512 intrinsics pass _mm512_undefined_pd() (self-initialized on purpose) as

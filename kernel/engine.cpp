@@ -48,7 +48,7 @@ void Engine::split_partitions(std::size_t split) {
   static_assert(kPartitions == 2, "owner() and the split assume two partitions");
   const std::size_t n = grains_.size();
   // at a cache-line boundary of the per-grain arrays: a line written by both threads would
-  // travel between the cores at every step (~220 ns a trip, docs/hardware.md), and the loops of
+  // travel between the cores at every step (~220 ns a trip, docs/performance.md), and the loops of
   // partition 1 start aligned
   constexpr std::size_t kLine = kAlignBytes / sizeof(double);
   split_ = std::min(n, (split + kLine / 2) / kLine * kLine);
@@ -444,7 +444,7 @@ void Engine::add_shares_and_kick(int p, bool kick) {
 }
 
 // The per-grain loops go through __restrict pointers: without them GCC cannot prove that
-// the arrays do not overlap and keeps them scalar (docs/hardware.md: 6.3 ns against 1.9 ns).
+// the arrays do not overlap and keeps them scalar (docs/performance.md: 6.3 ns against 1.9 ns).
 void Engine::kick_drift(int p, std::uint64_t step) {
   GrainState& g = grains_;
   Partition& P = parts_[p];

@@ -17,7 +17,7 @@
 // then the other partitions' shares in partition order) that depends on the partitions,
 // never on the number of threads: 1 and 2 threads give bitwise-identical states.
 // One OpenMP region spans a whole run() call with two barriers a step (three more on the
-// steps that rebuild the lists): docs/hardware.md measured a fork-join region at ~3.3 us against
+// steps that rebuild the lists): docs/performance.md measured a fork-join region at ~3.3 us against
 // ~50-100 us of work per step.
 //
 // Contact history between rebuilds lives in arrays aligned with the neighbour rows; at each
@@ -216,7 +216,7 @@ class Engine {
 
  private:
   // aligned to a cache line: each thread writes its partition every step, and a line shared
-  // by the two would cross between the cores (~220 ns a trip, docs/hardware.md)
+  // by the two would cross between the cores (~220 ns a trip, docs/performance.md)
   struct alignas(64) Partition {
     SlotRanges owned;
     PairRows rows;  // of the last build, in the rows' order

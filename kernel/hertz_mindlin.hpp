@@ -1,4 +1,4 @@
-// The Hertz-Mindlin contact law with tangential history (docs/model.md: the contact law), written once.
+// The Hertz-Mindlin contact law with tangential history (docs/physics.md: the contact law), written once.
 //
 // Semantics are those of LAMMPS `pair gran/hertz/history` (dampflag 1, limit_damping off):
 // the shear history integrates the tangential relative velocity, is projected back onto the
@@ -14,7 +14,7 @@
 // positions, as LAMMPS does. At dt = 1.35e-5 s an impact lasts about 20 steps and the Hertz
 // force is not smooth at first touch (its third derivative in the overlap is singular
 // there), so each impact's restitution carries an error of the size of its physical loss
-// (docs/model.md: the contact law) whose sign depends on where in a step the contact began. `resolved`
+// (docs/physics.md: the contact law) whose sign depends on where in a step the contact began. `resolved`
 // applies instead the normal force averaged over [t - dt, t + dt] with a triangle weight,
 // integrated along the pair's own normal motion through the sampled overlap: the force with
 // which Verlet's next positions are those of the exact binary collision whatever its phase
@@ -55,7 +55,7 @@ struct ContactLawInput {
   T a_other_last = T(std::numeric_limits<double>::quiet_NaN());
   // resolved: the mass of the pair's own normal motion, m_eff where 0. A body that turns
   // away under the contact (the blade) adds its recoil: 1 / (1 / m_i + lambda^2 / I). The
-  // law's damping keeps m_eff (docs/model.md: the contact law).
+  // law's damping keeps m_eff (docs/physics.md: the contact law).
   T m_motion_kg = T(0);
 };
 

@@ -1,5 +1,5 @@
 // Azimuthal angles of the grains about the container's axis (the z axis), per grain and
-// collective (docs/model.md: the observables):
+// collective (docs/physics.md: the observables):
 //   theta_i = atan2(y_i, x_i) unwrapped in time,   thetadot_i = (r_i x v_i)_z / (x_i^2 + y_i^2),
 //   Omega_c = (1/N) sum_i thetadot_i,              Theta_c = integral_0^t Omega_c dt'.
 //

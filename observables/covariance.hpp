@@ -1,6 +1,6 @@
 // Whole-run moments, streamed: the variance <w^2> - <w>^2 of the probe's angular velocity and
 // the covariance C(x, y) = 1 - <(x' - y')^2> / (<x'^2> + <y'^2>), x' = x - <x>, of Theta_c and
-// theta (docs/model.md: the observables). Averages are plain time averages over the N samples (1/N).
+// theta (docs/physics.md: the observables). Averages are plain time averages over the N samples (1/N).
 //
 // Welford's updates of the mean and the centred co-moments, not sums of x, x^2, x y: theta and
 // Theta_c are random walks whose mean is far from zero, and <x^2> - <x>^2 from raw sums

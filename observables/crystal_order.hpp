@@ -1,5 +1,5 @@
 // Crystalline order of a snapshot: Steinhardt's q6 and the connection criterion of ten Wolde
-// et al. as used by the paper (docs/model.md: the observables, supplementary "Polidispersity and
+// et al. as used by the paper (docs/physics.md: the observables, supplementary "Polidispersity and
 // crystallization"):
 //   q_6m(i) = (1/N_b) sum_j Y_6m(r_ij hat) over the neighbours j of i,
 //   i and j connected when Re(q6_i . conj(q6_j)) / (|q6_i| |q6_j|) > 0.7,

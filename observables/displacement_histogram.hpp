@@ -1,5 +1,5 @@
 // Distributions of displacements x(t+T) - x(t) at a few lags T, centred and scaled by their
-// standard deviation (docs/model.md: the observables: Theta_c, and theta_i pooled over grains), streamed.
+// standard deviation (docs/physics.md: the observables: Theta_c, and theta_i pooled over grains), streamed.
 //
 // The scaled histogram needs the final mean and std, which a stream knows only at the end,
 // and a run cannot keep its displacements for a second pass. So the bins are in absolute

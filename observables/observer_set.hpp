@@ -1,4 +1,4 @@
-// The streaming observables of one run (docs/model.md: the observables), built from a plain config: the set
+// The streaming observables of one run (docs/physics.md: the observables), built from a plain config: the set
 // owns the observers the scene asks for and nothing else, feeds them at every sample, and
 // turns them into time series (as they come) and results (at the end).
 //

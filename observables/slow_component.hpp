@@ -1,6 +1,6 @@
 // The slow component of a sampled angular velocity, streamed:
 //   Omega_s(t) = (1/tau) integral_t^{t+tau} Omega_c dt',   Theta_s(t) = integral_0^t Omega_s dt'
-// (docs/model.md: the observables; tau = 1.35 s for Omega_c, 2 s for the probe).
+// (docs/physics.md: the observables; tau = 1.35 s for Omega_c, 2 s for the probe).
 //
 // Integration rule: the trapezoid, as for Theta_c (observables/angles.hpp), so that with
 // W = tau / dt samples in the window

@@ -1,5 +1,5 @@
 // Power spectrum of a sampled series at a fixed set of frequencies, streamed:
-//   S(f) = |integral_0^{t_TOT} Omega(t) e^{i 2 pi f t} dt|^2 / (2 pi t_TOT)      (docs/model.md: the observables)
+//   S(f) = |integral_0^{t_TOT} Omega(t) e^{i 2 pi f t} dt|^2 / (2 pi t_TOT)      (docs/physics.md: the observables)
 // with the integral taken as the rectangle sum dt sum_{n<N} Omega_n e^{i 2 pi f n dt}, t_TOT = N dt.
 // No FFT: the run cannot be stored, and a log-spaced set of frequencies is what is plotted.
 //

@@ -1,5 +1,5 @@
 // Scene text shared by the tests that write scene files: the paper's steel grains in a
-// Plexiglas container (docs/model.md: the contact law), materials and contact coefficients.
+// Plexiglas container (docs/physics.md: the contact law), materials and contact coefficients.
 #pragma once
 
 #include <string>

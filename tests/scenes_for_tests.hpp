@@ -1,5 +1,5 @@
 // Small hand-built scenes shared by the physics tests: two grains in free space, a grain
-// against a plane wall, with the coefficients of docs/model.md.
+// against a plane wall, with the coefficients of docs/physics.md.
 #pragma once
 
 #include <cmath>

@@ -421,7 +421,7 @@ TEST(HistoryAcrossRebuilds, PushedContactMatchesBetweenRebuildEveryStepAndSortEv
 }
 
 // (b) A dense settling bed: 100 grains on a loose lattice dropped into a 24 mm box (open top),
-// with the docs/model.md coefficients, sorted at every build against never sorted (same skin, so
+// with the docs/physics.md coefficients, sorted at every build against never sorted (same skin, so
 // the same builds). Collisions make a bed chaotic: roundoff differences grow by ~e^(500 t),
 // so no fixed tolerance holds for long. The yardstick is a twin of the unsorted run with
 // every coordinate moved by one ulp: that changes each contact force by ulp(x) / xi ~ 1e-12

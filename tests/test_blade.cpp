@@ -26,7 +26,7 @@ namespace vd::testing {
 namespace {
 
 constexpr double kR = kDiameter / 2;
-constexpr double kInertia = 3.53e-7;  // docs/model.md: 353 g mm^2
+constexpr double kInertia = 3.53e-7;  // docs/physics.md: 353 g mm^2
 const BladeShape kShape{};            // 35 x 6 x 15 mm, lower edge at 6 mm
 const double kHx = kShape.length_m / 2, kHy = kShape.thickness_m / 2, kHz = kShape.height_m / 2;
 const double kZCentre = kShape.z_bottom_m + kHz;
@@ -40,7 +40,7 @@ Vec3 turn(double theta, const Vec3& v) {
 Vec3 to_lab(double theta, const Vec3& local) { return turn(theta, local) + Vec3{0, 0, kZCentre}; }
 double torque_z(const Vec3& c, const Vec3& f) { return c.x * f.y - c.y * f.x; }  // (c x F)_z
 
-// Hertz force of a grain-blade contact at rest (docs/model.md: the contact law, R_eff = R, no velocity)
+// Hertz force of a grain-blade contact at rest (docs/physics.md: the contact law, R_eff = R, no velocity)
 double blade_hertz(double xi) { return grain_wall().kn_pa * std::sqrt(kR * xi) * xi; }
 
 struct Probe {
@@ -48,7 +48,7 @@ struct Probe {
   std::shared_ptr<Blade> blade;
 };
 
-// one grain of the docs/model.md size and mass at p (lab frame) with velocity v and spin w, and
+// one grain of the docs/physics.md size and mass at p (lab frame) with velocity v and spin w, and
 // the free blade at theta, omega; no gravity, no walls
 Probe grain_and_blade(Vec3 p, Vec3 v, Vec3 w, double theta, double omega,
                       double max_overlap_fraction = EngineSettings{}.max_overlap_fraction) {
@@ -186,7 +186,7 @@ TEST(BladeContact, FrictionOnTheTurningBladeOpposesTheRelativeSurfaceVelocity) {
 
 // (c) A grain hits the free blade obliquely, spinning (no walls, no gravity). The contact
 // force F acts on the grain's centre and, through the torque -R n x F_t, at the distance R
-// from it (LAMMPS's convention, docs/model.md: the contact law); the reaction acts on the blade at the
+// from it (LAMMPS's convention, docs/physics.md: the contact law); the reaction acts on the blade at the
 // box's surface point c, which lies R - xi from the centre. The two lever arms differ by the
 // overlap, so the total angular momentum about z changes at the rate
 //   (x - c) x F - R n x F_t = -xi n x F_t = xi tau_z / R       (tau: the grain's torque).

@@ -3,7 +3,7 @@
 // grazing wall impacts at 1-89 degrees, the smallest grain a scene allows against the
 // largest. Each impact either ends within the error of a Verlet step of its size, or is
 // stopped by the stability guard with its message. The numbers printed are the measurement
-// behind docs/model.md's table of the speeds at which an impact may leave faster than it came.
+// behind docs/physics.md's table of the speeds at which an impact may leave faster than it came.
 #include <gtest/gtest.h>
 
 #include <cmath>

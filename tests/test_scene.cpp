@@ -1,4 +1,4 @@
-// Scene files: the shipped scenes load with the values docs/model.md gives, every class of bad
+// Scene files: the shipped scenes load with the values docs/physics.md gives, every class of bad
 // input stops with a message naming file, key and allowed range, a filled bed can be saved
 // and reused, and the runner writes its output only when the run is complete.
 #include <fmt/format.h>
@@ -94,7 +94,7 @@ TEST_F(SceneFiles, ShippedScenesLoadWithSpecAmplitudes) {
     ASSERT_TRUE(s.container);
     EXPECT_NEAR(s.vibration_amplitude_m * 1e3, amplitude_mm.at(std::round(s.gamma() * 10) / 10), 5e-5) << entry.path();
     EXPECT_EQ(s.steps(), 266666667u);  // 3600 s / 1.35e-5 s
-    // docs/model.md: inner volume 245 cm^3
+    // docs/physics.md: inner volume 245 cm^3
     const auto& c = *s.container;
     EXPECT_NEAR(M_PI * c.radius_m * c.radius_m * (c.height_m - 2 * c.funnel_depth_m / 3) * 1e6, 245.0, 0.5);
     ++count;

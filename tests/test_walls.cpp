@@ -1,4 +1,4 @@
-// The container walls against contact mechanics: the funnel container of docs/model.md: the scene
+// The container walls against contact mechanics: the funnel container of docs/physics.md: the scene
 // (cylinder, funnel floor, lid) probed with one grain at its edges and at the apex, and a
 // grain on a vibrating floor against the free-flight picture and a converged integration.
 #include <gtest/gtest.h>
@@ -22,14 +22,14 @@ constexpr double kG = 9.81;
 
 double norm(const Vec3& v) { return std::sqrt(dot(v, v)); }
 
-// Hertz force of a wall contact at rest (docs/model.md: the contact law, R_eff = R, no velocity)
+// Hertz force of a wall contact at rest (docs/physics.md: the contact law, R_eff = R, no velocity)
 double wall_hertz(double xi) {
   return xi > 0 ? grain_wall().kn_pa * std::sqrt(kR * xi) * xi : 0.0;
 }
 // its derivative d F / d xi = (3/2) k_n sqrt(R xi): the contact stiffness
 double wall_stiffness(double xi) { return 1.5 * grain_wall().kn_pa * std::sqrt(kR * xi); }
 
-// one grain of the docs/model.md size and mass in the funnel container, at rest at p
+// one grain of the docs/physics.md size and mass in the funnel container, at rest at p
 Engine grain_in_funnel(Vec3 p, Vec3 gravity = {0, 0, 0}) {
   GrainState g;
   g.add(p.x, p.y, p.z, kR, grain_mass(), 0);

@@ -244,7 +244,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     if (!said_fast && steps < min_steps_per_contact(s.collision)) {
       said_fast = true;
       say(fmt::format("warning: at t = {:.4g} s a grain moves at {:.3g} m/s: an impact at up to {:.3g} m/s lasts {:.1f} steps, "
-                      "fewer than {:g}, and may leave faster than it came (docs/model.md); said once", e.time_s(),
+                      "fewer than {:g}, and may leave faster than it came (docs/physics.md); said once", e.time_s(),
                       v_m_s, 2 * v_m_s, steps, min_steps_per_contact(s.collision)));
     }
   };

@@ -421,7 +421,7 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
     if (has_gamma == has_amp) r.fail(has_amp ? "amplitude_m" : "gamma", "give exactly one of gamma and amplitude_m");
     const double w = 2 * M_PI * s.vibration_frequency_hz;
     if (has_amp) s.vibration_amplitude_m = r.number("amplitude_m", std::nullopt, Range{0, 0.01});
-    // Gamma is defined with g = 9.81 (docs/model.md), whatever the gravity vector
+    // Gamma is defined with g = 9.81 (docs/physics.md), whatever the gravity vector
     else s.vibration_amplitude_m = r.number("gamma", std::nullopt, Range{0, 1000}) * 9.81 / (w * w);
     r.finish();
     if (!s.container) throw SceneError(fmt::format("{}: [vibration]: a vibration needs a [container] to shake", f));

@@ -26,14 +26,14 @@ struct MaterialDef {
   double poisson_ratio = 0;
 };
 
-struct ContainerDef {          // funnel-floored cylinder with a flat lid (docs/model.md: the scene)
+struct ContainerDef {          // funnel-floored cylinder with a flat lid (docs/physics.md: the scene)
   double radius_m = 0.045;
   double height_m = 0.047;     // inner height on the axis, apex to lid
   double funnel_depth_m = 0.0127;
   std::string material;
 };
 
-// The free-turning probe (docs/model.md: the scene): a box centred on the container's axis, fixed in
+// The free-turning probe (docs/physics.md: the scene): a box centred on the container's axis, fixed in
 // the lab frame (it does not vibrate), turning about z.
 struct BladeDef {
   double z_bottom_m = 0;       // lower edge above the funnel's apex
@@ -150,7 +150,7 @@ Scene load_scene(const std::string& path);
 double hertz_impact_time_s(double r_eff_m, double m_eff_kg, double kn_pa, double v_m_s);
 double smallest_impact_time_s(const Scene& s, double v_m_s);
 // the steps per contact below which a grain-grain impact of the paper's weakly damped law
-// may leave faster than it came, per scheme (tests/test_hard_cases.cpp, docs/model.md)
+// may leave faster than it came, per scheme (tests/test_hard_cases.cpp, docs/physics.md)
 double min_steps_per_contact(Collision c);
 // the same for a scene's text, read as if it were the file `path` (relative paths, messages)
 Scene load_scene_text(const std::string& text, const std::string& path);
@@ -159,7 +159,7 @@ Scene load_scene_text(const std::string& text, const std::string& path);
 // fit a quarter of the run and the slow component's window
 std::string sampling_problem(const Scene& s);
 
-// Rayleigh time of a material for spheres of radius r (docs/model.md: the scene)
+// Rayleigh time of a material for spheres of radius r (docs/physics.md: the scene)
 double rayleigh_time_s(const MaterialDef& m, double radius_m, double density_kg_m3);
 
 // grain diameters of the discrete Gaussian distribution: values and their weights
