@@ -37,7 +37,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }();
   vd::EngineSnapshot state = valid;
   std::vector<double> keys(state.contact_keys.size());  // the keys' bits, as the fuzzer's doubles
-  std::memcpy(keys.data(), state.contact_keys.data(), keys.size() * sizeof(double));
+  if (!keys.empty()) std::memcpy(keys.data(), state.contact_keys.data(), keys.size() * sizeof(double));
   std::vector<std::vector<double>*> parts{&state.grains, &state.contact_shear_m, &keys};
   for (vd::NamedState& b : state.boundaries) parts.push_back(&b.values);
   constexpr std::size_t kPair = sizeof(std::uint16_t) + sizeof(double);
@@ -62,7 +62,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     }
   }
   state.contact_keys.assign(keys.size(), 0);  // any 64-bit pattern
-  std::memcpy(state.contact_keys.data(), keys.data(), keys.size() * sizeof(double));
+  if (!keys.empty()) std::memcpy(state.contact_keys.data(), keys.data(), keys.size() * sizeof(double));
   vd::World w = three_grains();
   try {
     w.engine->restore(state);
