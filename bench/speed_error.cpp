@@ -1,7 +1,7 @@
 // Speed against error: for both collision schemes (verlet, resolved) and time steps of 0.5,
 // 1, 2 and 3 times the paper's 1.35e-5 s, the throughput of the engine next to
 //   (a) the two-body errors against the converged integration of the same law, over 16
-//       onset phases (tests/phase_impacts.hpp): grain-grain 1 - e at 0.1 and 0.5 m/s (mean,
+//       onset phases (scenarios/phase_impacts.hpp): grain-grain 1 - e at 0.1 and 0.5 m/s (mean,
 //       the bias a bed feels, and largest), grain-wall at 0.1 m/s, contact time at 0.1 m/s;
 //       the kinetic energy a grain leaves the vibrating floor with (0.3 m/s, over the floor's
 //       phases) and the loss of an oblique grain-grain impact (0.1 m/s, 20 degrees; and over
@@ -43,7 +43,7 @@
 #include <utility>
 #include <vector>
 
-#include "tests/phase_impacts.hpp"
+#include "scenarios/phase_impacts.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
 #include "tools/world.hpp"
@@ -51,31 +51,31 @@
 namespace vd {
 namespace {
 
-using testing::grain_grain;
-using testing::grain_wall;
-using testing::kDiameter;
-using testing::pair_overlap;
+using scenarios::grain_grain;
+using scenarios::grain_wall;
+using scenarios::kDiameter;
+using scenarios::pair_overlap;
 
 
 struct TwoBody {
-  testing::PhaseErrors pair_01, pair_05, wall_01, floor_03, oblique_20, oblique_b2, chain_01;
+  scenarios::PhaseErrors pair_01, pair_05, wall_01, floor_03, oblique_20, oblique_b2, chain_01;
   double pair_tc_err_01;
 };
 
 TwoBody two_body_errors(double dt, Collision scheme) {
   TwoBody out{};
-  out.pair_01 = testing::restitution_errors(0.1, dt, scheme, false);
-  out.pair_05 = testing::restitution_errors(0.5, dt, scheme, false);
-  out.wall_01 = testing::restitution_errors(0.1, dt, scheme, true);
-  static const std::vector<double> floor_ref = testing::floor_bounce_references(0.3, testing::kPaperFloor);
-  out.floor_03 = testing::floor_bounce_errors(0.3, dt, scheme, testing::kPaperFloor, floor_ref);
-  out.oblique_20 = testing::oblique_loss_errors(0.1, 20 * M_PI / 180, dt, scheme, false);
-  out.oblique_b2 = testing::oblique_loss_over_impact_parameters(0.1, dt, scheme, false);
-  out.chain_01 = testing::chain_errors(0.1, dt, scheme);
-  const double v = 0.1, m = testing::grain_mass();
-  const auto ref = testing::reference_head_on(v, kDiameter / 4, m / 2, 153e6, 3e4);
-  Engine e = testing::pair_at_phase(v, dt, scheme, 0.5);
-  const auto r = testing::run_impact(e, [&] { return pair_overlap(e); }, static_cast<int>(0.01 / dt));
+  out.pair_01 = scenarios::restitution_errors(0.1, dt, scheme, false);
+  out.pair_05 = scenarios::restitution_errors(0.5, dt, scheme, false);
+  out.wall_01 = scenarios::restitution_errors(0.1, dt, scheme, true);
+  static const std::vector<double> floor_ref = scenarios::floor_bounce_references(0.3, scenarios::kPaperFloor);
+  out.floor_03 = scenarios::floor_bounce_errors(0.3, dt, scheme, scenarios::kPaperFloor, floor_ref);
+  out.oblique_20 = scenarios::oblique_loss_errors(0.1, 20 * M_PI / 180, dt, scheme, false);
+  out.oblique_b2 = scenarios::oblique_loss_over_impact_parameters(0.1, dt, scheme, false);
+  out.chain_01 = scenarios::chain_errors(0.1, dt, scheme);
+  const double v = 0.1, m = scenarios::grain_mass();
+  const auto ref = scenarios::reference_head_on(v, kDiameter / 4, m / 2, 153e6, 3e4);
+  Engine e = scenarios::pair_at_phase(v, dt, scheme, 0.5);
+  const auto r = scenarios::run_impact(e, [&] { return pair_overlap(e); }, static_cast<int>(0.01 / dt));
   out.pair_tc_err_01 = r.contact_time_s / ref.contact_time_s - 1;
   return out;
 }

@@ -7,7 +7,7 @@
 
 #include "kernel/engine.hpp"
 
-namespace vd::testing {
+namespace vd::scenarios {
 
 // the overlap of grains 0 and 1 (slots), negative apart
 inline double pair_overlap(const Engine& e) {
@@ -98,4 +98,4 @@ inline double hertz_contact_time(double v, double r_eff, double m_eff, double kn
   return 0.8 * std::beta(0.4, 0.5) * hertz_max_overlap(v, r_eff, m_eff, kn) / v;
 }
 
-}  // namespace vd::testing
+}  // namespace vd::scenarios

@@ -9,10 +9,10 @@
 #include <memory>
 
 #include "geometry/walls.hpp"
-#include "tests/impact_measurement.hpp"
-#include "tests/scenes_for_tests.hpp"
+#include "scenarios/impact_measurement.hpp"
+#include "scenarios/small_scenes.hpp"
 
-namespace vd::testing {
+namespace vd::scenarios {
 
 inline constexpr int kOnsetPhases = 16;
 
@@ -285,4 +285,4 @@ inline PhaseErrors cradle_energy_errors(double v, double dt, Collision scheme) {
   return r;
 }
 
-}  // namespace vd::testing
+}  // namespace vd::scenarios

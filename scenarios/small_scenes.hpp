@@ -1,5 +1,5 @@
-// Small hand-built scenes shared by the physics tests: two grains in free space, a grain
-// against a plane wall, with the coefficients of docs/physics.md.
+// Small hand-built scenes shared by the physics tests and the benchmarks: two grains in free
+// space, a grain against a plane wall, with the coefficients of docs/physics.md.
 #pragma once
 
 #include <cmath>
@@ -8,7 +8,7 @@
 #include "geometry/walls.hpp"
 #include "kernel/engine.hpp"
 
-namespace vd::testing {
+namespace vd::scenarios {
 
 inline constexpr double kDt = 1.35e-5;
 inline constexpr double kDiameter = 0.004;
@@ -55,4 +55,4 @@ inline Engine grain_on_plane(double vn, double vt, double dt_s, ContactCoefficie
   return e;
 }
 
-}  // namespace vd::testing
+}  // namespace vd::scenarios

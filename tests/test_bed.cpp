@@ -10,10 +10,11 @@
 #include <set>
 #include <unordered_set>
 
-#include "tests/impact_measurement.hpp"
-#include "tests/scenes_for_tests.hpp"
+#include "scenarios/impact_measurement.hpp"
+#include "scenarios/small_scenes.hpp"
 
 namespace vd::testing {
+using namespace vd::scenarios;
 namespace {
 
 constexpr double kR = kDiameter / 2;

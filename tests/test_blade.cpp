@@ -16,13 +16,14 @@
 #include <unistd.h>
 
 #include "geometry/blade.hpp"
-#include "tests/phase_impacts.hpp"
-#include "tests/scenes_for_tests.hpp"
+#include "scenarios/phase_impacts.hpp"
+#include "scenarios/small_scenes.hpp"
 #include "tools/scene.hpp"
 #include "tools/world.hpp"
 #include "tests/scene_text.hpp"
 
 namespace vd::testing {
+using namespace vd::scenarios;
 namespace {
 
 constexpr double kR = kDiameter / 2;
@@ -245,7 +246,7 @@ TEST(BladeImpact, AngularMomentumIsConservedUpToTheOverlapLeverArm) {
 // Three-body chains against the blade: grain B comes at v onto grain A, which rests
 // against the blade (no gravity, A 1 um clear of it), so that B's impact drives A into the
 // blade while both contacts last. Under the resolved scheme each contact's force is the
-// other's "other force" (tests/phase_impacts.hpp, the chain on the floor). Returns the
+// other's "other force" (scenarios/phase_impacts.hpp, the chain on the floor). Returns the
 // kinetic energy out (the grains' and the blade's) over in; B's first touch at `phase` of
 // a step. A at p_a (lab frame), the blade's surface normal there n.
 double blade_chain_energy_ratio(const Vec3& p_a, const Vec3& n, double v, double dt, Collision scheme, double phase) {

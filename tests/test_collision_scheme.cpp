@@ -1,5 +1,5 @@
 // The resolved collision scheme (kernel/hertz_mindlin.hpp) against the converged impact,
-// over the phase at which contact begins within a step (tests/phase_impacts.hpp).
+// over the phase at which contact begins within a step (scenarios/phase_impacts.hpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,9 +7,10 @@
 #include <random>
 #include <vector>
 
-#include "tests/phase_impacts.hpp"
+#include "scenarios/phase_impacts.hpp"
 
 namespace vd::testing {
+using namespace vd::scenarios;
 namespace {
 
 const double kSpeeds[] = {0.05, 0.1, 0.5, 1.0};
@@ -237,7 +238,7 @@ TEST(ResolvedCollision, StuckObliqueImpactKeepsTheSpringsEnergy) {
 }
 
 // The loss of oblique impacts over the impact parameters of a gas (b^2 uniform, 8 angles,
-// 16 onset phases each; tests/phase_impacts.hpp), at 0.1 m/s with the scene's coefficients:
+// 16 onset phases each; scenarios/phase_impacts.hpp), at 0.1 m/s with the scene's coefficients:
 // the energy a bed's impacts dissipate too much. On the wall, whose strong normal damping
 // makes most of the loss, the resolved force's exact normal motion leaves at 3 dt a tenth
 // of Verlet's error at dt (measured 1.6e-4 against 1.6e-3); grain-grain, where friction
@@ -258,7 +259,7 @@ TEST(ResolvedCollision, ObliqueLossOverImpactParameters) {
   EXPECT_LT(std::abs(pair_resolved.mean), std::abs(pair_verlet.mean));
 }
 
-// A grain falling at 0.1 m/s onto one resting on the floor (tests/phase_impacts.hpp): each
+// A grain falling at 0.1 m/s onto one resting on the floor (scenarios/phase_impacts.hpp): each
 // of the two contacts' force is the other's "other force", which the resolved flows held at
 // its last evaluation over the step; in a chain that lags by a step, and the energy out was
 // 12x further from the converged one than Verlet's at dt (2.5e-3 against 2.1e-4, too
@@ -274,7 +275,7 @@ TEST(ResolvedCollision, ThreeBodyChainFollowsTheOtherContact) {
   EXPECT_LT(resolved.max_abs, 2 * verlet.max_abs);
 }
 
-// Newton's cradle, frictionless and undamped (tests/phase_impacts.hpp): energy in equals
+// Newton's cradle, frictionless and undamped (scenarios/phase_impacts.hpp): energy in equals
 // energy out. Verlet conserves a shadow energy, so over the onset phases its error has no
 // mean (measured 6e-7 at dt, with single phases up to 3.6e-4). The resolved flows hold the
 // other contact's force over [t - dt, t + dt], extrapolated from its last two evaluations:

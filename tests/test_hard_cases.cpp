@@ -10,10 +10,11 @@
 #include <cstdio>
 #include <string>
 
-#include "tests/impact_measurement.hpp"
-#include "tests/phase_impacts.hpp"
+#include "scenarios/impact_measurement.hpp"
+#include "scenarios/phase_impacts.hpp"
 
 namespace vd::testing {
+using namespace vd::scenarios;
 namespace {
 
 struct Step {

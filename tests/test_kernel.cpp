@@ -8,9 +8,10 @@
 #include "geometry/blade.hpp"
 #include "geometry/walls.hpp"
 #include "kernel/contact_kernel.hpp"
-#include "tests/scenes_for_tests.hpp"
+#include "scenarios/small_scenes.hpp"
 
 namespace vd::testing {
+using namespace vd::scenarios;
 namespace {
 
 // Random touching pairs over two materials and a range of sizes, with random velocities,
@@ -359,6 +360,7 @@ TEST(Threads, OneAndTwoThreadsGiveTheSameBitsResolved) { check_threads(Collision
 }  // namespace vd::testing
 
 namespace vd::testing {
+using namespace vd::scenarios;
 namespace {
 
 double kinetic_plus_potential(const Engine& e) {

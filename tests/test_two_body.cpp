@@ -4,10 +4,11 @@
 
 #include <cstdio>
 
-#include "tests/impact_measurement.hpp"
-#include "tests/scenes_for_tests.hpp"
+#include "scenarios/impact_measurement.hpp"
+#include "scenarios/small_scenes.hpp"
 
 namespace vd::testing {
+using namespace vd::scenarios;
 namespace {
 
 const double kSpeeds[] = {0.05, 0.1, 0.5, 1.0};

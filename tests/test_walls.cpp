@@ -8,10 +8,11 @@
 #include <cstdio>
 #include <tuple>
 
-#include "tests/impact_measurement.hpp"
-#include "tests/scenes_for_tests.hpp"
+#include "scenarios/impact_measurement.hpp"
+#include "scenarios/small_scenes.hpp"
 
 namespace vd::testing {
+using namespace vd::scenarios;
 namespace {
 
 constexpr double kR = kDiameter / 2;
