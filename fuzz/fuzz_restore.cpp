@@ -21,9 +21,10 @@ vd::World three_grains() {
   const vd::Scene s = vd::load_scene(VD_SOURCE_DIR "/scenes/paper-blade/blade_N300_G39.8.toml");
   vd::GrainState g;
   const double r = s.grains.diameter_m / 2, m = s.grains.density_kg_m3 * 4.0 / 3.0 * 3.14159265358979 * r * r * r;
-  g.add(0.030, 0.0, 0.025, r, m, 0);
-  g.add(-0.030, 0.0, 0.025, r, m, 0);
-  g.add(0.0, 0.035, 0.030, r, m, 0);
+  const int steel = s.material_id(s.grains.material);
+  g.add(0.030, 0.0, 0.025, r, m, steel);
+  g.add(-0.030, 0.0, 0.025, r, m, steel);
+  g.add(0.0, 0.035, 0.030, r, m, steel);
   return vd::make_world(s, std::move(g), 0.0);
 }
 

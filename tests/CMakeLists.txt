@@ -52,6 +52,8 @@ add_test(NAME paraview_xdmf COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paraview/test_pa
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/paraview_xdmf)
 set_tests_properties(paraview_xdmf PROPERTIES LABELS paraview TIMEOUT 300)
 vd_test(test_hard_cases validation test_hard_cases.cpp)
+target_link_libraries(test_hard_cases PRIVATE vd_tools)
+target_compile_definitions(test_hard_cases PRIVATE VD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # a run whose output cannot be written: exit 4 with the file and the cause
 add_test(NAME write_failure COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_write_failure.sh $<TARGET_FILE:vibrodem>
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/write_failure)

@@ -1,7 +1,7 @@
 // Hard cases at the steps the shipped scenes and sweeps use (Verlet at the paper's dt, the
 // resolved scheme at dt and 3 dt): impacts up to 20 m/s, grain-grain and onto a wall,
 // grazing wall impacts at 1-89 degrees, the smallest grain a scene allows against the
-// largest. Each impact either ends within the error of a Verlet step of its size, or is
+// largest, a grain pinched between the vibrating container and the blade. Each impact either ends within the error of a Verlet step of its size, or is
 // stopped by the stability guard with its message. The numbers printed are the measurement
 // behind docs/physics.md's table of the speeds at which an impact may leave faster than it came.
 #include <gtest/gtest.h>
@@ -10,8 +10,11 @@
 #include <cstdio>
 #include <string>
 
+#include "geometry/blade.hpp"
 #include "scenarios/impact_measurement.hpp"
 #include "scenarios/phase_impacts.hpp"
+#include "tools/scene.hpp"
+#include "tools/world.hpp"
 
 namespace vd::testing {
 using namespace vd::scenarios;
@@ -161,6 +164,82 @@ TEST(HardCase, SmallestAllowedGrainAgainstTheLargest) {
       EXPECT_LE(err_max, bound) << st.name << " v=" << v;
     }
   }
+}
+
+// A grain pinched between the vibrating container and the blade, which does not vibrate: on
+// the blade's top face 0.05 mm under the lid, and on the funnel 0.05 mm under the blade's
+// lower edge. Each cycle the container drives it into the blade by up to the amplitude
+// (0.247 mm at Gamma = 39.8) less the gap. The step must resolve the pinch: the overlap stays
+// within that squeeze (measured: each of the two like contacts takes half), the grain stays
+// in the container, and the contacts dissipate (a net gain would be the step's error making
+// energy). The guard must not stop it: the squeeze is a tenth of a radius.
+struct Pinch {
+  double squeeze_m = 0;  // the amplitude less the gap: the deepest the two contacts can be together
+  double deepest_m = 0, dissipated_j = 0, fed_j = 0, fastest_m_s = 0;
+  bool stopped = false;
+};
+
+Pinch pinch(bool under_lid, const Step& st) {
+  Scene s = load_scene(VD_SOURCE_DIR "/scenes/paper-blade/blade_N300_G39.8.toml").with_time_step(st.k * kDt);
+  s.collision = st.scheme;
+  const double r = s.grains.diameter_m / 2, m = s.grains.density_kg_m3 * 4.0 / 3 * M_PI * r * r * r;
+  const double gap = 5e-5, x = 0.008;  // on the blade's long axis, 8 mm out
+  const int steel = s.material_id(s.grains.material);
+  GrainState g;
+  if (under_lid) {
+    s.blade->z_bottom_m = s.container->height_m - 2 * r - gap - s.blade->height_m;
+    g.add(x, 0, s.blade->z_bottom_m + s.blade->height_m + r, r, m, steel);
+  } else {  // resting on the cone (slope D / R), its top a gap under the blade
+    const double slope = s.container->funnel_depth_m / s.container->radius_m, a = std::atan(slope);
+    const double z = slope * (x + r * std::sin(a)) + r * std::cos(a);
+    s.blade->z_bottom_m = z + r + gap;
+    g.add(x, 0, z, r, m, steel);
+  }
+  World w = make_world(s, std::move(g), 0.0);
+  Engine& e = *w.engine;
+  e.compute_forces();
+  const EnergyLedger l0 = e.energy();
+  Pinch out;
+  out.squeeze_m = s.vibration_amplitude_m - gap;
+  const std::uint64_t per_cycle = static_cast<std::uint64_t>(std::llround(1.0 / (s.vibration_frequency_hz * s.dt_s)));
+  try {
+    for (int k = 0; k < 100 * 16; ++k) {  // 100 cycles, looked at 16 times a cycle (the squeeze is slow)
+      e.run(per_cycle / 16);
+      const GrainState& gs = e.grains();
+      double deepest = 0;
+      for (int part = 0; part < 2; ++part)
+        for (const auto* b : {static_cast<const Boundary*>(w.walls.get()), static_cast<const Boundary*>(w.blade.get())})
+          deepest = std::max(deepest, b->deepest_overlap(part).first * r);
+      out.deepest_m = std::max(out.deepest_m, deepest);
+      out.fastest_m_s = std::max(out.fastest_m_s, std::sqrt(gs.vx[0] * gs.vx[0] + gs.vy[0] * gs.vy[0] + gs.vz[0] * gs.vz[0]));
+      EXPECT_LT(std::hypot(gs.x[0], gs.y[0]), s.container->radius_m);
+      EXPECT_GT(gs.z[0], -s.vibration_amplitude_m);
+      EXPECT_LT(gs.z[0], s.container->height_m + s.vibration_amplitude_m);
+    }
+  } catch (const StabilityError& err) {
+    out.stopped = true;
+    const std::string what = err.what();
+    EXPECT_NE(what.find("overlap"), std::string::npos) << what;
+    return out;
+  }
+  const EnergyLedger l = e.energy();
+  out.fed_j = l.wall_work_j - l0.wall_work_j;
+  out.dissipated_j = -(l.contact_work_j - l0.contact_work_j) - (l.elastic_j - l0.elastic_j);
+  return out;
+}
+
+TEST(HardCase, AGrainPinchedBetweenTheContainerAndTheBlade) {
+  for (bool under_lid : {true, false})
+    for (const Step& st : kSteps) {
+      const Pinch p = pinch(under_lid, st);
+      const char* where = under_lid ? "blade top / lid" : "funnel / blade edge";
+      std::printf("%-13s %-20s: deepest overlap %.3f mm, fastest %.3f m/s, walls fed %.3g J, contacts dissipated %.3g J%s\n",
+                  st.name, where, p.deepest_m * 1e3, p.fastest_m_s, p.fed_j, p.dissipated_j,
+                  p.stopped ? " (stopped by the guard)" : "");
+      EXPECT_FALSE(p.stopped) << st.name << " " << where;  // a 10 % overlap is well within the guard's 25 %
+      EXPECT_LT(p.deepest_m, p.squeeze_m) << st.name << " " << where;
+      EXPECT_GT(p.dissipated_j, 0.0) << st.name << " " << where;
+    }
 }
 
 }  // namespace
