@@ -82,12 +82,8 @@ TwoBody two_body_errors(double dt, Collision scheme) {
 
 double kinetic_plus_potential(const Engine& e) {
   const GrainState& g = e.grains();
-  double sum = e.boundary_kinetic_energy_j();
-  for (std::size_t i = 0; i < g.size(); ++i) {
-    sum += 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
-    sum += 0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
-    sum -= g.mass_kg[i] * e.settings().gravity_m_s2.z * g.z[i];
-  }
+  double sum = e.boundary_kinetic_energy_j() + kinetic_energy_j(g);
+  for (std::size_t i = 0; i < g.size(); ++i) sum -= g.mass_kg[i] * e.settings().gravity_m_s2.z * g.z[i];
   return sum;
 }
 
@@ -155,7 +151,7 @@ BedRun run_bed(const Scene& s, const BedState& start, double dt, Collision schem
     const double z_c = w.walls->motion().offset_z(e.time_s());
     double ke = 0, h = 0;
     for (std::size_t i = 0; i < g.size(); ++i) {
-      ke += 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
+      ke += translational_energy_j(g, i);
       h += g.z[i] - z_c;
     }
     ke /= g.size();

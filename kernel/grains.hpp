@@ -52,4 +52,18 @@ struct GrainState {
 
 };
 
+// the kinetic energy of the grain at slot i, of its translation and of its rotation (J)
+inline double translational_energy_j(const GrainState& g, std::size_t i) {
+  return 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
+}
+inline double rotational_energy_j(const GrainState& g, std::size_t i) {
+  return 0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
+}
+// all the grains' kinetic energy, in slot order (J)
+inline double kinetic_energy_j(const GrainState& g) {
+  double e = 0;
+  for (std::size_t i = 0; i < g.size(); ++i) e += translational_energy_j(g, i) + rotational_energy_j(g, i);
+  return e;
+}
+
 }  // namespace vd

@@ -11,9 +11,8 @@ BedSummary summarize(const GrainState& g, double gravity_z_m_s2, double z_offset
   s.max_height_m = -INFINITY;
   for (std::size_t i = 0; i < g.size(); ++i) {
     const double v2 = g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i];
-    const double w2 = g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i];
-    s.kinetic_translational_j += 0.5 * g.mass_kg[i] * v2;
-    s.kinetic_rotational_j += 0.5 * w2 / g.inv_inertia[i];
+    s.kinetic_translational_j += translational_energy_j(g, i);
+    s.kinetic_rotational_j += rotational_energy_j(g, i);
     s.potential_j -= g.mass_kg[i] * gravity_z_m_s2 * g.z[i];
     const double h = g.z[i] - z_offset_m;
     s.mean_height_m += h;

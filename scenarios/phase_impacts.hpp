@@ -99,14 +99,6 @@ inline Engine oblique_at_phase(double v, double angle_rad, double dt, Collision 
   return free_grains(two_grains(v, dt, c, kDiameter * std::sin(angle_rad), gap).grains(), dt, scheme, c);
 }
 
-inline double kinetic_energy_j(const GrainState& g) {
-  double e = 0;
-  for (std::size_t i = 0; i < g.size(); ++i)
-    e += 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]) +
-         0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
-  return e;
-}
-
 // the fraction of the kinetic energy an oblique impact dissipates, run until four head-on
 // contact times after the first touch
 inline double oblique_loss(double v, double angle_rad, double dt, Collision scheme, double phase, bool wall,

@@ -62,8 +62,7 @@ EnergyAudit total_energy(const Engine& e, const std::vector<WallShape>& walls,
   const Vec3 grav = e.settings().gravity_m_s2;
   EnergyAudit a;
   for (std::size_t i = 0; i < g.size(); ++i) {
-    a.total += 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
-    a.total += 0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
+    a.total += translational_energy_j(g, i) + rotational_energy_j(g, i);
     a.total -= g.mass_kg[i] * (grav.x * g.x[i] + grav.y * g.y[i] + grav.z * g.z[i]);
     for (std::size_t j = i + 1; j < g.size(); ++j) {
       const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j], dz = g.z[i] - g.z[j];

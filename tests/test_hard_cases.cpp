@@ -34,15 +34,6 @@ double verlet_bound(double dt, double tc, double e_ref) {
   return std::pow(M_PI * dt / tc, 2) / 8 + (1 - e_ref) * dt / (2 * tc);
 }
 
-double kinetic_energy(const Engine& e) {
-  const auto& g = e.grains();
-  double k = 0;
-  for (std::size_t i = 0; i < g.size(); ++i)
-    k += 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]) +
-         0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
-  return k;
-}
-
 double restitution_out(const Engine& e, double v, bool wall) {
   const GrainState& g = e.grains();
   return wall ? g.vz[0] / v : -(g.vx[g.slot_of_id[0]] - g.vx[g.slot_of_id[1]]) / v;
@@ -116,10 +107,10 @@ TEST(HardCase, GrazingWallImpactsGainNoEnergyAtAnyAngle) {
           g.vx[0] = v * std::cos(a);
           g.vz[0] = -v * std::sin(a);
           Engine e = grains_on_floor(std::move(g), dt, st.scheme);
-          const double k0 = kinetic_energy(e);
+          const double k0 = kinetic_energy_j(e.grains());
           e.run(static_cast<int>((1e-4 + 2 * v * dt) / (v * std::sin(a) * dt)) + 400);
           EXPECT_GT(e.grains().vz[0], 0.0) << "the impact must be over: " << st.name << " " << deg << " deg";
-          worst = std::max(worst, kinetic_energy(e) / k0);
+          worst = std::max(worst, kinetic_energy_j(e.grains()) / k0);
         }
         if (deg == 1.0 || deg == 45.0 || deg == 89.0)
           std::printf("%-13s grazing v = %.0f m/s at %2.0f deg: kinetic energy after / before at most %.6f\n", st.name, v,

@@ -366,12 +366,8 @@ namespace {
 double kinetic_plus_potential(const Engine& e) {
   const GrainState& g = e.grains();
   const Vec3 grav = e.settings().gravity_m_s2;
-  double sum = e.boundary_kinetic_energy_j();
-  for (std::size_t i = 0; i < g.size(); ++i) {
-    sum += 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
-    sum += 0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
-    sum -= g.mass_kg[i] * (grav.x * g.x[i] + grav.y * g.y[i] + grav.z * g.z[i]);
-  }
+  double sum = e.boundary_kinetic_energy_j() + kinetic_energy_j(g);
+  for (std::size_t i = 0; i < g.size(); ++i) sum -= g.mass_kg[i] * (grav.x * g.x[i] + grav.y * g.y[i] + grav.z * g.z[i]);
   return sum;
 }
 
