@@ -57,7 +57,7 @@ inline double translational_energy_j(const GrainState& g, std::size_t i) {
   return 0.5 * g.mass_kg[i] * (g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i]);
 }
 inline double rotational_energy_j(const GrainState& g, std::size_t i) {
-  return 0.5 / g.inv_inertia[i] * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]);
+  return 0.5 * (g.wx[i] * g.wx[i] + g.wy[i] * g.wy[i] + g.wz[i] * g.wz[i]) / g.inv_inertia[i];
 }
 // all the grains' kinetic energy, in slot order (J)
 inline double kinetic_energy_j(const GrainState& g) {
