@@ -148,7 +148,8 @@ double ObserverSet::packing_fraction(const GrainState& g, double mean_height_m) 
 }
 
 void ObserverSet::sample(const GrainState& grains, std::uint64_t step, double t_s, double z_offset_m,
-                         const std::optional<ProbeReading>& probe, const SeriesSink& sink) {
+                         const std::optional<ProbeReading>& probe, const SeriesSink& sink,
+                         const std::optional<EnergyReading>& energy) {
   Parts& p = *p_;
   const bool write = samples_ % std::max<std::uint64_t>(cfg_.series_every_samples, 1) == 0;
   const auto out = [&](const std::string& name, std::uint64_t st, double t, const double* v, std::size_t w,
@@ -206,7 +207,7 @@ void ObserverSet::sample(const GrainState& grains, std::uint64_t step, double t_
     if (p.omega_var) p.omega_var->add(probe->omega_rad_s);
   }
   if (g.bed) {
-    const BedSummary b = summarize(grains, cfg_.gravity_z_m_s2, z_offset_m);
+    const BedSummary b = summarize(grains, cfg_.gravity_m_s2, z_offset_m);
     const double n = static_cast<double>(std::max<std::size_t>(grains.size(), 1));
     const double ke[2] = {b.kinetic_translational_j / n, b.kinetic_rotational_j / n};
     out("kinetic_energy", step, t_s, ke, 2, "J");
@@ -214,6 +215,12 @@ void ObserverSet::sample(const GrainState& grains, std::uint64_t step, double t_
     if (cfg_.container_radius_m > 0) {
       const double phi = packing_fraction(grains, b.mean_height_m);
       out("packing_fraction", step, t_s, &phi, 1, "1");
+    }
+    if (energy) {  // the energy budget (EnergyLedger): everything cumulative from the run's start
+      const EnergyLedger& l = energy->ledger;
+      const double kinetic = energy->boundary_kinetic_j + b.kinetic_translational_j + b.kinetic_rotational_j;
+      const double budget[5] = {l.wall_work_j, l.contact_work_j, l.elastic_j, kinetic, b.potential_j};
+      out("energy_budget", step, t_s, budget, 5, "J");
     }
   }
   ++samples_;

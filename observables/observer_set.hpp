@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "kernel/energy_ledger.hpp"
 #include "kernel/engine_snapshot.hpp"
 #include "kernel/grains.hpp"
 #include "observables/crystal_order.hpp"
@@ -74,7 +75,7 @@ struct ObserverConfig {
   int spectrum_frequencies = 200;
   CrystalOrderParams crystal;
   ProbeReach probe_reach;     // the blade's swept cylinder grown by a grain diameter
-  double gravity_z_m_s2 = -9.81;
+  Vec3 gravity_m_s2{0, 0, -9.81};
   // the container, for the packing fraction and the heterogeneity points (radius 0: none)
   double container_radius_m = 0, container_height_m = 0, funnel_depth_m = 0;
 
@@ -84,6 +85,13 @@ struct ObserverConfig {
 
 struct ProbeReading {
   double theta_rad = 0, omega_rad_s = 0;
+};
+
+// the engine's energy ledger at a sample and the kinetic energy of the boundaries' own
+// degrees of freedom (the blade), for the energy budget
+struct EnergyReading {
+  EnergyLedger ledger;
+  double boundary_kinetic_j = 0;
 };
 
 // one sample of a series: /observables/NAME
@@ -109,7 +117,8 @@ class ObserverSet {
 
   // one sample at `step` (time t_s); z_offset_m: the container's displacement
   void sample(const GrainState& grains, std::uint64_t step, double t_s, double z_offset_m,
-              const std::optional<ProbeReading>& probe, const SeriesSink& out);
+              const std::optional<ProbeReading>& probe, const SeriesSink& out,
+              const std::optional<EnergyReading>& energy = std::nullopt);
   // on snapshots: the crystalline fraction (series crystalline_fraction)
   void snapshot(const GrainState& grains, std::uint64_t step, double t_s, const SeriesSink& out);
 

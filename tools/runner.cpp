@@ -107,7 +107,7 @@ ObserverConfig observer_config(const Scene& s) {
   c.seed = s.seed;
   c.heterogeneity_grains = o.heterogeneity_grains;
   c.crystal.cutoff = o.crystal_cutoff_diameters;
-  c.gravity_z_m_s2 = s.gravity_m_s2.z;
+  c.gravity_m_s2 = s.gravity_m_s2;
   if (s.blade) {  // the blade's swept cylinder grown by one grain diameter
     const double d = s.grains.diameter_m;
     c.probe_reach = {s.blade->length_m / 2 + d, s.blade->z_bottom_m - d, s.blade->z_bottom_m + s.blade->height_m + d};
@@ -250,21 +250,12 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   };
   const auto sample = [&] {
     const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
-    const BedSummary bed = summarize(e.grains(), s.gravity_m_s2.z, z_c);
+    const BedSummary bed = summarize(e.grains(), s.gravity_m_s2, z_c);
     watch_speed(bed.max_speed_m_s);
     std::optional<ProbeReading> probe;
     if (w.blade) probe = ProbeReading{w.blade->theta(), w.blade->omega()};
-    observers.sample(e.grains(), e.step_index(), e.time_s(), z_c, probe, series);
-    if (oc.groups.bed) {  // the energy budget, see EnergyLedger: everything cumulative from t = 0
-      const GrainState& g = e.grains();
-      const double kinetic = e.boundary_kinetic_energy_j() + bed.kinetic_translational_j + bed.kinetic_rotational_j;
-      double potential = 0;  // in any direction of gravity, not only z as the bed's summary
-      for (std::size_t i = 0; i < g.size(); ++i)
-        potential -= g.mass_kg[i] * (s.gravity_m_s2.x * g.x[i] + s.gravity_m_s2.y * g.y[i] + s.gravity_m_s2.z * g.z[i]);
-      const EnergyLedger l = e.energy();
-      const double budget[5] = {l.wall_work_j, l.contact_work_j, l.elastic_j, kinetic, potential};
-      writer->append_series("energy_budget", e.step_index(), e.time_s(), budget, 5, "J");
-    }
+    observers.sample(e.grains(), e.step_index(), e.time_s(), z_c, probe, series,
+                     EnergyReading{e.energy(), e.boundary_kinetic_energy_j()});
   };
   const auto snapshot = [&] {
     writer->append_snapshot(e.step_index(), e.time_s(), e.grains());
@@ -390,7 +381,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
       const double wall = std::chrono::duration<double>(now - t0).count();
       const double rate = n * static_cast<double>(c.done - first) / wall;
       // the bed's thermo, as a LAMMPS user expects it: kinetic energy per grain, mean height, the probe
-      const BedSummary bed = summarize(e.grains(), s.gravity_m_s2.z, w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0);
+      const BedSummary bed = summarize(e.grains(), s.gravity_m_s2, w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0);
       say(fmt::format("  t = {:.4f} s ({:.1f} %) | wall {} | ETA {} | {:.3g} grain-steps/s | KE/grain {:.3g} J | height {:.2f} mm"
                       "{} | contacts: {} grain-grain, {} wall",
                       e.time_s(), 100.0 * c.done / steps, human_seconds(wall), human_seconds((steps - c.done) * n / rate), rate,
@@ -427,7 +418,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   std::filesystem::remove(ckpt);  // the run is complete: nothing to resume
 
   const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
-  const BedSummary b = summarize(e.grains(), s.gravity_m_s2.z, z_c);
+  const BedSummary b = summarize(e.grains(), s.gravity_m_s2, z_c);
   const double segment_steps = static_cast<double>(steps - first);
   say("summary:");
   say(fmt::format("  simulated {:.4g} s in {} steps, wall {:.2f} s{}", s.duration_s, steps, loop_s,

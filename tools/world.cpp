@@ -215,7 +215,7 @@ World fill(const Scene& s, const ProgressFn& progress, const StopFn& stop) {
     if (stop && stop()) throw FillStopped(fmt::format("{}: stopped during the fill at t = {:.3f} s", s.file, e.time_s()));
     e.run(check_every);
     done += check_every;
-    const BedSummary b = summarize(e.grains(), s.gravity_m_s2.z);
+    const BedSummary b = summarize(e.grains(), s.gravity_m_s2);
     ke_per_grain = (b.kinetic_translational_j + b.kinetic_rotational_j) / e.grains().size();
     top = b.max_height_m;
     if (progress && done % (20 * check_every) == 0)
