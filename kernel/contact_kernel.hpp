@@ -60,8 +60,7 @@ struct ContactList {
 
 // Contacts of grains with bodies flat at the contact (a wall, the blade: R_j = inf), which a
 // boundary collects in its own order so that the law runs over them in SIMD lanes too: the
-// resolved law is bound by the latency of its sub-steps, which lanes side by side hide (one
-// contact at a time it cost 174 ns, against 32 in the pairs' kernel).
+// resolved law is bound by the latency of its sub-steps, which lanes side by side hide.
 struct FlatContacts {
   // per contact: the law's input, its coefficients, and the shear history (in and out)
   AlignedVector<double> overlap, r_eff, m_eff, m_motion, nx, ny, nz, gx, gy, gz, xi_ddot_last, a_other_last;

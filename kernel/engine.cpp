@@ -84,11 +84,9 @@ void Engine::prepare_rebuild() {
   const bool sort = force_sort_ || (settings_.sort_every_builds > 0 && counters_.list_builds % settings_.sort_every_builds == 0);
   force_sort_ = false;
   if (sort) {
-    // The halves cut at the grid's middle left one thread 16 % more work at N = 2600 (the
-    // other waited 17 % of the step at the barrier). A grain costs about as much as 20
-    // scanned neighbours: ~18 ns a step for its integration, walls and gravity, against
-    // ~0.85 ns a scanned neighbour (a quarter become candidates, ~3 ns a step each, and
-    // rows() tests each once a rebuild, every ~50 steps, at ~6 ns); one thread, N = 2600.
+    // The halves are cut at equal work, not at the grid's middle (which leaves one thread
+    // waiting at the barrier): a grain's integration, walls and gravity cost about as much as
+    // 20 of its scanned neighbours (docs/performance.md, the bed's work per step).
     constexpr double kGrainWork = 20;
     const auto perm = list_.morton_permutation(g, settings_.skin_m, kGrainWork);
     g.permute(perm);
@@ -116,8 +114,8 @@ void Engine::collect_pair_histories(const Partition& P, ContactHistory& out, std
 }
 
 // Each partition keeps its own pairs' shears across a rebuild, so that the threads save
-// them side by side (one thread for both took 37 us a rebuild at N = 2600, while the other
-// waited); build_partition() looks a pair up in every partition's, as a sort moves the split.
+// them side by side rather than one waiting for the other; build_partition() looks a pair
+// up in every partition's, as a sort moves the split.
 void Engine::save_histories(int p) {
   if (restored_) return;
   Partition& P = parts_[p];
@@ -389,8 +387,8 @@ void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_ne
 // The grain-grain contacts' power on the relative motion, sum F . g over the pairs, is the
 // power of their forces and torques on the grains, F . v + T . w over the grains (with g the
 // contact point's relative velocity and T = -R n x F_t). So it is what is left of the
-// grains' whole power (kick_drift, in its vectorized loop: a loop over the contacts gathering
-// 14 values each took 6.6 % of the step) once gravity's and the boundaries' are taken out.
+// grains' whole power (kick_drift, in its vectorized loop, cheaper than a loop over the
+// contacts gathering 14 values each) once gravity's and the boundaries' are taken out.
 void Engine::account_previous(int p, double t_mid_s, bool drop_half) {
   const GrainState& g = grains_;
   Partition& P = parts_[p];
@@ -444,7 +442,7 @@ void Engine::add_shares_and_kick(int p, bool kick) {
 }
 
 // The per-grain loops go through __restrict pointers: without them GCC cannot prove that
-// the arrays do not overlap and keeps them scalar (docs/performance.md: 6.3 ns against 1.9 ns).
+// the arrays do not overlap and keeps them scalar.
 void Engine::kick_drift(int p, std::uint64_t step) {
   GrainState& g = grains_;
   Partition& P = parts_[p];

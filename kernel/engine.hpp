@@ -17,8 +17,8 @@
 // then the other partitions' shares in partition order) that depends on the partitions,
 // never on the number of threads: 1 and 2 threads give bitwise-identical states.
 // One OpenMP region spans a whole run() call with two barriers a step (three more on the
-// steps that rebuild the lists): docs/performance.md measured a fork-join region at ~3.3 us against
-// ~50-100 us of work per step.
+// steps that rebuild the lists): a fork-join region costs ~3.3 us (docs/performance.md), a
+// step ~50-100 us of work.
 //
 // Contact history between rebuilds lives in arrays aligned with the neighbour rows; at each
 // rebuild the touching pairs' shears go through a hash table keyed by permanent ids, so they

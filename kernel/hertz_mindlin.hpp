@@ -111,8 +111,8 @@ inline T other_forces_part(const T& xi, const T& xi_dot_half, const T& xi_ddot_l
 // motion is integrated by kResolvedSubsteps velocity-Verlet sub-steps over dt each way from
 // the sampled overlap xi at t, through the overlap xi - dt xi_dot_half that the last step
 // left: the rate at t is first Verlet's estimate, then corrected by a secant step until the
-// motion backwards meets that overlap (damping makes the result depend on the rate; the
-// correction took the grain-grain restitution bias at 3 dt from 2e-4 to 4e-6). The motion
+// motion backwards meets that overlap (damping makes the result depend on the rate, and
+// Verlet's estimate alone biases the restitution at 3 dt). The motion
 // feels the pair's own force and, held constant over the step, a_other: what the other forces
 // do to the overlap (other_forces_part() at the last evaluation, extrapolated to t by
 // hertz_mindlin() from the one before). Its inertia is m_motion; the damping's mass m_eff.
@@ -147,8 +147,8 @@ inline T resolved_normal_force(const T& xi, const T& xi_dot_half, const T& a_oth
   // the rate at t: Verlet's estimate, then a free-flight Newton step and a secant step on
   // the motion backwards, which must meet the last step's overlap; the motion forwards from
   // the same two rates, interpolated to the fitted one (the four flows run as two pairs of
-  // independent chains: the law is bound by the sub-steps' latency, 40.6 ns a contact with
-  // xsimd when the forward flow waited for the fit, 31.9 ns like this)
+  // independent chains, so that the forward flows need not wait for the fit: the law is
+  // bound by the sub-steps' latency)
   const auto flow = [&](const T& u, const T& sign) {
     T d(0), v = sign * u, f = f_sample_at(u);
     for (int k = 0; k < kResolvedSubsteps; ++k) substep(d, v, f, sign);

@@ -1,6 +1,5 @@
 // The time loop's barrier between its threads. libgomp's costs ~1-1.5 us a pass even for
-// one thread (docs/performance.md; two a step at N = 2600 were ~4 % of the step), this one about a
-// cache line's trip between the cores: each thread counts its passes on a line of its own
+// one thread (docs/performance.md), this one about a cache line's trip between the cores: each thread counts its passes on a line of its own
 // and waits until every other thread's count has caught up. Counts only grow, so nothing
 // is reset between passes; every thread must pass the same number of times. A wait longer
 // than a step's work (the other thread descheduled on a busy machine) yields the core.

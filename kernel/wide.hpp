@@ -1,8 +1,7 @@
 // Two SIMD batches as one number type, for the contact law (hertz_mindlin.hpp is written on
 // any number type). The resolved normal force is a chain of dependent velocity-Verlet
-// sub-steps, each waiting for a square root: one batch at a time it left the core idle
-// between them (37.7 ns a contact, against 13.7 for Verlet's law). Two independent batches
-// side by side fill those waits. Every operation applies the batch's own to each half, so a
+// sub-steps, each waiting for a square root: one batch at a time leaves the core idle
+// between them. Two independent batches side by side fill those waits. Every operation applies the batch's own to each half, so a
 // lane computes exactly what it computes in a single batch.
 #pragma once
 
