@@ -702,10 +702,16 @@ void Engine::restore(const EngineSnapshot& in) {
     refuse("holds " + std::to_string(in.grains.size() / kColumns) + " grains' rows of " + std::to_string(kColumns) +
            " numbers (" + std::to_string(in.grains.size()) + " numbers); this scene has " + std::to_string(g.size()) +
            " grains");
-  for (std::size_t k = 0; k < in.grains.size(); ++k)  // a NaN would crash the rebuild's binning
-    if (!std::isfinite(in.grains[k]))
-      refuse("grain " + std::to_string(k / kColumns) + ": " + EngineSnapshot::kGrainColumns[k % kColumns] +
-             " is not finite (corrupted)");
+  // a NaN would crash the rebuild's binning; beyond 1e6 m a double resolves a contact's
+  // overlap (~1e-6 m) to worse than 1e-4 of itself, and the grid's extent can overflow
+  // (and no grain moves 1e6 m/s, which the speed of any impact a step resolves is far below)
+  constexpr double kMaxCoordinate = 1e6;
+  for (std::size_t k = 0; k < in.grains.size(); ++k) {
+    const double v = in.grains[k];
+    if (!std::isfinite(v) || (k % kColumns < 6 && std::abs(v) > kMaxCoordinate))
+      refuse("grain " + std::to_string(k / kColumns) + ": " + EngineSnapshot::kGrainColumns[k % kColumns] + " = " +
+             std::to_string(v) + (std::isfinite(v) ? " is beyond 1e6 (m or m/s)" : " is not finite") + " (corrupted)");
+  }
   if (in.contact_shear_m.size() != 3 * in.contact_keys.size())
     refuse(std::to_string(in.contact_keys.size()) + " contacts with " + std::to_string(in.contact_shear_m.size()) +
            " shear components (3 each)");

@@ -303,7 +303,10 @@ void check_resume(Collision scheme) {
   EXPECT_THROW(small.restore(state), std::invalid_argument);  // another engine's
   EngineSnapshot bad = state;
   bad.grains[18 * 7 + 4] = std::nan("");
-  refused(bad, "grain 7: vy_m_s is not finite");
+  refused(bad, "grain 7: vy_m_s = nan is not finite");
+  bad = state;
+  bad.grains[18 * 5 + 0] = 2e6;
+  refused(bad, "grain 5: x_m = 2000000.000000 is beyond 1e6");
   bad = state;
   bad.grains.resize(bad.grains.size() - 18);
   refused(bad, "grains' rows");

@@ -197,6 +197,11 @@ TEST_F(SceneFiles, ExplicitGrainsAreChecked) {
   expect_error(variant(csv_key, "initial_csv = \"bad.csv\""), {"bad.csv: line 2: z_m = 'abc': must be a finite number"});
   write("cols.csv", "x_m,y_m,height\n0,0,0.02\n");
   expect_error(variant(csv_key, "initial_csv = \"cols.csv\""), {"unknown column 'height'"});
+  // a grain faster than any impact the step resolves (under 3 steps), by its centre or its spin
+  write("fast.csv", "x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s\n0,0,0.02,0.1,0,0\n0.0,0.0,0.03,0,1e300,0\n");
+  expect_error(variant(csv_key, "initial_csv = \"fast.csv\""), {"explicit grain 2 moves at 1e+300 m/s", "fewer than 3 steps", "speeds up to"});
+  write("spin.csv", "x_m,y_m,z_m,wx_rad_s,wy_rad_s,wz_rad_s\n0,0,0.02,0,0,1e7\n");
+  expect_error(variant(csv_key, "initial_csv = \"spin.csv\""), {"explicit grain 1 moves at 2e+04 m/s", "fewer than 3 steps"});
   write("ok.csv", "x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s\n0,0,0.02,0.1,0,0\n0.0,0.0,0.03,0,0,-0.1\n");
   expect_error(variant(csv_key, "count = 3\ninitial_csv = \"ok.csv\""), {"[grains] count", "the initial file has 2 grains"});
   // and a good file loads, velocities included

@@ -540,6 +540,18 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
       r.fail("dt_s", fmt::format("an impact of two of the smallest grains ({}) at the floor's {:.3g} m/s lasts {:.3g} s, "
                                  "{:.1f} steps: must be >= 3 steps, so dt_s <= {:.4g} s", smallest, v_floor, tc_min,
                                  tc_min / s.dt_s, tc_min / 3));
+    // the same for an explicit grain's own speed (its centre's and its surface's): Hertz's
+    // t_c ~ v^(-1/5) gives the fastest speed whose impact lasts 3 steps
+    const double v_allowed = v_floor * std::pow(tc_min / (3 * s.dt_s), 5);
+    for (std::size_t i = 0; i < s.explicit_grains.size(); ++i) {
+      const ExplicitGrain& e = s.explicit_grains[i];
+      const double r_i = (e.diameter_m > 0 ? e.diameter_m : s.grains.diameter_m) / 2;
+      const double speed = std::hypot(e.velocity.x, e.velocity.y, e.velocity.z) + r_i * std::hypot(e.spin.x, e.spin.y, e.spin.z);
+      if (!(speed <= v_allowed))
+        r.fail("dt_s", fmt::format("explicit grain {} moves at {:.4g} m/s (centre plus surface): an impact at that "
+                                   "speed lasts fewer than 3 steps; speeds up to {:.4g} m/s at this step",
+                                   i + 1, speed, v_allowed));
+    }
   }
 
   if (const auto* t = top.table("neighbor")) {
