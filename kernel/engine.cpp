@@ -160,7 +160,9 @@ void Engine::build_partition(int p, double t_s) {
   P.shear.assign(nk);
   P.touching.assign(nk, 0);
   P.tested = P.gaps.touching();
-  if (parts_[0].saved.size() + parts_[1].saved.size() > 0) {
+  bool any_saved = false;
+  for (const Partition& Q : parts_) any_saved = any_saved || Q.saved.size() > 0;
+  if (any_saved) {
     for (std::size_t k = 0; k < P.gaps.touching(); ++k) {
       const std::uint32_t i = P.cand_i[k], j = P.cand_j[k];
       const PairKey key = pair_key(g.id[i], g.id[j]);
@@ -523,8 +525,7 @@ void Engine::compute_forces() {
   }
   for (int p = 0; p < kPartitions; ++p) add_shares_and_kick(p, false);
   for (auto& b : boundaries_) b->finish_step(0.0);
-  counters_.pair_contacts_last_step = parts_[0].touching_contacts + parts_[1].touching_contacts;
-  counters_.pairs_listed_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
+  count_contacts();
   forces_ready_ = true;
   throw_if_faulted();
 }
@@ -576,9 +577,16 @@ void Engine::run(std::uint64_t steps) {
     }
   }
   step_ = step0 + steps;
-  counters_.pair_contacts_last_step = parts_[0].touching_contacts + parts_[1].touching_contacts;
-  counters_.pairs_listed_last_step = parts_[0].contacts.count + parts_[1].contacts.count;
+  count_contacts();
   throw_if_faulted();
+}
+
+void Engine::count_contacts() {
+  counters_.pair_contacts_last_step = counters_.pairs_listed_last_step = 0;
+  for (const Partition& P : parts_) {
+    counters_.pair_contacts_last_step += P.touching_contacts;
+    counters_.pairs_listed_last_step += P.contacts.count;
+  }
 }
 
 void Engine::throw_if_faulted() {
@@ -744,8 +752,7 @@ void Engine::restore(const EngineSnapshot& in) {
       (*a)[i] = row[c++];
   }
   // build_partition() looks in every partition's saved histories
-  parts_[0].saved.clear();
-  parts_[1].saved.clear();
+  for (Partition& Q : parts_) Q.saved.clear();
   for (std::size_t k = 0; k < in.contact_keys.size(); ++k) {
     Vec3& s = parts_[0].saved.touch(in.contact_keys[k], 0);
     s = {in.contact_shear_m[3 * k], in.contact_shear_m[3 * k + 1], in.contact_shear_m[3 * k + 2]};

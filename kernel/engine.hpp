@@ -170,7 +170,11 @@ class Engine {
   const GrainState& grains() const { return grains_; }
   const EngineCounters& counters() const { return counters_; }
   // pair distance tests since the engine was made (a candidate tested in a step counts once)
-  std::uint64_t candidate_tests() const { return parts_[0].candidate_tests + parts_[1].candidate_tests; }
+  std::uint64_t candidate_tests() const {
+    std::uint64_t n = 0;
+    for (const Partition& P : parts_) n += P.candidate_tests;
+    return n;
+  }
   // forces at the current positions and velocities (done lazily before the first step)
   void compute_forces();
   // the touching pairs' shear histories, keyed by id pair and seen from the lower id,
@@ -259,6 +263,7 @@ class Engine {
   void check_overlaps(int p, std::uint64_t step);
   void account_previous(int p, double t_mid_s, bool drop_half);
   void throw_if_faulted();
+  void count_contacts();  // the counters' contacts of the last step, over the partitions
   void add_shares_and_kick(int p, bool kick);
 
   GrainState grains_;

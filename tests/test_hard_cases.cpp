@@ -198,7 +198,7 @@ Pinch pinch(bool under_lid, const Step& st) {
       e.run(per_cycle / 16);
       const GrainState& gs = e.grains();
       double deepest = 0;
-      for (int part = 0; part < 2; ++part)
+      for (int part = 0; part < kPartitions; ++part)
         for (const auto* b : {static_cast<const Boundary*>(w.walls.get()), static_cast<const Boundary*>(w.blade.get())})
           deepest = std::max(deepest, b->deepest_overlap(part).first * r);
       out.deepest_m = std::max(out.deepest_m, deepest);
