@@ -57,4 +57,5 @@ target_compile_definitions(test_hard_cases PRIVATE VD_SOURCE_DIR="${PROJECT_SOUR
 # a run whose output cannot be written: exit 4 with the file and the cause
 add_test(NAME write_failure COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_write_failure.sh $<TARGET_FILE:vibrodem>
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/write_failure)
-set_tests_properties(write_failure PROPERTIES LABELS unit TIMEOUT 300)
+set_tests_properties(write_failure PROPERTIES LABELS unit TIMEOUT 300
+                     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_hdf5.supp")
