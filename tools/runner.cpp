@@ -293,6 +293,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     if (snapshot_every) snapshot();
     c.next_snapshot = snapshot_every;
     c.next_checkpoint = checkpoint_every;
+    writer->flush();  // on disk from the first sample, for readers while the run goes (then every 30 s of wall)
   }
   const auto checkpoint = [&](const std::string& path) {
     Checkpoint k;
