@@ -47,7 +47,7 @@ const char* ObserverSet::packing_fraction_definition() {
 }
 
 ObserverSet::ObserverSet(const ObserverConfig& config, const GrainState& first)
-    : cfg_(config), p_(std::make_unique<Parts>()) {
+    : cfg_(config), p_(std::make_unique<Parts>()), grains_(first.size()) {
   const ObserverGroups& g = cfg_.groups;
   const double dt = cfg_.sample_interval_s();
   const std::uint64_t n_samples = cfg_.expected_samples();
@@ -356,7 +356,11 @@ void ObserverSet::load(const std::vector<NamedState>& in) {
   };
   read(0, [&](flat::Cursor& c) {
     samples_ = flat::next_count(c, "observers");
-    for (std::uint32_t& id : picked_) id = static_cast<std::uint32_t>(flat::next_count(c, "observers"));
+    for (std::uint32_t& id : picked_) {
+      const std::uint64_t v = flat::next_count(c, "observers");
+      if (v >= grains_) throw std::invalid_argument("a heterogeneity grain's id " + std::to_string(v) + " is not one of the bed's");
+      id = static_cast<std::uint32_t>(v);
+    }
   });
   std::size_t k = 1;
   for_each_observer(*p_, [&](const char*, auto& o) { read(k++, [&](flat::Cursor& c) { o.load(c); }); });

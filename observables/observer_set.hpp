@@ -145,6 +145,7 @@ class ObserverSet {
   ObserverConfig cfg_;
   std::unique_ptr<Parts> p_;
   std::vector<std::uint32_t> picked_;  // permanent ids
+  std::size_t grains_ = 0;              // the bed's, fixed: the ids a loaded state may name
   std::vector<double> scratch_;
   std::uint64_t samples_ = 0;
 };

@@ -226,6 +226,16 @@ TEST_F(Runner, ResumeRefusesAnAlteredCheckpoint) {
                         static_cast<std::int64_t>(::crc32(0L, reinterpret_cast<const Bytef*>(v.data()),
                                                           static_cast<uInt>(v.size() * sizeof(double)))));
   }, "grains' rows");
+  refused("a forged heterogeneity grain beyond the bed", [](hid_t f) {
+    std::vector<std::size_t> dims;
+    std::vector<double> v = h5::read_dataset(f, "observers/set", dims);
+    v.at(1) = 1e6;  // after the sample count, the first picked grain's id
+    h5::Handle d = h5::open_dataset(f, "observers/set");
+    H5Dwrite(d.id(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    H5Adelete(d.id(), "crc32");
+    h5::write_attribute(d.id(), "crc32", static_cast<std::int64_t>(::crc32(0L, reinterpret_cast<const Bytef*>(v.data()),
+                                                                           static_cast<uInt>(v.size() * sizeof(double)))));
+  }, "is not one of the bed's");
   refused("an observer part missing", [](hid_t f) { h5::remove(f, "observers/angles"); }, "no dataset observers/angles");
   refused("the older flat layout", [](hid_t f) { H5Adelete(f, "format_version"); }, "format version 3; this build reads version 4");
   refused("another program's file", [](hid_t f) {
