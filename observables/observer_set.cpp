@@ -340,11 +340,12 @@ void ObserverSet::load(const std::vector<NamedState>& in) {
     throw std::invalid_argument("checkpoint: the observers' state does not fit this scene's observers (" + what + ")");
   };
   // every part in this set's order, each read within its bounds and to its end
-  const std::vector<NamedState> mine = save();
+  std::vector<std::string> mine{"set"};
+  for_each_observer(*p_, [&](const char* name, const auto&) { mine.push_back(name); });
   if (in.size() != mine.size()) fail(std::to_string(in.size()) + " parts, this scene's have " + std::to_string(mine.size()));
   for (std::size_t k = 0; k < in.size(); ++k)
-    if (in[k].name != mine[k].name)
-      fail("part " + std::to_string(k) + " is '" + in[k].name + "', this scene's is '" + mine[k].name + "'");
+    if (in[k].name != mine[k])
+      fail("part " + std::to_string(k) + " is '" + in[k].name + "', this scene's is '" + mine[k] + "'");
   const auto read = [&](std::size_t k, const auto& load) {
     flat::Cursor c(in[k].values);
     try {
