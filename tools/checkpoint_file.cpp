@@ -67,13 +67,16 @@ class Reader {
     if (h5::extent(d.id()).size() != 1) refuse(fmt::format("dataset {} is not 1-D", name));
     return checked(d, name, h5::read_int64_dataset(f_, name));
   }
-  std::vector<NamedState> parts(const std::string& group) const {
-    if (!h5::is_group(f_, group)) refuse(fmt::format("no group {}", group));
-    h5::Handle g = h5::open_group(f_, group);
-    if (!h5::has_attribute(g.id(), "order")) refuse(fmt::format("group {} has no attribute order", group));
+  h5::Handle group(const std::string& name) const {
+    if (!h5::is_group(f_, name)) refuse(fmt::format("no group {}", name));
+    return h5::open_group(f_, name);
+  }
+  std::vector<NamedState> parts(const std::string& path) const {
+    h5::Handle g = group(path);
+    if (!h5::has_attribute(g.id(), "order")) refuse(fmt::format("group {} has no attribute order", path));
     std::vector<NamedState> out;
-    for (const std::string& name : h5::read_string_array_attribute(g.id(), "order"))
-      out.push_back({name, doubles(group + "/" + name, 0)});
+    for (const std::string& part : h5::read_string_array_attribute(g.id(), "order"))
+      out.push_back({part, doubles(path + "/" + part, 0)});
     return out;
   }
   std::uint64_t count(hid_t obj, const std::string& where, const char* name) const {
@@ -193,8 +196,7 @@ Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
     c.duration_s = in.number(f.id(), "/", "duration_s");
     c.sample_every_steps = in.count(f.id(), "/", "sample_every_steps");
 
-    if (!h5::is_group(f.id(), "engine")) in.refuse("no group engine");
-    h5::Handle eg = h5::open_group(f.id(), "engine");
+    h5::Handle eg = in.group("engine");
     EngineSnapshot& e = c.engine;
     e.step = in.count(eg.id(), "engine", "step");
     e.list_builds = in.count(eg.id(), "engine", "list_builds");
@@ -215,8 +217,7 @@ Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
     e.boundaries = in.parts("engine/boundaries");
     c.observers = in.parts("observers");
 
-    if (!h5::is_group(f.id(), "runner")) in.refuse("no group runner");
-    h5::Handle r = h5::open_group(f.id(), "runner");
+    h5::Handle r = in.group("runner");
     RunCounters& k = c.counters;
     k.done = in.count(r.id(), "runner", "done");
     k.next_sample = in.count(r.id(), "runner", "next_sample");
