@@ -1,4 +1,4 @@
-add_library(vd_observables bed_summary.cpp h5.cpp h5md_writer.cpp)
+add_library(vd_observables bed_summary.cpp disk_reserve.cpp h5.cpp h5md_writer.cpp)
 target_sources(vd_observables PRIVATE observer_set.cpp)
 target_link_libraries(vd_observables PUBLIC vd_geometry)
 target_include_directories(vd_observables PUBLIC ${HDF5_INCLUDE_DIRS})

@@ -25,6 +25,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "observables/disk_reserve.hpp"
 #include "observables/h5.hpp"
 
 namespace vd {
@@ -37,6 +38,8 @@ constexpr hsize_t kSnapshotIndexChunk = 64;
 constexpr hsize_t kSeriesChunk = 4096;
 // chunks of a wide series stay near 1 MiB
 constexpr std::size_t kMaxChunkDoubles = 131072;
+// the least disk held past the file's end between two flushes
+constexpr std::uint64_t kMinHeldBytes = std::uint64_t{8} << 20;
 
 // one H5MD time-dependent element: NAME/{step,time,value}
 struct Element {
@@ -116,6 +119,47 @@ struct H5mdWriter::Impl {
   // column names of series not created yet
   std::map<std::string, std::vector<std::string>> columns;
   std::vector<double> scratch;
+  // Disk held past the file's end at each flush, twice the most the file grew between two
+  // flushes, and a flush before the data appended since the last one reach a quarter of it:
+  // so HDF5's writes land on disk already allocated, and a full disk stops the run at a flush,
+  // with the file whole up to it.
+  DiskReserve reserve;
+  std::uint64_t held_bytes = kMinHeldBytes;
+  std::uint64_t end_at_flush = 0;
+  std::uint64_t appended_since_flush = 0;
+  bool stopped = false;  // holding failed: nothing more is written
+
+  std::uint64_t end_of_file() const {
+    haddr_t end = 0;
+    if (H5Fget_eoa(file.id(), &end) < 0) throw h5::Error("HDF5: the size of " + path + h5::cause());
+    return end;
+  }
+
+  void flush_and_hold() {
+    if (stopped) throw h5::Error(path + ": not written since holding disk space for it failed");
+    for (auto& [name, s] : series) write_pending(s);
+    if (H5Fflush(file.id(), H5F_SCOPE_GLOBAL) < 0) throw h5::Error("HDF5: flushing " + path + h5::cause());
+    const std::uint64_t end = end_of_file();
+    held_bytes = std::max(held_bytes, 2 * (end - std::min(end, end_at_flush)));
+    end_at_flush = end;
+    appended_since_flush = 0;
+    try {
+      reserve.hold(end, held_bytes);
+    } catch (...) {
+      stopped = true;
+      throw;
+    }
+  }
+
+  // counts data about to be appended, flushing first when they would outgrow what is held
+  void will_append(std::uint64_t bytes) {
+    if (stopped) throw h5::Error(path + ": not written since holding disk space for it failed");
+    if (appended_since_flush + bytes > held_bytes / 4) {
+      held_bytes = std::max(held_bytes, 4 * bytes + kMinHeldBytes);
+      flush_and_hold();
+    }
+    appended_since_flush += bytes;
+  }
 
   void write_pending(Series& s) {
     const std::size_t rows = s.steps.size();
@@ -156,6 +200,8 @@ H5mdWriter::H5mdWriter(const std::string& path, const H5mdMetadata& meta)
     h5::write_attribute(box.id(), "dimension", std::int64_t{3});
     h5::write_attribute(box.id(), "boundary", std::vector<std::string>{"none", "none", "none"});
   }
+  impl_->reserve = DiskReserve(path);
+  impl_->flush_and_hold();
 }
 
 void write_h5md_header(std::int64_t f, const H5mdMetadata& meta) {
@@ -204,11 +250,13 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, const H5
   truncate_elements(f, "observables", last);
   h5::remove(f, "results");
   impl->open_snapshots();
+  impl->reserve = DiskReserve(path);
+  impl->flush_and_hold();
   return std::unique_ptr<H5mdWriter>(new H5mdWriter(std::move(impl)));
 }
 
 H5mdWriter::~H5mdWriter() {
-  if (!impl_) return;
+  if (!impl_ || impl_->stopped) return;
   // a destructor cannot report: what is lost here is what flush() would have thrown about
   try {
     for (auto& [name, s] : impl_->series) impl_->write_pending(s);
@@ -234,6 +282,8 @@ void H5mdWriter::append_snapshot(std::uint64_t step, double time_s, const GrainS
     throw h5::Error(m.path + ": snapshot of " + std::to_string(n) + " grains, the file has " +
                     std::to_string(m.n));
   }
+  // position, velocity and spin, and once radius, mass and material
+  m.will_append(n * 9 * sizeof(double) + (h5::exists(f, g + "/radius") ? 0 : n * 3 * sizeof(double)));
   // constant per grain: H5MD time-independent elements, plain datasets
   if (!h5::exists(f, g + "/radius")) {
     h5::Handle pg = h5::open_group(f, g);
@@ -305,6 +355,7 @@ void H5mdWriter::append_series(const std::string& name, std::uint64_t step, doub
                     ", " + std::to_string(width) + " appended");
   }
   Impl::Series& s = it->second;
+  m.will_append((2 + width) * sizeof(double));
   s.steps.push_back(static_cast<std::int64_t>(step));
   s.times.push_back(time_s);
   s.values.insert(s.values.end(), value, value + width);
@@ -330,6 +381,7 @@ void H5mdWriter::write_result(const std::string& group, const std::string& name,
                               const std::vector<double>& data, std::size_t rows, std::size_t cols,
                               const std::string& unit_si, const std::string& description) {
   Impl& m = *impl_;
+  m.will_append(data.size() * sizeof(double));
   std::string full = "results/" + group + "/" + name;
   const std::size_t cut = full.rfind('/');
   h5::Handle parent = h5::require_group(m.file.id(), full.substr(0, cut));
@@ -342,9 +394,7 @@ void H5mdWriter::write_result(const std::string& group, const std::string& name,
 }
 
 void H5mdWriter::flush() {
-  Impl& m = *impl_;
-  for (auto& [name, s] : m.series) m.write_pending(s);
-  if (H5Fflush(m.file.id(), H5F_SCOPE_GLOBAL) < 0) throw h5::Error("HDF5: flushing " + m.path + h5::cause());
+  impl_->flush_and_hold();
 }
 
 namespace {

@@ -160,10 +160,12 @@ int cmd_run(const std::string& scene_path, RunOptions o) {
   const std::string out = output_path(s, o);
   try {
     return run_scene(s, o, say);
-  } catch (const h5::Error& e) {  // name the file: the HDF5 layer does not know it
-    throw h5::Error(fmt::format("writing {}: {} (what was flushed before may be readable; once there is space, "
+  } catch (const h5::Error& e) {  // name the file: the HDF5 layer does not always know it
+    std::string cause = e.what();
+    if (cause.rfind(out + ": ", 0) == 0) cause.erase(0, out.size() + 2);
+    throw h5::Error(fmt::format("writing {}: {} (the output is whole up to its last flush; once there is space, "
                                 "resume from the last checkpoint if one was written: vibrodem run {} --resume-or-start{})",
-                                out, e.what(), s.file, o.out.empty() ? "" : " --out " + o.out));
+                                out, cause, s.file, o.out.empty() ? "" : " --out " + o.out));
   }
 }
 
