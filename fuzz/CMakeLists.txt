@@ -1,9 +1,9 @@
 # libFuzzer targets (cmake -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_BUILD_TYPE=Fuzz): the scene
-# parser, the initial_csv reader, a checkpoint's restore. `ctest -L fuzz` runs each for
-# VIBRODEM_FUZZ_SECONDS on its seed corpus and every input that ever crashed it
+# parser, the initial_csv reader, a checkpoint's restore of the engine and of the observers.
+# `ctest -L fuzz` runs each for VIBRODEM_FUZZ_SECONDS on its seed corpus and every input that ever crashed it
 # (fuzz/regressions/TARGET/); docs/testing.md says how to run them longer.
 set(VIBRODEM_FUZZ_SECONDS 60 CACHE STRING "seconds each fuzz target runs under ctest -L fuzz")
-foreach(target fuzz_scene fuzz_csv fuzz_restore)
+foreach(target fuzz_scene fuzz_csv fuzz_restore fuzz_observers)
   add_executable(${target} ${target}.cpp)
   target_link_libraries(${target} PRIVATE vd_tools)
   target_compile_definitions(${target} PRIVATE VD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -12,6 +12,9 @@ namespace {
 
 using flat::add_compensated;
 using flat::next;
+using flat::next_count;
+using flat::next_finite;
+using flat::next_length;
 
 constexpr double kTag = 0x414e47;  // "ANG"
 
@@ -81,24 +84,18 @@ void GrainAngles::load(flat::Cursor& in) {
     throw std::invalid_argument("GrainAngles::load: the saved state is not a GrainAngles'");
   if (next(in) != r_min_m_)
     throw std::invalid_argument("GrainAngles::load: saved r_min_m differs from this object's");
-  const double n = next(in), samples = next(in);
-  if (!(n >= 0 && n < 4294967296.0 && n == std::floor(n) && samples >= 0 &&
-        samples < 9007199254740992.0 && samples == std::floor(samples)))
-    throw std::invalid_argument("GrainAngles::load: corrupt counts in saved state");
-  samples_ = static_cast<std::uint64_t>(samples);
-  omega_c_ = next(in);
-  theta_c_ = next(in);
-  theta_c_comp_ = next(in);
-  t_last_s_ = next(in);
-  const auto N = static_cast<std::size_t>(n);
+  const std::size_t N = next_length(in, "GrainAngles", 4);
+  samples_ = next_count(in, "GrainAngles");
+  omega_c_ = next_finite(in, "GrainAngles");
+  theta_c_ = next_finite(in, "GrainAngles");
+  theta_c_comp_ = next_finite(in, "GrainAngles");
+  t_last_s_ = next_finite(in, "GrainAngles");
   a_.resize(N);
   turns_.resize(N);
   theta_.resize(N);
   thetadot_.resize(N);
-  for (auto& x : a_) x = next(in);
-  for (auto& x : turns_) x = next(in);
-  for (auto& x : theta_) x = next(in);
-  for (auto& x : thetadot_) x = next(in);
+  for (auto* v : {&a_, &turns_, &theta_, &thetadot_})
+    for (auto& x : *v) x = next_finite(in, "GrainAngles");
 }
 
 }  // namespace vd

@@ -12,6 +12,7 @@ namespace {
 
 using flat::next;
 using flat::next_count;
+using flat::next_length;
 
 constexpr double kTag = 0x444953;  // "DIS"
 
@@ -202,7 +203,7 @@ void DisplacementHistogram::load(flat::Cursor& in) {
       for (auto& x : l.counts) x = next(in);
       l.pilot.clear();
     } else {
-      l.pilot.resize(next_count(in, "DisplacementHistogram"));
+      l.pilot.resize(next_length(in, "DisplacementHistogram"));
       for (auto& x : l.pilot) x = next(in);
       l.counts.clear();
     }

@@ -36,7 +36,7 @@ void FarCollective::load(flat::Cursor& in) {
   omega_ = flat::next(in);
   theta_ = flat::next(in);
   theta_comp_ = flat::next(in);
-  t_last_s_ = flat::next(in);
+  t_last_s_ = flat::next_finite(in, "FarCollective");
   in_reach_ = flat::next(in);
 }
 

@@ -36,6 +36,8 @@ class FarCollective {
   double omega_far() const { return omega_; }                  // rad/s
   double theta_far() const { return theta_ + theta_comp_; }    // rad
   double grains_in_reach() const { return in_reach_; }
+  std::uint64_t samples() const { return samples_; }
+  double time_s() const { return t_last_s_; }                  // of the last sample
 
   void save(std::vector<double>& out) const;
   void load(flat::Cursor& in);

@@ -29,6 +29,7 @@ class Cursor {
     return *in_++;
   }
   const double* position() const { return in_; }
+  std::size_t remaining() const { return static_cast<std::size_t>(end_ - in_); }
   bool at_end() const { return in_ == end_; }
 
  private:
@@ -44,6 +45,23 @@ inline std::uint64_t next_count(Cursor& in, const char* who) {
   if (!(v >= 0 && v < 9007199254740992.0 && v == std::floor(v)))
     throw std::invalid_argument(std::string(who) + "::load: corrupt count in saved state");
   return static_cast<std::uint64_t>(v);
+}
+
+// the length of a saved array of `numbers_per_item` numbers an item: a count no larger than
+// what the state still holds, so a corrupt length is refused before anything is allocated
+inline std::size_t next_length(Cursor& in, const char* who, std::size_t numbers_per_item = 1) {
+  const std::uint64_t n = next_count(in, who);
+  if (n > in.remaining() / numbers_per_item)
+    throw std::invalid_argument(std::string(who) + "::load: a saved length of " + std::to_string(n) +
+                                " is longer than the saved state");
+  return static_cast<std::size_t>(n);
+}
+
+// a number that is finite in every state the object can reach
+inline double next_finite(Cursor& in, const char* who) {
+  const double v = next(in);
+  if (!std::isfinite(v)) throw std::invalid_argument(std::string(who) + "::load: a non-finite number in saved state");
+  return v;
 }
 
 }  // namespace vd::flat

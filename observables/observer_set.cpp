@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <fmt/format.h>
+
 #include "observables/angles.hpp"
 #include "observables/bed_summary.hpp"
 #include "observables/covariance.hpp"
@@ -335,7 +337,7 @@ std::vector<NamedState> ObserverSet::save() const {
   return out;
 }
 
-void ObserverSet::load(const std::vector<NamedState>& in) {
+void ObserverSet::load(const std::vector<NamedState>& in, double resume_time_s) {
   const auto fail = [](const std::string& what) {
     throw std::invalid_argument("checkpoint: the observers' state does not fit this scene's observers (" + what + ")");
   };
@@ -365,6 +367,20 @@ void ObserverSet::load(const std::vector<NamedState>& in) {
   });
   std::size_t k = 1;
   for_each_observer(*p_, [&](const char*, auto& o) { read(k++, [&](flat::Cursor& c) { o.load(c); }); });
+  // the parts agree with each other and with the run they resume: every sample seen by the
+  // observers that count them, the last one at the resume time, over the bed's grains
+  const auto agree = [&](const char* name, std::uint64_t samples, double time_s) {
+    if (samples != samples_)
+      fail(fmt::format("part {} has seen {} samples, part set {}", name, samples, samples_));
+    if (samples_ > 0 && time_s != resume_time_s)
+      fail(fmt::format("part {}'s last sample is at t = {} s, the run resumes at {} s", name, time_s, resume_time_s));
+  };
+  if (p_->angles) {
+    agree("angles", p_->angles->samples(), p_->angles->time_s());
+    if (samples_ > 0 && p_->angles->grains() != grains_)
+      fail(fmt::format("part angles holds {} grains, the bed has {}", p_->angles->grains(), grains_));
+  }
+  if (p_->far) agree("far_from_probe", p_->far->samples(), p_->far->time_s());
 }
 
 }  // namespace vd

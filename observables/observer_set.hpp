@@ -135,7 +135,8 @@ class ObserverSet {
   // grains); load() into a set built with the same config checks every part's name and size
   // first (std::invalid_argument)
   std::vector<NamedState> save() const;
-  void load(const std::vector<NamedState>& in);
+  // resume_time_s: the time of the state's last sample, which the run resumes at
+  void load(const std::vector<NamedState>& in, double resume_time_s);
 
  private:
   struct Parts;

@@ -291,7 +291,7 @@ TEST_F(Runner, ObserverMemoryDoesNotGrowWithTheRun) {
     const std::vector<NamedState> state = set.save();
     // and the state reloads into a fresh set
     ObserverSet again(c, ring(200));
-    again.load(state);
+    again.load(state, (samples - 1) * c.sample_interval_s());
     const std::vector<NamedState> state2 = again.save();
     std::size_t size = 0;
     EXPECT_EQ(state.size(), state2.size());

@@ -274,7 +274,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   if (o.resume) {
     try {
       e.restore(resumed.engine);
-      observers.load(resumed.observers);
+      observers.load(resumed.observers, e.time_s());
     } catch (const std::invalid_argument& err) {  // name the file
       throw std::runtime_error(fmt::format("{}: {}", ckpt, err.what()));
     }
