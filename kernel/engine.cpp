@@ -27,7 +27,7 @@ Engine::Engine(GrainState grains, CoefficientTable table, EngineSettings setting
       coefficients_.mu.push_back(c.mu);
     }
   set_threads(settings.threads);
-  for (auto* a : {&near_x_, &near_y_, &near_z_, &budget_m_, &next_budget_m_}) a->assign(grains_.size(), 0.0);
+  for (auto* a : {&near_.x, &near_.y, &near_.z, &near_.budget_m, &near_.next_budget_m}) a->assign(grains_.size(), 0.0);
   contact_step_ = {settings_.dt_s, settings_.collision, 0.0};
   rebuild_limit2_ = 0.25 * settings_.skin_m * settings_.skin_m;
 }
@@ -189,22 +189,15 @@ void Engine::build_partition(int p, double t_s) {
 // and step at N = 2600, 0.26 touching). So every few steps the candidates that can touch
 // soon are listed, and only they are tested: each grain gets a budget, the distance it may
 // move from where it is, of kNearHorizonSteps steps at its own speed plus a margin for what
-// its contacts and gravity add, and the list holds every pair whose gap is below the sum of
+// its contacts and gravity add (near_budget_m, integrator.hpp), and the list holds every pair whose gap is below the sum of
 // the two budgets (plus the resolved scheme's reach). A pair left out cannot touch while both
 // of its grains stay within their budgets; kick_drift() checks that every step, and the
 // lists are made again as soon as one grain leaves its budget. The step's contacts are
 // therefore the same, in the same order, as testing every candidate: the trajectories are
-// bitwise those of the full test. A grain that a collision speeds up outruns its budget
-// first; horizon and margin were chosen by measurement (bench/results).
+// bitwise those of the full test.
 namespace {
-constexpr double kNearHorizonSteps = 4;
-constexpr double kNearSpeedMargin_m_s = 0.2;
 // listing a pair a nanometre early makes the test's rounding irrelevant
 constexpr double kNearSlack_m = 1e-9;
-// the distance (m) a grain at speed sqrt(v2) may move before the near lists are made again
-inline double near_budget_m(double v2_m2_s2, double dt_s) {
-  return kNearHorizonSteps * dt_s * (std::sqrt(v2_m2_s2) + kNearSpeedMargin_m_s);
-}
 }  // namespace
 
 void Engine::next_budgets(int p) {
@@ -212,8 +205,8 @@ void Engine::next_budgets(int p) {
   double budget_max = 0;
   for (const auto& [i0, i1] : parts_[p].owned)
     for (std::size_t i = i0; i < i1; ++i) {
-      next_budget_m_[i] = near_budget_m(g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i], settings_.dt_s);
-      budget_max = std::max(budget_max, next_budget_m_[i]);
+      near_.next_budget_m[i] = near_budget_m(g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i], settings_.dt_s);
+      budget_max = std::max(budget_max, near_.next_budget_m[i]);
     }
   parts_[p].next_budget_max_m = budget_max;
 }
@@ -225,8 +218,8 @@ void Engine::refresh_near(int p, double moved_m) {
   Partition& P = parts_[p];
   for (const auto& [i0, i1] : P.owned)
     for (std::size_t i = i0; i < i1; ++i) {
-      near_x_[i] = g.x[i]; near_y_[i] = g.y[i]; near_z_[i] = g.z[i];
-      budget_m_[i] = next_budget_m_[i];
+      near_.x[i] = g.x[i]; near_.y[i] = g.y[i]; near_.z[i] = g.z[i];
+      near_.budget_m[i] = near_.next_budget_m[i];
     }
   double budget_max = 0;
   for (const Partition& Q : parts_) budget_max = std::max(budget_max, Q.next_budget_max_m);
@@ -237,7 +230,7 @@ void Engine::refresh_near(int p, double moved_m) {
   P.near.resize(nk);
   const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
   const double* __restrict z = g.z.data(); const double* __restrict radius = g.radius_m.data();
-  const double* __restrict budget = next_budget_m_.data();
+  const double* __restrict budget = near_.next_budget_m.data();
   const std::uint32_t* __restrict rows_i = P.cand_i.data(); const std::uint32_t* __restrict rows_j = P.cand_j.data();
   std::uint32_t* __restrict near = P.near.data();
   std::size_t n = 0;
@@ -425,90 +418,21 @@ void Engine::add_shares_and_kick(int p, bool kick) {
       }
     }
   }
-  if (!kick) return;
-  const double half = 0.5 * settings_.dt_s;
-  const double* __restrict fx = g.fx.data(); const double* __restrict fy = g.fy.data(); const double* __restrict fz = g.fz.data();
-  const double* __restrict tx = g.tx.data(); const double* __restrict ty = g.ty.data(); const double* __restrict tz = g.tz.data();
-  double* __restrict vx = g.vx.data(); double* __restrict vy = g.vy.data(); double* __restrict vz = g.vz.data();
-  double* __restrict wx = g.wx.data(); double* __restrict wy = g.wy.data(); double* __restrict wz = g.wz.data();
-  const double* __restrict inv_m = g.inv_mass.data();
-  const double* __restrict inv_i = g.inv_inertia.data();
-  for (const auto& range : P.owned) {
-    const std::size_t i0 = range.first, i1 = range.second;  // not bindings: clang 14 cannot use them in omp simd
-#pragma omp simd
-    for (std::size_t i = i0; i < i1; ++i) {
-      vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
-      wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
-    }
-  }
+  if (kick) half_kick(g, P.owned, settings_.dt_s);
 }
 
-// The per-grain loops go through __restrict pointers: without them GCC cannot prove that
-// the arrays do not overlap and keeps them scalar.
 void Engine::kick_drift(int p, std::uint64_t step) {
-  GrainState& g = grains_;
   Partition& P = parts_[p];
-  const double dt = settings_.dt_s, half = 0.5 * dt;
-  const double* __restrict fx = g.fx.data(); const double* __restrict fy = g.fy.data(); const double* __restrict fz = g.fz.data();
-  const double* __restrict tx = g.tx.data(); const double* __restrict ty = g.ty.data(); const double* __restrict tz = g.tz.data();
-  double* __restrict vx = g.vx.data(); double* __restrict vy = g.vy.data(); double* __restrict vz = g.vz.data();
-  double* __restrict wx = g.wx.data(); double* __restrict wy = g.wy.data(); double* __restrict wz = g.wz.data();
-  double* __restrict x = g.x.data(); double* __restrict y = g.y.data(); double* __restrict z = g.z.data();
-  const double* __restrict xb = g.x_built.data(); const double* __restrict yb = g.y_built.data();
-  const double* __restrict zb = g.z_built.data();
-  const double* __restrict inv_m = g.inv_mass.data();
-  const double* __restrict inv_i = g.inv_inertia.data();
-  if (settings_.collision == Collision::resolved) {
-    double* __restrict ax = g.ax.data(); double* __restrict ay = g.ay.data(); double* __restrict az = g.az.data();
-    const double* __restrict ex = g.excess_fx.data(); const double* __restrict ey = g.excess_fy.data();
-    const double* __restrict ez = g.excess_fz.data();
-    for (const auto& range : P.owned) {
-      const std::size_t i0 = range.first, i1 = range.second;  // not bindings: clang 14 cannot use them in omp simd
-#pragma omp simd
-      for (std::size_t i = i0; i < i1; ++i) {
-        ax[i] = (fx[i] - ex[i]) * inv_m[i]; ay[i] = (fy[i] - ey[i]) * inv_m[i]; az[i] = (fz[i] - ez[i]) * inv_m[i];
-      }
-    }
-  }
-  const double* __restrict nx = near_x_.data(); const double* __restrict ny = near_y_.data();
-  const double* __restrict nz = near_z_.data(); const double* __restrict budget = budget_m_.data();
-  double* __restrict next_budget = next_budget_m_.data();
-  double moved2 = 0;  // from x_built; the partition keeps the largest since the build
-  double sum = 0;     // of every position and velocity: not finite as soon as one is not
-  double outrun = -1;  // the largest squared distance from the near lists' position beyond the budget
-  double budget_max = 0;
-  double power = 0;  // of the forces but gravity (see account_previous)
-  const Vec3 grav = settings_.gravity_m_s2;
-  const double* __restrict mass = g.mass_kg.data();
-  for (const auto& range : P.owned) {
-    const std::size_t i0 = range.first, i1 = range.second;  // not bindings: clang 14 cannot use them in omp simd
-#pragma omp simd reduction(max : moved2, outrun, budget_max) reduction(+ : sum, power)
-  for (std::size_t i = i0; i < i1; ++i) {
-    vx[i] += half * fx[i] * inv_m[i]; vy[i] += half * fy[i] * inv_m[i]; vz[i] += half * fz[i] * inv_m[i];
-    wx[i] += half * tx[i] * inv_i[i]; wy[i] += half * ty[i] * inv_i[i]; wz[i] += half * tz[i] * inv_i[i];
-    power += (fx[i] - mass[i] * grav.x) * vx[i] + (fy[i] - mass[i] * grav.y) * vy[i] + (fz[i] - mass[i] * grav.z) * vz[i] +
-             tx[i] * wx[i] + ty[i] * wy[i] + tz[i] * wz[i];
-    x[i] += dt * vx[i]; y[i] += dt * vy[i]; z[i] += dt * vz[i];
-    const double dx = x[i] - xb[i], dy = y[i] - yb[i], dz = z[i] - zb[i];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    moved2 = moved2 > d2 ? moved2 : d2;
-    sum += x[i] + y[i] + z[i] + vx[i] + vy[i] + vz[i] + wx[i] + wy[i] + wz[i];
-    const double ex = x[i] - nx[i], ey = y[i] - ny[i], ez = z[i] - nz[i];
-    const double beyond = ex * ex + ey * ey + ez * ez - budget[i] * budget[i];
-    outrun = outrun > beyond ? outrun : beyond;
-    next_budget[i] = near_budget_m(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i], dt);
-    budget_max = budget_max > next_budget[i] ? budget_max : next_budget[i];
-  }
-  }
-  P.max_moved2 = std::max(P.max_moved2, moved2);
-  P.previous_power_w = power;
-  P.over_budget = outrun > 0;
-  P.next_budget_max_m = budget_max;
-  if (!std::isfinite(sum) && P.fault.empty()) {
-    for (const auto& [i0, i1] : P.owned)
-      for (std::size_t i = i0; i < i1 && P.fault.empty(); ++i)
-        if (!std::isfinite(x[i] + y[i] + z[i] + vx[i] + vy[i] + vz[i] + wx[i] + wy[i] + wz[i]))
-          P.fault = "grain " + std::to_string(g.id[i] + 1) + " has a non-finite position or velocity";
+  const DriftReport r = vd::kick_drift(grains_, P.owned, settings_.dt_s, settings_.gravity_m_s2,
+                                       settings_.collision == Collision::resolved, near_);
+  P.max_moved2 = std::max(P.max_moved2, r.moved2_m2);
+  P.previous_power_w = r.power_w;
+  P.over_budget = r.over_budget;
+  P.next_budget_max_m = r.next_budget_max_m;
+  if (!r.finite && P.fault.empty()) {
+    if (r.non_finite_slot >= 0)
+      P.fault = "grain " + std::to_string(grains_.id[static_cast<std::size_t>(r.non_finite_slot)] + 1) +
+                " has a non-finite position or velocity";
     P.fault_step = step;
   }
 }

@@ -41,6 +41,7 @@
 #include "kernel/gap_buckets.hpp"
 #include "kernel/grains.hpp"
 #include "kernel/hertz_mindlin.hpp"
+#include "kernel/integrator.hpp"
 #include "kernel/neighbor_list.hpp"
 #include "kernel/state_reader.hpp"
 
@@ -246,7 +247,7 @@ class Engine {
   void order_by_gap(Partition& P);
   void partition_forces(int p, double t_s, double moved_m, bool refresh_near_list);
   void refresh_near(int p, double moved_m);
-  // the budgets a near list made now would give the partition's grains (next_budget_m_)
+  // the budgets a near list made now would give the partition's grains (near_.next_budget_m)
   void next_budgets(int p);
   bool near_lists_outrun() const {
     bool over = false;
@@ -276,10 +277,7 @@ class Engine {
   EngineCounters counters_;
   ContactStep contact_step_;
   double rebuild_limit2_ = 0;  // squared displacement since the build that triggers the next
-  // per slot: the position at the last near-list refresh, the distance (m) the grain may move
-  // from there before the near lists must be made again, and the budget the next refresh
-  // would give it from its present speed (refresh_near)
-  AlignedVector<double> near_x_, near_y_, near_z_, budget_m_, next_budget_m_;
+  NearBudgets near_;  // per slot (refresh_near)
   std::size_t split_ = 0;  // first slot of partition 1
   std::uint64_t step_ = 0;
   bool forces_ready_ = false;
