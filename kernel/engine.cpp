@@ -45,15 +45,15 @@ void Engine::set_threads(int threads) {
 }
 
 void Engine::split_partitions(std::size_t split) {
-  static_assert(kPartitions == 2, "owner() and the split assume two partitions");
+  static_assert(kPartitions == 2, "owner_of() and the split assume two partitions");
   const std::size_t n = grains_.size();
   // at a cache-line boundary of the per-grain arrays: a line written by both threads would
   // travel between the cores at every step (~220 ns a trip, docs/performance.md), and the loops of
   // partition 1 start aligned
   constexpr std::size_t kLine = kAlignBytes / sizeof(double);
   split_ = std::min(n, (split + kLine / 2) / kLine * kLine);
-  parts_[0].owned = {{0, split_}};
-  parts_[1].owned = {{split_, n}};
+  parts_[0].pairs.owned = {{0, split_}};
+  parts_[1].pairs.owned = {{split_, n}};
   counters_.grains[0] = split_;
   counters_.grains[1] = n - split_;
 }
@@ -102,86 +102,26 @@ void Engine::prepare_rebuild() {
   list_ready_ = true;
 }
 
-// P's touching pairs' histories into `out`, keyed by id pair, as seen from the lower id
-void Engine::collect_pair_histories(const Partition& P, ContactHistory& out, std::uint64_t step) const {
-  const GrainState& g = grains_;
-  for (std::size_t k = 0; k < P.tested; ++k) {
-    if (!P.touching[k]) continue;
-    const std::uint32_t i = P.cand_i[k], j = P.cand_j[k];
-    const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
-    out.touch(pair_key(g.id[i], g.id[j]), step) = sign * Vec3{P.shear.x[k], P.shear.y[k], P.shear.z[k]};
-  }
-}
-
-// Each partition keeps its own pairs' shears across a rebuild, so that the threads save
-// them side by side rather than one waiting for the other; build_partition() looks a pair
-// up in every partition's, as a sort moves the split.
+// Each partition keeps its own pairs' shears across a rebuild (PairPartition::build looks a
+// pair up in every partition's, as a sort moves the split).
 void Engine::save_histories(int p) {
   if (restored_) return;
-  Partition& P = parts_[p];
-  P.saved.clear();
-  collect_pair_histories(P, P.saved, 0);
-}
-
-// The candidates in the order of their gap at the build (GapBuckets, up to the skin), within
-// a bucket in the rows' order: most of a fluidized bed's candidates are a skin apart and stay
-// so for most of the list's life.
-void Engine::order_by_gap(Partition& P) {
-  const GrainState& g = grains_;
-  const std::size_t nk = P.rows.j.size();
-  P.gaps.set_range(settings_.skin_m);
-  P.bucket.resize(nk);
-  for (std::size_t k = 0; k < nk; ++k) {
-    const std::uint32_t i = P.rows.i[k], j = P.rows.j[k];
-    const double dx = g.x[i] - g.x[j], dy = g.y[i] - g.y[j], dz = g.z[i] - g.z[j];
-    const double d2 = dx * dx + dy * dy + dz * dz, r_sum = g.radius_m[i] + g.radius_m[j];
-    P.bucket[k] = static_cast<std::uint8_t>(P.gaps.bucket(d2 < r_sum * r_sum, std::sqrt(d2) - r_sum));
-  }
-  const std::vector<std::uint32_t> perm = P.gaps.order(P.bucket);
-  P.cand_i.resize(nk);
-  P.cand_j.resize(nk);
-  P.cand_touch2_m2.resize(nk);
-  for (std::size_t a = 0; a < nk; ++a) {
-    const std::uint32_t i = P.rows.i[perm[a]], j = P.rows.j[perm[a]];
-    const double r_sum = g.radius_m[i] + g.radius_m[j];
-    P.cand_i[a] = i;
-    P.cand_j[a] = j;
-    P.cand_touch2_m2[a] = r_sum * r_sum;
-  }
+  parts_[p].pairs.save_histories(grains_);
 }
 
 void Engine::build_partition(int p, double t_s) {
   GrainState& g = grains_;
   Partition& P = parts_[p];
-  list_.rows(g, settings_.skin_m, P.owned, P.rows);
-  const std::size_t nk = P.rows.j.size();
-  counters_.candidates[p] = nk;
-  order_by_gap(P);
-  P.shear.assign(nk);
-  P.touching.assign(nk, 0);
-  P.tested = P.gaps.touching();
-  bool any_saved = false;
-  for (const Partition& Q : parts_) any_saved = any_saved || Q.saved.size() > 0;
-  if (any_saved) {
-    for (std::size_t k = 0; k < P.gaps.touching(); ++k) {
-      const std::uint32_t i = P.cand_i[k], j = P.cand_j[k];
-      const PairKey key = pair_key(g.id[i], g.id[j]);
-      const Vec3* s = nullptr;  // its own partition's table first: most pairs stay
-      for (int r = 0; r < kPartitions && !s; ++r) s = parts_[(p + r) % kPartitions].saved.find(key);
-      if (!s) continue;
-      const double sign = g.id[i] < g.id[j] ? 1.0 : -1.0;
-      P.shear.x[k] = sign * s->x;
-      P.shear.y[k] = sign * s->y;
-      P.shear.z[k] = sign * s->z;
-      P.touching[k] = 1;
-    }
-  }
-  for (const auto& [i0, i1] : P.owned)
+  const ContactHistory* saved[kPartitions];
+  for (int r = 0; r < kPartitions; ++r) saved[r] = &parts_[r].pairs.saved_histories();
+  P.pairs.build(g, list_, pair_settings(), p, saved);
+  counters_.candidates[p] = P.pairs.candidates();
+  for (const auto& [i0, i1] : P.pairs.owned)
     for (std::size_t i = i0; i < i1; ++i) {
       g.x_built[i] = g.x[i]; g.y_built[i] = g.y[i]; g.z_built[i] = g.z[i];
     }
   P.max_moved2 = 0;
-  for (auto& b : boundaries_) b->rebuild(g, t_s, settings_.skin_m, p, P.owned);
+  for (auto& b : boundaries_) b->rebuild(g, t_s, settings_.skin_m, p, P.pairs.owned);
 }
 
 // The near list. Most candidates of a fluidized bed are far from touching, yet the gap
@@ -203,7 +143,7 @@ constexpr double kNearSlack_m = 1e-9;
 void Engine::next_budgets(int p) {
   const GrainState& g = grains_;
   double budget_max = 0;
-  for (const auto& [i0, i1] : parts_[p].owned)
+  for (const auto& [i0, i1] : parts_[p].pairs.owned)
     for (std::size_t i = i0; i < i1; ++i) {
       near_.next_budget_m[i] = near_budget_m(g.vx[i] * g.vx[i] + g.vy[i] * g.vy[i] + g.vz[i] * g.vz[i], settings_.dt_s);
       budget_max = std::max(budget_max, near_.next_budget_m[i]);
@@ -214,40 +154,10 @@ void Engine::next_budgets(int p) {
 // the near list of partition p from the candidates whose gap at the build can have closed
 // within moved_m plus reach plus two budgets; every partition refreshes at the same step
 void Engine::refresh_near(int p, double moved_m) {
-  const GrainState& g = grains_;
-  Partition& P = parts_[p];
-  for (const auto& [i0, i1] : P.owned)
-    for (std::size_t i = i0; i < i1; ++i) {
-      near_.x[i] = g.x[i]; near_.y[i] = g.y[i]; near_.z[i] = g.z[i];
-      near_.budget_m[i] = near_.next_budget_m[i];
-    }
   double budget_max = 0;
   for (const Partition& Q : parts_) budget_max = std::max(budget_max, Q.next_budget_max_m);
   const double reach = contact_step_.reach_m + kNearSlack_m;
-  const std::size_t nk = P.gaps.tested(moved_m + reach + 2 * budget_max);
-  P.candidate_tests += nk;
-  P.tested = std::max(P.tested, nk);
-  P.near.resize(nk);
-  const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
-  const double* __restrict z = g.z.data(); const double* __restrict radius = g.radius_m.data();
-  const double* __restrict budget = near_.next_budget_m.data();
-  const std::uint32_t* __restrict rows_i = P.cand_i.data(); const std::uint32_t* __restrict rows_j = P.cand_j.data();
-  std::uint32_t* __restrict near = P.near.data();
-  std::size_t n = 0;
-  for (std::size_t k = 0; k < nk; ++k) {
-    const std::uint32_t i = rows_i[k], j = rows_j[k];
-    const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-    const double within = radius[i] + radius[j] + reach + budget[i] + budget[j];
-    const bool listed = dx * dx + dy * dy + dz * dz < within * within;
-    near[n] = static_cast<std::uint32_t>(k);
-    n += listed;
-    if (!listed && P.touching[k]) {  // it separated at this step: as in the step's test
-      P.shear.x[k] = P.shear.y[k] = P.shear.z[k] = 0;
-      P.shear.a_other[k] = std::numeric_limits<double>::quiet_NaN();
-      P.touching[k] = 0;
-    }
-  }
-  P.near.resize(n);
+  parts_[p].pairs.refresh_near(grains_, near_, moved_m + reach + 2 * budget_max, reach);
 }
 
 void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_near_list) {
@@ -261,7 +171,7 @@ void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_ne
     const double* __restrict mass = g.mass_kg.data();
     double* __restrict fx = f.fx; double* __restrict fy = f.fy; double* __restrict fz = f.fz;
     double* __restrict tx = f.tx; double* __restrict ty = f.ty; double* __restrict tz = f.tz;
-    for (const auto& range : P.owned) {
+    for (const auto& range : P.pairs.owned) {
       const std::size_t i0 = range.first, i1 = range.second;  // not bindings: clang 14 cannot use them in omp simd
 #pragma omp simd
       for (std::size_t i = i0; i < i1; ++i) {
@@ -272,106 +182,14 @@ void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_ne
         for (std::size_t i = i0; i < i1; ++i) f.excess_fx[i] = f.excess_fy[i] = f.excess_fz[i] = 0;
     }
   }
-  ContactList& c = P.contacts;
   if (refresh_near_list) refresh_near(p, moved_m);
-  const std::uint32_t* __restrict near = P.near.data();
-  const std::size_t nn = P.near.size();
-  P.candidate_tests += nn;
-  c.reserve(P.cand_i.size() + simd_width(settings_.collision));
-  const int m = coefficients_.materials;
-  const double* __restrict x = g.x.data(); const double* __restrict y = g.y.data();
-  const double* __restrict z = g.z.data(); const double* __restrict radius = g.radius_m.data();
-  const std::int32_t* __restrict material = g.material.data();
-  const std::uint32_t* __restrict rows_j = P.cand_j.data();
-  std::uint8_t* __restrict touching = P.touching.data();
-  double* __restrict sx = P.shear.x.data(); double* __restrict sy = P.shear.y.data();
-  double* __restrict sz = P.shear.z.data();
-  double* __restrict a_other = P.shear.a_other.data();
-  std::int64_t* __restrict ci = c.i.data(); std::int64_t* __restrict cj = c.j.data();
-  std::int64_t* __restrict ck = c.k.data(); std::int64_t* __restrict cm = c.m.data();
-  std::size_t n = 0;
-  const double reach = contact_step_.reach_m;  // 0 for Verlet: touching pairs only
-  const double* __restrict vx = g.vx.data(); const double* __restrict vy = g.vy.data();
-  const double* __restrict vz = g.vz.data();
-  // candidate test; a pair that stopped touching loses its history (LAMMPS: history dies
-  // at separation). Without branches on `touch` (7 % of the tests touch, in runs the
-  // predictor misses), each test writes its k to the list and only a touch keeps it.
-  const std::uint32_t* __restrict rows_i = P.cand_i.data();
-  const double* __restrict touch2 = P.cand_touch2_m2.data();
-  // Verlet's loop without the relative speed's loads, which only the resolved scheme's pairs
-  // apart need
-  const auto test_candidates = [&](auto within_reach) {
-    for (std::size_t q = 0; q < nn; ++q) {
-      const std::uint32_t k = near[q], i = rows_i[k], j = rows_j[k];
-      const double dx = x[i] - x[j], dy = y[i] - y[j], dz = z[i] - z[j];
-      const double d2 = dx * dx + dy * dy + dz * dz;
-      bool touch;
-      if constexpr (within_reach) {  // resolved: touching, or apart at the sample but closing within the step
-        const double dvx = vx[i] - vx[j], dvy = vy[i] - vy[j], dvz = vz[i] - vz[j];
-        touch = contact_step_.pair_takes_part(d2, radius[i] + radius[j], dvx * dvx + dvy * dvy + dvz * dvz);
-      } else {
-        touch = d2 < touch2[k];
-      }
-      ck[n] = static_cast<std::int64_t>(k);
-      n += touch;
-      if (touching[k] > touch) {
-        sx[k] = sy[k] = sz[k] = 0;
-        if constexpr (within_reach) a_other[k] = std::numeric_limits<double>::quiet_NaN();
-      }
-      touching[k] = touch;
-    }
-  };
-  if (reach > 0) test_candidates(std::true_type{});
-  else test_candidates(std::false_type{});
-  for (std::size_t q = 0; q < n; ++q) {
-    const std::uint32_t i = rows_i[ck[q]], j = rows_j[ck[q]];
-    ci[q] = i; cj[q] = j; cm[q] = material[i] * m + material[j];
-  }
-  c.count = n;
-  const std::size_t width = settings_.simd ? simd_width(settings_.collision) : 1;
-  c.pad(width);
-  if (settings_.simd) contact_forces_simd(g, coefficients_, settings_.dt_s, c, P.shear, settings_.collision);
-  else contact_forces_scalar(g, coefficients_, settings_.dt_s, c, P.shear, settings_.collision);
-  P.shares.clear();
-  const double dt = settings_.dt_s;
-  double contact_work = 0, elastic = 0, deepest = 0;
-  std::size_t deepest_q = 0, overlapping = 0;
-  for (std::size_t q = 0; q < c.count; ++q) {
-    const auto i = c.i[q], j = c.j[q];
-    const double ri = radius[i];
-    {  // energy ledger and stability guard
-      const double xi = c.overlap[q];
-      overlapping += xi > 0;  // the resolved scheme lists pairs about to touch too
-      contact_work += 0.5 * dt * c.power[q];  // this end's half, see EnergyLedger
-      elastic += c.elastic[q];
-      const double depth = xi / std::min(ri, radius[j]);
-      if (!(depth <= deepest)) { deepest = depth; deepest_q = q; }  // NaN counts as deepest
-    }
-    f.fx[i] += c.fx[q]; f.fy[i] += c.fy[q]; f.fz[i] += c.fz[q];
-    f.tx[i] -= ri * c.ux[q]; f.ty[i] -= ri * c.uy[q]; f.tz[i] -= ri * c.uz[q];
-    const Vec3 n = resolved ? Vec3{c.nx[q], c.ny[q], c.nz[q]} : Vec3{0, 0, 0};  // the excess's direction
-    if (resolved) f.add_excess(i, c.excess[q], n);
-    if (owner(static_cast<std::size_t>(j)) != p) {  // j belongs to another partition: its share waits
-      const double rj = radius[j], e = resolved ? -c.excess[q] : 0.0;
-      P.shares.push_back({static_cast<std::uint32_t>(j),
-                          {-c.fx[q], -c.fy[q], -c.fz[q]},
-                          {-(rj * c.ux[q]), -(rj * c.uy[q]), -(rj * c.uz[q])},
-                          {e * n.x, e * n.y, e * n.z}});
-      continue;
-    }
-    const double rj = radius[j];
-    f.fx[j] -= c.fx[q]; f.fy[j] -= c.fy[q]; f.fz[j] -= c.fz[q];
-    f.tx[j] -= rj * c.ux[q]; f.ty[j] -= rj * c.uy[q]; f.tz[j] -= rj * c.uz[q];
-    if (resolved) f.add_excess(j, -c.excess[q], n);
-  }
-  P.energy.contact_work_j += contact_work;
-  P.energy.elastic_j = elastic;
-  P.touching_contacts = overlapping;
-  if (!(deepest <= settings_.max_overlap_fraction) && P.fault.empty()) {
-    const auto i = c.i[deepest_q], j = c.j[deepest_q];
-    P.fault = "grains " + std::to_string(g.id[i] + 1) + " and " + std::to_string(g.id[j] + 1) + " overlap by " +
-              std::to_string(100 * deepest) + " % of a radius";
-  }
+  const PairReport r = P.pairs.add_forces(g, f, coefficients_, pair_settings(), contact_step_, p, split_);
+  P.energy.contact_work_j += r.contact_work_j;
+  P.energy.elastic_j = r.elastic_j;
+  P.touching_contacts = r.overlapping;
+  if (!(r.deepest <= settings_.max_overlap_fraction) && P.fault.empty())
+    P.fault = "grains " + std::to_string(g.id[r.deepest_i] + 1) + " and " + std::to_string(g.id[r.deepest_j] + 1) +
+              " overlap by " + std::to_string(100 * r.deepest) + " % of a radius";
   ContactStep step = contact_step_;
   step.grain_moved_m = 0.5 * moved_m;
   for (auto& b : boundaries_) b->add_forces(g, f, t_s, step, p);
@@ -406,24 +224,14 @@ void Engine::check_overlaps(int p, std::uint64_t step) {
 void Engine::add_shares_and_kick(int p, bool kick) {
   GrainState& g = grains_;
   const Partition& P = parts_[p];
-  for (int r = 0; r < kPartitions; ++r) {  // the other partitions' shares, in their order
-    if (r == p) continue;
-    for (const Partition::Share& s : parts_[r].shares) {
-      if (owner(s.j) != p) continue;
-      const std::uint32_t j = s.j;
-      g.fx[j] += s.force[0]; g.fy[j] += s.force[1]; g.fz[j] += s.force[2];
-      g.tx[j] += s.torque[0]; g.ty[j] += s.torque[1]; g.tz[j] += s.torque[2];
-      if (settings_.collision == Collision::resolved) {
-        g.excess_fx[j] += s.excess[0]; g.excess_fy[j] += s.excess[1]; g.excess_fz[j] += s.excess[2];
-      }
-    }
-  }
-  if (kick) half_kick(g, P.owned, settings_.dt_s);
+  for (int r = 0; r < kPartitions; ++r)  // the other partitions' shares, in their order
+    if (r != p) parts_[r].pairs.add_shares_to(g, p, split_, settings_.collision == Collision::resolved);
+  if (kick) half_kick(g, P.pairs.owned, settings_.dt_s);
 }
 
 void Engine::kick_drift(int p, std::uint64_t step) {
   Partition& P = parts_[p];
-  const DriftReport r = vd::kick_drift(grains_, P.owned, settings_.dt_s, settings_.gravity_m_s2,
+  const DriftReport r = vd::kick_drift(grains_, P.pairs.owned, settings_.dt_s, settings_.gravity_m_s2,
                                        settings_.collision == Collision::resolved, near_);
   P.max_moved2 = std::max(P.max_moved2, r.moved2_m2);
   P.previous_power_w = r.power_w;
@@ -509,7 +317,7 @@ void Engine::count_contacts() {
   counters_.pair_contacts_last_step = counters_.pairs_listed_last_step = 0;
   for (const Partition& P : parts_) {
     counters_.pair_contacts_last_step += P.touching_contacts;
-    counters_.pairs_listed_last_step += P.contacts.count;
+    counters_.pairs_listed_last_step += P.pairs.listed();
   }
 }
 
@@ -676,9 +484,9 @@ void Engine::restore(const EngineSnapshot& in) {
       (*a)[i] = row[c++];
   }
   // build_partition() looks in every partition's saved histories
-  for (Partition& Q : parts_) Q.saved.clear();
+  for (Partition& Q : parts_) Q.pairs.saved().clear();
   for (std::size_t k = 0; k < in.contact_keys.size(); ++k) {
-    Vec3& s = parts_[0].saved.touch(in.contact_keys[k], 0);
+    Vec3& s = parts_[0].pairs.saved().touch(in.contact_keys[k], 0);
     s = {in.contact_shear_m[3 * k], in.contact_shear_m[3 * k + 1], in.contact_shear_m[3 * k + 2]};
   }
   // a boundary's block refused from here on leaves the engine to be discarded, as the runner does
@@ -706,7 +514,7 @@ void Engine::restore(const EngineSnapshot& in) {
 
 ContactHistory Engine::pair_history() const {
   ContactHistory out;
-  for (const Partition& P : parts_) collect_pair_histories(P, out, step_);
+  for (const Partition& P : parts_) P.pairs.collect_histories(grains_, out, step_);
   return out;
 }
 

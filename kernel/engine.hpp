@@ -43,22 +43,10 @@
 #include "kernel/hertz_mindlin.hpp"
 #include "kernel/integrator.hpp"
 #include "kernel/neighbor_list.hpp"
+#include "kernel/pair_partition.hpp"
 #include "kernel/state_reader.hpp"
 
 namespace vd {
-
-inline constexpr int kPartitions = 2;
-
-// where a partition's forces go: the grains' own force and torque arrays, and for the
-// resolved scheme the excess of its normal forces over their elastic parts (GrainState)
-struct ForceView {
-  double *fx, *fy, *fz, *tx, *ty, *tz;
-  double *excess_fx, *excess_fy, *excess_fz;
-  // adds a resolved contact's excess along n to grain i (sign -1 for the other body)
-  void add_excess(std::size_t i, double excess_n, const Vec3& n) const {
-    excess_fx[i] += excess_n * n.x; excess_fy[i] += excess_n * n.y; excess_fz[i] += excess_n * n.z;
-  }
-};
 
 // The engine refuses to carry on with a state that cannot be physical: an overlap beyond a
 // fraction of a radius no Hertz contact of this scene reaches, or a non-finite value.
@@ -173,7 +161,7 @@ class Engine {
   // pair distance tests since the engine was made (a candidate tested in a step counts once)
   std::uint64_t candidate_tests() const {
     std::uint64_t n = 0;
-    for (const Partition& P : parts_) n += P.candidate_tests;
+    for (const Partition& P : parts_) n += P.pairs.candidate_tests();
     return n;
   }
   // forces at the current positions and velocities (done lazily before the first step)
@@ -200,32 +188,10 @@ class Engine {
   // aligned to a cache line: each thread writes its partition every step, and a line shared
   // by the two would cross between the cores (~220 ns a trip, docs/performance.md)
   struct alignas(64) Partition {
-    SlotRanges owned;
-    PairRows rows;  // of the last build, in the rows' order
-    // the candidates (i, j) in the order of their gap at the build (order_by_gap), and the
-    // square of their radii's sum (m^2): the step's test then loads no radius
-    std::vector<std::uint32_t> cand_i, cand_j;
-    std::vector<double> cand_touch2_m2;
-    GapBuckets gaps;
-    std::vector<std::uint8_t> bucket;  // scratch
-    ShearArrays shear;
-    std::vector<std::uint8_t> touching;  // per candidate, at the last force evaluation
-    std::size_t tested = 0;  // candidates tested since the build: only these can touch
-    // the near list (refresh_near): the candidates, ascending, that can touch before one of
-    // their grains leaves its budget; the step tests only these
-    std::vector<std::uint32_t> near;
+    PairPartition pairs;  // its grains (pairs.owned) and their pairs
     bool over_budget = false;  // a grain of the partition left its budget at the last drift
     double next_budget_max_m = 0;  // the largest of its grains' next budgets
-    ContactHistory saved;    // the touching pairs' shears in transit across a rebuild
-    ContactList contacts;
-    std::size_t touching_contacts = 0;  // of those, overlapping at the last evaluation
-    // what the contacts whose j lies in another partition add to j, packed for the thread
-    // that owns j: read from the contact list, they pulled up to 7 lines each across cores
-    struct Share {
-      std::uint32_t j;
-      double force[3], torque[3], excess[3];
-    };
-    std::vector<Share> shares;
+    std::size_t touching_contacts = 0;  // pairs overlapping at the last evaluation
     EnergyLedger energy;
     // the guard: what went wrong (empty: nothing) and at which step
     std::string fault;
@@ -234,17 +200,14 @@ class Engine {
     // the power (W) of the last evaluated forces and torques but gravity on the partition's
     // grains against their half-step velocities (kick_drift; see account_previous)
     double previous_power_w = 0;
-    std::uint64_t candidate_tests = 0;
   };
 
   void split_partitions(std::size_t split);
-  int owner(std::size_t slot) const { return slot < split_ ? 0 : 1; }
+  PairSettings pair_settings() const { return {settings_.dt_s, settings_.skin_m, settings_.collision, settings_.simd}; }
   void save_histories(int p);             // of partition p, before a rebuild
   void prepare_rebuild();                 // serial: the boundaries' histories, maybe sort, bin
-  void collect_pair_histories(const Partition& P, ContactHistory& out, std::uint64_t step) const;
   void build_partition(int p, double t_s);
   void rebuild_serial();
-  void order_by_gap(Partition& P);
   void partition_forces(int p, double t_s, double moved_m, bool refresh_near_list);
   void refresh_near(int p, double moved_m);
   // the budgets a near list made now would give the partition's grains (near_.next_budget_m)
