@@ -547,6 +547,7 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
       const ExplicitGrain& e = s.explicit_grains[i];
       const double r_i = (e.diameter_m > 0 ? e.diameter_m : s.grains.diameter_m) / 2;
       const double speed = std::hypot(e.velocity.x, e.velocity.y, e.velocity.z) + r_i * std::hypot(e.spin.x, e.spin.y, e.spin.z);
+      if (speed > s.fastest_explicit_speed_m_s) s.fastest_explicit_speed_m_s = speed, s.fastest_explicit_grain = i;
       if (!(speed <= v_allowed))
         r.fail("dt_s", fmt::format("explicit grain {} moves at {:.4g} m/s (centre plus surface): an impact at that "
                                    "speed lasts fewer than 3 steps; speeds up to {:.4g} m/s at this step",

@@ -122,6 +122,9 @@ struct Scene {
   // contacts are the shortest the step must resolve
   double smallest_radius_m = 0, smallest_mass_kg = 0;
   std::string smallest_grain;
+  // the fastest explicit grain, its centre's speed plus its surface's (0: none)
+  double fastest_explicit_speed_m_s = 0;
+  std::size_t fastest_explicit_grain = 0;  // its index in explicit_grains
   Collision collision = Collision::verlet;  // [time] collision
   double skin_m = 0.5e-3;
   int sort_every_builds = 20;

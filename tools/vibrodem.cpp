@@ -85,14 +85,9 @@ void describe(const Scene& s) {
   // the stability warnings: accepted, but outside the practice the errors were measured in
   if (s.dt_s > 0.3 * t_r)
     say(fmt::format("  warning: dt = {:.2f} t_Rayleigh, above the 0.2-0.3 t_R of DEM practice: see bench/results/speed_error_*", s.dt_s / t_r));
-  // explicit grains faster than the vibration's typical impacts: their impacts are shorter
-  double v_max = 0;
-  std::size_t fastest = 0;
-  for (std::size_t i = 0; i < s.explicit_grains.size(); ++i) {
-    const Vec3& v = s.explicit_grains[i].velocity;
-    const double speed = std::sqrt(dot(v, v));
-    if (speed > v_max) v_max = speed, fastest = i;
-  }
+  // explicit grains faster than the vibration's typical impacts (centre plus surface): their impacts are shorter
+  const double v_max = s.fastest_explicit_speed_m_s;
+  const std::size_t fastest = s.fastest_explicit_grain;
   if (v_max > 3 * v_typ) {
     const double tc = tc_gg * std::pow(v_typ / v_max, 0.2);
     if (tc / s.dt_s < 10)
