@@ -65,7 +65,7 @@ void Blade::set_state(double theta_rad, double omega_rad_s) {
   omega_ = omega_rad_s;
 }
 
-double Blade::account_previous(const GrainState& g, double, double dt_s, int part) {
+BoundaryWork Blade::account_previous(const GrainState& g, double, double dt_s, int part) {
   double work = 0, power = 0;
   const Part& P = parts_[part];
   for (std::size_t q = 0; q < P.tested; ++q) {  // the others touch nothing
@@ -78,12 +78,7 @@ double Blade::account_previous(const GrainState& g, double, double dt_s, int par
     power += dot(c.force, v_point);
     work += 0.5 * dt_s * dot(c.force, v_point - v_blade);
   }
-  parts_[part].energy.contact_work_j += work;
-  return power;
-}
-
-void Blade::add_energy(EnergyLedger& ledger) const {
-  for (const Part& part : parts_) ledger.add(part.energy);
+  return {power, work, 0.0};
 }
 
 void Blade::save_state(const GrainState&, std::vector<double>& out) const {
@@ -142,7 +137,7 @@ void Blade::rebuild(const GrainState& g, double, double skin_m, int part, const 
   P.tested = 0;
 }
 
-void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const ContactStep& step, int part) {
+BoundaryReport Blade::add_forces(const GrainState& g, ForceView f, double t_s, const ContactStep& step, int part) {
   const double dt_s = step.dt_s;
   const double cos_t = std::cos(theta_), sin_t = std::sin(theta_);
   const double alpha_kept = kept_torque_ / inertia_;
@@ -222,11 +217,9 @@ void Blade::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
   }
   P.torque = torque;
   P.kept_torque = kept_torque;
-  P.energy.contact_work_j += work;
-  P.energy.elastic_j = elastic;
-  P.deepest = {deepest, deepest_slot};
   P.contacts = contacts;
   if (part == 0) last_step_ = static_cast<std::uint64_t>(std::llround(t_s / dt_s));
+  return {work, 0.0, elastic, deepest, deepest_slot};
 }
 
 void Blade::kick_drift(double dt_s) {
@@ -252,10 +245,6 @@ ContactHistory Blade::history() const {
   return out;
 }
 
-std::uint64_t Blade::contacts_last_step() const {
-  std::uint64_t n = 0;
-  for (const Part& part : parts_) n += part.contacts;
-  return n;
-}
+std::uint64_t Blade::contacts_last_step() const { return vd::contacts_last_step(parts_); }
 
 }  // namespace vd

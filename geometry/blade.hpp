@@ -24,6 +24,7 @@
 #include <limits>
 #include <vector>
 
+#include "geometry/boundary_part.hpp"
 #include "kernel/contact_history.hpp"
 #include "kernel/contact_kernel.hpp"
 #include "kernel/engine.hpp"
@@ -59,14 +60,14 @@ BladeContact blade_contact(const BladeShape& shape, double theta_rad, const Vec3
 // the next rebuild, which nobody knows in advance. Each step then tests only those whose
 // gap to the box can have closed since the build, by the grain's displacement and the box's
 // turn until then (rebuild()).
-class Blade : public Boundary {
+class Blade : public Boundary, public DegreesOfFreedom {
  public:
   // coefficients[m]: grain-blade coefficients for grain material m
   Blade(BladeShape shape, double moment_of_inertia_kg_m2, std::vector<ContactCoefficients> coefficients);
 
   void save_histories(const GrainState& grains) override;
   void rebuild(const GrainState& grains, double t_s, double skin_m, int part, const SlotRanges& owned) override;
-  void add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step, int part) override;
+  BoundaryReport add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step, int part) override;
   // velocity Verlet, staged as the grains: first half kick and drift, then the second half
   // kick with the torque at the new angle
   void kick_drift(double dt_s) override;
@@ -74,13 +75,9 @@ class Blade : public Boundary {
   const char* state_name() const override { return "blade"; }
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, StateReader& in) override;
-  void add_energy(EnergyLedger& ledger) const override;
-  double account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) override;
-  void clear_work() override {
-    for (auto& part : parts_) part.energy.contact_work_j = part.energy.wall_work_j = 0;
-  }
+  BoundaryWork account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) override;
+  DegreesOfFreedom* degrees_of_freedom() override { return this; }
   double kinetic_energy_j() const override { return 0.5 * inertia_ * omega_ * omega_; }
-  std::pair<double, std::uint32_t> deepest_overlap(int part) const override { return parts_[part].deepest; }
 
   const BladeShape& shape() const { return shape_; }
   double theta() const { return theta_; }           // rad, unwrapped: the integral of omega
@@ -109,20 +106,12 @@ class Blade : public Boundary {
     double a_other = std::numeric_limits<double>::quiet_NaN();
   };
   // aligned to a cache line: each thread writes its part every step (see Engine::Partition)
-  struct alignas(64) Part {
-    std::vector<Candidate> list;  // in order of gap to the box at the build (see rebuild())
-    GapBuckets gaps;
+  // a batch entry is the index of its candidate
+  struct alignas(64) Part : BoundaryPart<Candidate, std::uint32_t> {
     double theta_built_rad = 0;  // the blade's angle at the build
     double turn_rad = 0;         // largest |theta - theta_built| since
-    std::size_t tested = 0;      // candidates evaluated at the last step: list[0, tested)
-    // the step's evaluations: the law's batch, and the candidate each one belongs to
-    FlatContacts batch;
-    std::vector<std::uint32_t> pending;
     double torque = 0;  // this partition's reaction on the blade, summed in list order
     double kept_torque = 0;  // the same with the resolved contacts' elastic force for their force
-    std::uint64_t contacts = 0;
-    EnergyLedger energy;
-    std::pair<double, std::uint32_t> deepest{0.0, 0};
   };
 
   BladeShape shape_;

@@ -147,7 +147,7 @@ void Walls::follow_apex_sides(Candidate& c, const Vec3& p, double slope) {
   prev[1] = uy;
 }
 
-void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const ContactStep& step, int part) {
+BoundaryReport Walls::add_forces(const GrainState& g, ForceView f, double t_s, const ContactStep& step, int part) {
   const double dt_s = step.dt_s;
   const double z_c = motion_.offset_z(t_s);
   const double vz_mid = motion_.velocity_z(t_s - 0.5 * dt_s);
@@ -229,11 +229,8 @@ void Walls::add_forces(const GrainState& g, ForceView f, double t_s, const Conta
     if (!(xi / radius <= deepest)) { deepest = xi / radius; deepest_slot = c.slot; }
   }
   P.contacts = contacts;
-  P.energy.contact_work_j += work;
-  P.energy.wall_work_j += wall_work;
-  P.energy.elastic_j = elastic;
-  P.deepest = {deepest, deepest_slot};
   if (part == 0) last_step_ = static_cast<std::uint64_t>(std::llround(t_s / dt_s));
+  return {work, wall_work, elastic, deepest, deepest_slot};
 }
 
 void Walls::save_state(const GrainState& g, std::vector<double>& out) const {
@@ -264,7 +261,7 @@ ContactHistory Walls::history() const {
   return out;
 }
 
-double Walls::account_previous(const GrainState& g, double t_mid_s, double dt_s, int part) {
+BoundaryWork Walls::account_previous(const GrainState& g, double t_mid_s, double dt_s, int part) {
   const double vz_mid = motion_.velocity_z(t_mid_s);
   Part& P = parts_[part];
   double work = 0, wall_work = 0, power = 0;
@@ -281,19 +278,9 @@ double Walls::account_previous(const GrainState& g, double t_mid_s, double dt_s,
       wall_work += 0.5 * dt_s * c.force[m].z * vz_mid;
     }
   }
-  P.energy.contact_work_j += work;
-  P.energy.wall_work_j += wall_work;
-  return power;
+  return {power, work, wall_work};
 }
 
-void Walls::add_energy(EnergyLedger& ledger) const {
-  for (const Part& part : parts_) ledger.add(part.energy);
-}
-
-std::uint64_t Walls::contacts_last_step() const {
-  std::uint64_t n = 0;
-  for (const Part& part : parts_) n += part.contacts;
-  return n;
-}
+std::uint64_t Walls::contacts_last_step() const { return vd::contacts_last_step(parts_); }
 
 }  // namespace vd

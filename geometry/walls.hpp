@@ -18,6 +18,7 @@
 #include <variant>
 #include <vector>
 
+#include "geometry/boundary_part.hpp"
 #include "kernel/contact_history.hpp"
 #include "kernel/engine.hpp"
 #include "kernel/gap_buckets.hpp"
@@ -80,16 +81,11 @@ class Walls : public Boundary {
   void on_permute(const std::vector<std::uint32_t>& perm) override;
   void rebuild(const GrainState& grains, double t_s, double skin_m, int part,
                const SlotRanges& owned) override;
-  void add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step, int part) override;
+  BoundaryReport add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step, int part) override;
   const char* state_name() const override { return "walls"; }
   void save_state(const GrainState& grains, std::vector<double>& out) const override;
   void load_state(const GrainState& grains, StateReader& in) override;
-  void add_energy(EnergyLedger& ledger) const override;
-  double account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) override;
-  void clear_work() override {
-    for (auto& part : parts_) part.energy.contact_work_j = part.energy.wall_work_j = 0;
-  }
-  std::pair<double, std::uint32_t> deepest_overlap(int part) const override { return parts_[part].deepest; }
+  BoundaryWork account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) override;
 
   const std::vector<WallShape>& shapes() const { return shapes_; }
   const Vibration& motion() const { return motion_; }
@@ -110,22 +106,14 @@ class Walls : public Boundary {
     // resolved: the other forces' part at the last evaluation (ContactLawOutput), NaN if none
     double a_other[2] = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
   };
+  // a batch entry: which candidate, and which of its contact points
+  struct Pending {
+    std::uint32_t candidate, point;
+  };
   // aligned to a cache line: each thread writes its part every step (see Engine::Partition)
-  struct alignas(64) Part {
-    std::vector<Candidate> list;  // in order of gap at the build (see rebuild())
-    GapBuckets gaps;
+  struct alignas(64) Part : BoundaryPart<Candidate, Pending> {
     double z_built_m = 0;      // the container's offset at the build
     double wall_travel_m = 0;  // largest |offset - z_built| since
-    std::size_t tested = 0;    // candidates evaluated at the last step: list[0, tested)
-    std::uint64_t contacts = 0;
-    EnergyLedger energy;
-    std::pair<double, std::uint32_t> deepest{0.0, 0};
-    // the step's evaluations: the law's batch, and which candidate and point each one is
-    FlatContacts batch;
-    struct Pending {
-      std::uint32_t candidate, point;
-    };
-    std::vector<Pending> pending;
   };
   static std::uint64_t key(std::size_t wall, int point, GrainId id) {
     return (static_cast<std::uint64_t>(2 * wall + point) << 32) | id;

@@ -33,7 +33,9 @@ Engine::Engine(GrainState grains, CoefficientTable table, EngineSettings setting
 }
 
 void Engine::add_boundary(std::shared_ptr<Boundary> b) {
+  if (DegreesOfFreedom* d = b->degrees_of_freedom()) degrees_of_freedom_.push_back(d);
   boundaries_.push_back(std::move(b));
+  for (Partition& P : parts_) P.boundary_energy.resize(boundaries_.size());
   list_ready_ = forces_ready_ = false;
 }
 
@@ -192,7 +194,18 @@ void Engine::partition_forces(int p, double t_s, double moved_m, bool refresh_ne
               " overlap by " + std::to_string(100 * r.deepest) + " % of a radius";
   ContactStep step = contact_step_;
   step.grain_moved_m = 0.5 * moved_m;
-  for (auto& b : boundaries_) b->add_forces(g, f, t_s, step, p);
+  P.boundary_deepest = 0;
+  for (std::size_t k = 0; k < boundaries_.size(); ++k) {
+    const BoundaryReport b = boundaries_[k]->add_forces(g, f, t_s, step, p);
+    EnergyLedger& ledger = P.boundary_energy[k];
+    ledger.contact_work_j += b.contact_work_j;
+    ledger.wall_work_j += b.wall_work_j;
+    ledger.elastic_j = b.elastic_j;
+    P.boundary_deepest = std::max(P.boundary_deepest, b.deepest);
+    if (!(b.deepest <= settings_.max_overlap_fraction) && P.fault.empty())
+      P.fault = "grain " + std::to_string(g.id[b.deepest_slot] + 1) + " overlaps a wall or the blade by " +
+                std::to_string(100 * b.deepest) + " % of its radius";
+  }
 }
 
 // The other half of the last step's contact forces in the budget: against the half-step
@@ -206,18 +219,17 @@ void Engine::account_previous(int p, double t_mid_s, bool drop_half) {
   const GrainState& g = grains_;
   Partition& P = parts_[p];
   double boundaries_w = 0;
-  for (auto& b : boundaries_) boundaries_w += b->account_previous(g, t_mid_s, settings_.dt_s, p);
+  for (std::size_t k = 0; k < boundaries_.size(); ++k) {
+    const BoundaryWork w = boundaries_[k]->account_previous(g, t_mid_s, settings_.dt_s, p);
+    boundaries_w += w.power_w;
+    P.boundary_energy[k].contact_work_j += w.contact_work_j;
+    P.boundary_energy[k].wall_work_j += w.wall_work_j;
+  }
   if (!drop_half) P.energy.contact_work_j += 0.5 * settings_.dt_s * (P.previous_power_w - boundaries_w);
 }
 
-void Engine::check_overlaps(int p, std::uint64_t step) {
+void Engine::stamp_fault(int p, std::uint64_t step) {
   Partition& P = parts_[p];
-  for (const auto& b : boundaries_) {
-    const auto [depth, slot] = b->deepest_overlap(p);
-    if (!(depth <= settings_.max_overlap_fraction) && P.fault.empty())
-      P.fault = "grain " + std::to_string(grains_.id[slot] + 1) + " overlaps a wall or the blade by " +
-                std::to_string(100 * depth) + " % of its radius";
-  }
   if (!P.fault.empty() && P.fault_step == 0) P.fault_step = step;
 }
 
@@ -253,10 +265,10 @@ void Engine::compute_forces() {
   near_stale_ = drop_previous_half_ = false;
   for (int p = 0; p < kPartitions; ++p) {
     partition_forces(p, t, moved_since_build(), true);
-    check_overlaps(p, step_);
+    stamp_fault(p, step_);
   }
   for (int p = 0; p < kPartitions; ++p) add_shares_and_kick(p, false);
-  for (auto& b : boundaries_) b->finish_step(0.0);
+  for (DegreesOfFreedom* d : degrees_of_freedom_) d->finish_step(0.0);
   count_contacts();
   forces_ready_ = true;
   throw_if_faulted();
@@ -278,7 +290,7 @@ void Engine::run(std::uint64_t steps) {
       const double t = static_cast<double>(step0 + s) * dt;
       for (int p = tid; p < kPartitions; p += stride) kick_drift(p, step0 + s);
       if (tid == 0)
-        for (auto& b : boundaries_) b->kick_drift(dt);
+        for (DegreesOfFreedom* d : degrees_of_freedom_) d->kick_drift(dt);
       if (stride > 1) barrier.wait(tid);
       for (int p = tid; p < kPartitions; p += stride) account_previous(p, t - 0.5 * dt, s == 1 && drop_previous_half);
       // every thread reaches the same decision from the partitions' displacements
@@ -296,7 +308,7 @@ void Engine::run(std::uint64_t steps) {
       }
       for (int p = tid; p < kPartitions; p += stride) {
         partition_forces(p, t, moved_m, refresh_near_lists);
-        check_overlaps(p, step0 + s);
+        stamp_fault(p, step0 + s);
       }
       if (stride > 1) barrier.wait(tid);
       // every thread sees the same faults after the barrier, and stops at the same step
@@ -305,7 +317,7 @@ void Engine::run(std::uint64_t steps) {
       if (fault) break;
       for (int p = tid; p < kPartitions; p += stride) add_shares_and_kick(p, true);
       if (tid == 0)
-        for (auto& b : boundaries_) b->finish_step(0.5 * dt);
+        for (DegreesOfFreedom* d : degrees_of_freedom_) d->finish_step(0.5 * dt);
     }
   }
   step_ = step0 + steps;
@@ -339,13 +351,14 @@ void Engine::throw_if_faulted() {
 EnergyLedger Engine::energy() const {
   EnergyLedger sum = work_before_;
   for (const Partition& P : parts_) sum.add(P.energy);
-  for (const auto& b : boundaries_) b->add_energy(sum);
+  for (std::size_t k = 0; k < boundaries_.size(); ++k)
+    for (const Partition& P : parts_) sum.add(P.boundary_energy[k]);
   return sum;
 }
 
 double Engine::boundary_kinetic_energy_j() const {
   double e = 0;
-  for (const auto& b : boundaries_) e += b->kinetic_energy_j();
+  for (const DegreesOfFreedom* d : degrees_of_freedom_) e += d->kinetic_energy_j();
   return e;
 }
 
@@ -424,8 +437,10 @@ EngineSnapshot Engine::snapshot() {
   const EnergyLedger total = energy();
   work_before_.contact_work_j = total.contact_work_j;
   work_before_.wall_work_j = total.wall_work_j;
-  for (Partition& P : parts_) P.energy.contact_work_j = P.energy.wall_work_j = 0;
-  for (auto& b : boundaries_) b->clear_work();
+  for (Partition& P : parts_) {
+    P.energy.contact_work_j = P.energy.wall_work_j = 0;
+    for (EnergyLedger& l : P.boundary_energy) l.contact_work_j = l.wall_work_j = 0;
+  }
   out.contact_work_j = work_before_.contact_work_j;
   out.wall_work_j = work_before_.wall_work_j;
   return out;
@@ -498,8 +513,10 @@ void Engine::restore(const EngineSnapshot& in) {
   }
   work_before_.contact_work_j = in.contact_work_j;
   work_before_.wall_work_j = in.wall_work_j;
-  for (Partition& P : parts_) P.energy.contact_work_j = P.energy.wall_work_j = 0;
-  for (auto& b : boundaries_) b->clear_work();
+  for (Partition& P : parts_) {
+    P.energy.contact_work_j = P.energy.wall_work_j = 0;
+    for (EnergyLedger& l : P.boundary_energy) l.contact_work_j = l.wall_work_j = 0;
+  }
   // the forces of the checkpoint are those of its step; the lists are rebuilt, sorted, from
   // the loaded histories, as rebuild_now() did in the run that wrote it
   restored_ = true;

@@ -54,9 +54,41 @@ struct StabilityError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// What a boundary's forces on a partition's grains came to: its contacts' part of the
+// partition's energy ledger (EnergyLedger) and the deepest of them.
+struct BoundaryReport {
+  double contact_work_j = 0;  // this end's half of the step's work, added to the ledger
+  double wall_work_j = 0;     // likewise, the moving walls' work on the grains
+  double elastic_j = 0;       // stored in its contacts now
+  double deepest = 0;         // the deepest contact over its grain's radius (NaN counts as deepest)
+  std::uint32_t deepest_slot = 0;
+};
+
+// The budget's other half of the last forces, against the half-step velocities
+// (Engine::account_previous): their power on the partition's grains, sum F . v_contact_point,
+// which the engine takes out of its grains' total to leave the grain-grain contacts', and the
+// work the ledger adds.
+struct BoundaryWork {
+  double power_w = 0;
+  double contact_work_j = 0, wall_work_j = 0;
+};
+
+// A boundary's own degrees of freedom (the blade's angle), integrated with the grains'
+// velocity Verlet on one thread: kick_drift() with the grains' first half kick and drift,
+// before the forces at t + dt; finish_step() after all partitions' forces, to collect their
+// reactions and apply the second half kick (half_dt_s = 0 when forces are only evaluated).
+class DegreesOfFreedom {
+ public:
+  virtual ~DegreesOfFreedom() = default;
+  virtual void kick_drift(double dt_s) = 0;
+  virtual void finish_step(double half_dt_s) = 0;
+  virtual double kinetic_energy_j() const = 0;
+};
+
 // Something outside the grains that pushes on them (walls, the blade). Its candidate lists
-// are rebuilt with the neighbour list; rebuild() and add_forces() are called once per
-// partition, concurrently, and must write only that partition's data and grains.
+// are rebuilt with the neighbour list; rebuild(), add_forces() and account_previous() are
+// called once per partition, concurrently, and must write only that partition's data and
+// grains.
 class Boundary {
  public:
   virtual ~Boundary() = default;
@@ -68,15 +100,10 @@ class Boundary {
   virtual void rebuild(const GrainState& grains, double t_s, double skin_m, int part,
                        const SlotRanges& owned) = 0;
   // forces at t_s on the partition's grains, added into f
-  virtual void add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step,
-                          int part) = 0;
-  // A boundary with its own degrees of freedom (the blade) integrates them with the grains'
-  // velocity Verlet. Both hooks run on one thread: kick_drift() with the grains' first half
-  // kick and drift, before the forces at t + dt; finish_step() after all partitions' forces,
-  // to collect their reactions and apply the second half kick (half_dt_s = 0 when forces
-  // are only evaluated, not integrated).
-  virtual void kick_drift(double /*dt_s*/) {}
-  virtual void finish_step(double /*half_dt_s*/) {}
+  virtual BoundaryReport add_forces(const GrainState& grains, ForceView f, double t_s, const ContactStep& step,
+                                    int part) = 0;
+  // before the lists are rebuilt; t_mid_s is the half-step time (BoundaryWork)
+  virtual BoundaryWork account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) = 0;
   // Checkpoints: everything the boundary needs to continue exactly (contact histories by
   // grain id, its own degrees of freedom), as flat doubles. load_state() is called before
   // a rebuild; the histories it loads replace those save_histories() would have taken.
@@ -84,20 +111,8 @@ class Boundary {
   virtual const char* state_name() const = 0;
   virtual void save_state(const GrainState& grains, std::vector<double>& out) const = 0;
   virtual void load_state(const GrainState& grains, StateReader& in) = 0;
-  // the partitions' ledgers, added in partition order (elastic: at the last evaluation)
-  virtual void add_energy(EnergyLedger& ledger) const = 0;
-  // zero the cumulative work of the ledgers (the engine keeps their sum, see snapshot())
-  virtual void clear_work() = 0;
-  // the budget's half of the last forces against the half-step velocities (EnergyLedger),
-  // before the lists are rebuilt; t_mid_s is the half-step time. Returns the power (W) of
-  // those forces on the partition's grains, sum F . v_contact_point, which the engine takes
-  // out of its grains' total to leave the grain-grain contacts' (Engine::account_previous).
-  virtual double account_previous(const GrainState& grains, double t_mid_s, double dt_s, int part) = 0;
-  // kinetic energy of the boundary's own degrees of freedom
-  virtual double kinetic_energy_j() const { return 0; }
-  // the deepest contact of a partition at the last evaluation, over the grain's radius, and
-  // the grain's slot
-  virtual std::pair<double, std::uint32_t> deepest_overlap(int part) const = 0;
+  // its own degrees of freedom, if it has any
+  virtual DegreesOfFreedom* degrees_of_freedom() { return nullptr; }
 };
 
 struct EngineSettings {
@@ -173,6 +188,12 @@ class Engine {
   EnergyLedger energy() const;
   // kinetic energy of the boundaries' own degrees of freedom (the blade)
   double boundary_kinetic_energy_j() const;
+  // the deepest boundary contact of the last force evaluation, over its grain's radius
+  double deepest_boundary_overlap() const {
+    double d = 0;
+    for (const Partition& P : parts_) d = std::max(d, P.boundary_deepest);
+    return d;
+  }
 
   // Exact resume. rebuild_now() re-sorts and rebuilds every list at the current step without
   // touching forces or histories; snapshot() calls it, then takes the whole dynamic state
@@ -192,7 +213,9 @@ class Engine {
     bool over_budget = false;  // a grain of the partition left its budget at the last drift
     double next_budget_max_m = 0;  // the largest of its grains' next budgets
     std::size_t touching_contacts = 0;  // pairs overlapping at the last evaluation
-    EnergyLedger energy;
+    EnergyLedger energy;  // of its pairs
+    std::vector<EnergyLedger> boundary_energy;  // of its grains' boundary contacts, by boundary
+    double boundary_deepest = 0;  // the deepest boundary contact at the last evaluation
     // the guard: what went wrong (empty: nothing) and at which step
     std::string fault;
     std::uint64_t fault_step = 0;
@@ -224,7 +247,7 @@ class Engine {
     return 2 * std::sqrt(m2);
   }
   void kick_drift(int p, std::uint64_t step);
-  void check_overlaps(int p, std::uint64_t step);
+  void stamp_fault(int p, std::uint64_t step);  // the step of a fault found at it
   void account_previous(int p, double t_mid_s, bool drop_half);
   void throw_if_faulted();
   void count_contacts();  // the counters' contacts of the last step, over the partitions
@@ -234,6 +257,7 @@ class Engine {
   CoefficientArrays coefficients_;
   EngineSettings settings_;
   std::vector<std::shared_ptr<Boundary>> boundaries_;
+  std::vector<DegreesOfFreedom*> degrees_of_freedom_;  // the boundaries' that have any, in their order
   NeighborList list_;
   Partition parts_[kPartitions];
   EnergyLedger work_before_;  // cumulative work folded in at the last checkpoint

@@ -197,11 +197,7 @@ Pinch pinch(bool under_lid, const Step& st) {
     for (int k = 0; k < 100 * 16; ++k) {  // 100 cycles, looked at 16 times a cycle (the squeeze is slow)
       e.run(per_cycle / 16);
       const GrainState& gs = e.grains();
-      double deepest = 0;
-      for (int part = 0; part < kPartitions; ++part)
-        for (const auto* b : {static_cast<const Boundary*>(w.walls.get()), static_cast<const Boundary*>(w.blade.get())})
-          deepest = std::max(deepest, b->deepest_overlap(part).first * r);
-      out.deepest_m = std::max(out.deepest_m, deepest);
+      out.deepest_m = std::max(out.deepest_m, e.deepest_boundary_overlap() * r);
       out.fastest_m_s = std::max(out.fastest_m_s, std::sqrt(gs.vx[0] * gs.vx[0] + gs.vy[0] * gs.vy[0] + gs.vz[0] * gs.vz[0]));
       EXPECT_LT(std::hypot(gs.x[0], gs.y[0]), s.container->radius_m);
       EXPECT_GT(gs.z[0], -s.vibration_amplitude_m);
