@@ -43,7 +43,7 @@ DisplacementHistogram::DisplacementHistogram(const DisplacementHistogramConfig& 
 
 // One-pass central moments (Pebay 2008, eq. 2.1-2.3 with one new point): each update is exact
 // in exact arithmetic, and the rounding does not accumulate as it does for raw power sums.
-void DisplacementHistogram::add_moments(Lag& l, double d) {
+void DisplacementHistogram::add_moments(Moments& l, double d) {
   const double n1 = l.n;
   l.n += 1;
   const double n = l.n;
@@ -105,13 +105,14 @@ void DisplacementHistogram::add(const double* v) {
   for (auto& l : lag_) {
     if (n_ < l.t) continue;
     const double* old = &ring_[((n_ - l.t) % ring_len_) * k_];
+    Moments m{l.n, l.mean, l.m2, l.m3, l.m4};
     for (std::size_t c = 0; c < k_; ++c) {
       const double d = v[c] - old[c];
       if (!std::isfinite(d)) {
         ++non_finite_;
         continue;
       }
-      add_moments(l, d);
+      add_moments(m, d);
       if (l.ranged) {
         bin(l, d);
       } else {
@@ -119,6 +120,7 @@ void DisplacementHistogram::add(const double* v) {
         if (l.pilot.size() >= static_cast<std::size_t>(cfg_.pilot)) fix_range(l);
       }
     }
+    l.n = m.n, l.mean = m.mean, l.m2 = m.m2, l.m3 = m.m3, l.m4 = m.m4;
   }
   ++n_;
 }

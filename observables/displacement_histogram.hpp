@@ -68,7 +68,12 @@ class DisplacementHistogram {
     double centre = 0, half_width = 0;
     std::vector<double> counts;
   };
-  static void add_moments(Lag& l, double d);
+  // a lag's running moments, kept in locals over a sample's channels: in the Lag, every
+  // count a bin adds could alias them, and they would go through memory at each channel
+  struct Moments {
+    double n, mean, m2, m3, m4;
+  };
+  static void add_moments(Moments& l, double d);
   void bin(Lag& l, double d) const;
   void fix_range(Lag& l) const;
 
