@@ -27,7 +27,7 @@ void check(bool ok, const std::string& what) {
 
 }  // namespace
 
-void spherical_harmonics_6(double x, double y, double z, double re[7], double im[7]) {
+Harmonics6 spherical_harmonics_6(double x, double y, double z) {
   static const std::array<double, 7> c = signed_norms();
   const double z2 = z * z;
   // 16 d^m P_6/dz^m
@@ -38,14 +38,13 @@ void spherical_harmonics_6(double x, double y, double z, double re[7], double im
                        83160 * z2 - 7560,
                        166320 * z,
                        166320};
-  double pr = 1, pi = 0;  // (x + i y)^m
+  Harmonics6 y6;
+  std::complex<double> power = 1;  // (x + i y)^m
   for (int m = 0; m <= 6; ++m) {
-    re[m] = c[m] * d[m] * pr;
-    im[m] = c[m] * d[m] * pi;
-    const double t = pr * x - pi * y;
-    pi = pr * y + pi * x;
-    pr = t;
+    y6[m] = c[m] * d[m] * power;
+    power *= std::complex<double>(x, y);
   }
+  return y6;
 }
 
 CrystalOrder crystal_order(std::span<const double> x, std::span<const double> y,
@@ -104,8 +103,7 @@ CrystalOrder crystal_order(std::span<const double> x, std::span<const double> y,
 
   // neighbours (CSR) and the q6m sums
   std::vector<std::uint32_t> first(n + 1, 0), nb;
-  std::vector<double> qr(7 * n, 0.0), qi(7 * n, 0.0);
-  double yr[7], yi[7];
+  std::vector<Harmonics6> q(n, Harmonics6::Zero());
   for (std::size_t i = 0; i < n; ++i) {
     first[i] = static_cast<std::uint32_t>(nb.size());
     const int cx = cell_coord(x[i], 0), cy = cell_coord(y[i], 1), cz = cell_coord(z[i], 2);
@@ -121,46 +119,32 @@ CrystalOrder crystal_order(std::span<const double> x, std::span<const double> y,
             const double rc = p.cutoff * (radius_m[i] + radius_m[j]);
             if (!(r2 < rc * rc) || r2 == 0) continue;
             const double inv_r = 1.0 / std::sqrt(r2);
-            spherical_harmonics_6(dx * inv_r, dy * inv_r, dz * inv_r, yr, yi);
-            for (int m = 0; m < 7; ++m) {
-              qr[7 * i + m] += yr[m];
-              qi[7 * i + m] += yi[m];
-            }
+            q[i] += spherical_harmonics_6(dx * inv_r, dy * inv_r, dz * inv_r);
             nb.push_back(j);
           }
         }
   }
   first[n] = static_cast<std::uint32_t>(nb.size());
 
-  // normalise: |q|^2 = sum over m = -6..6 = |q_0|^2 + 2 sum_{m>0} |q_m|^2
+  // a sum over m = -6..6 of a real part, from m = 0..6: the terms of m and -m are equal
+  const Eigen::Matrix<double, 7, 1> both_signs = (Eigen::Matrix<double, 7, 1>() << 1, 2, 2, 2, 2, 2, 2).finished();
+  // normalise: |q|^2 = sum over m = -6..6 of |q_6m|^2
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t nbi = first[i + 1] - first[i];
     out.neighbours[i] = nbi;
     if (nbi == 0) continue;
-    double norm2 = 0;
-    for (int m = 0; m < 7; ++m) {
-      qr[7 * i + m] /= nbi;
-      qi[7 * i + m] /= nbi;
-      norm2 += (m ? 2.0 : 1.0) * (qr[7 * i + m] * qr[7 * i + m] + qi[7 * i + m] * qi[7 * i + m]);
-    }
+    q[i] /= static_cast<double>(nbi);
+    const double norm2 = both_signs.dot(q[i].cwiseAbs2());
     out.q6[i] = std::sqrt(4 * std::numbers::pi / 13 * norm2);
-    const double s = norm2 > 0 ? 1.0 / std::sqrt(norm2) : 0.0;
-    for (int m = 0; m < 7; ++m) {
-      qr[7 * i + m] *= s;
-      qi[7 * i + m] *= s;
-    }
+    q[i] *= norm2 > 0 ? 1.0 / std::sqrt(norm2) : 0.0;
   }
 
   std::size_t crystalline = 0;
   for (std::size_t i = 0; i < n; ++i) {
     std::int64_t links = 0;
     for (std::uint32_t s = first[i]; s < first[i + 1]; ++s) {
-      const std::uint32_t j = nb[s];
       // Re(q_i . conj q_j) over m = -6..6
-      double dot = 0;
-      for (int m = 0; m < 7; ++m)
-        dot += (m ? 2.0 : 1.0) *
-               (qr[7 * i + m] * qr[7 * j + m] + qi[7 * i + m] * qi[7 * j + m]);
+      const double dot = both_signs.dot(q[i].cwiseProduct(q[nb[s]].conjugate()).real());
       if (dot > p.connection_threshold) ++links;
     }
     out.connections[i] = links;

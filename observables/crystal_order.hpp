@@ -21,6 +21,9 @@
 // on snapshots every fraction of a second.
 #pragma once
 
+#include <Eigen/Core>
+
+#include <complex>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -43,8 +46,11 @@ struct CrystalOrder {
   double crystalline_fraction = 0;
 };
 
-// Y_6m(unit vector) for m = 0..6, real and imaginary parts
-void spherical_harmonics_6(double x, double y, double z, double re[7], double im[7]);
+// Y_6m for m = 0..6; those of m < 0 follow, Y_6,-m = (-1)^m conj(Y_6m)
+using Harmonics6 = Eigen::Matrix<std::complex<double>, 7, 1>;
+
+// Y_6m(unit vector) for m = 0..6
+Harmonics6 spherical_harmonics_6(double x, double y, double z);
 
 // per index of the arrays given
 CrystalOrder crystal_order(std::span<const double> x, std::span<const double> y,

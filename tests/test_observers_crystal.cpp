@@ -74,14 +74,13 @@ TEST(CrystalOrder, HarmonicsMatchStdSphLegendre) {
     for (double phi = -kPi; phi < kPi; phi += 2 * kPi / 23) {
       const double x = std::sin(theta) * std::cos(phi), y = std::sin(theta) * std::sin(phi),
                    z = std::cos(theta);
-      double re[7], im[7];
-      spherical_harmonics_6(x, y, z, re, im);
-      double sum = re[0] * re[0];
+      const Harmonics6 y6 = spherical_harmonics_6(x, y, z);
+      double sum = std::norm(y6[0]);
       for (int m = 0; m <= 6; ++m) {
         // std::sph_legendre(l, m, theta) is Y_lm(theta, 0) with the Condon-Shortley phase
         const double ref = std::sph_legendre(6, m, theta);
-        worst = std::max(worst, std::hypot(re[m] - ref * std::cos(m * phi), im[m] - ref * std::sin(m * phi)));
-        if (m > 0) sum += 2 * (re[m] * re[m] + im[m] * im[m]);
+        worst = std::max(worst, std::abs(y6[m] - std::polar(ref, m * phi)));
+        if (m > 0) sum += 2 * std::norm(y6[m]);
       }
       // addition theorem: sum over m = -6..6 of |Y_6m|^2 = 13 / (4 pi)
       worst_sum = std::max(worst_sum, std::fabs(sum - 13 / (4 * kPi)));
