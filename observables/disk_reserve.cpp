@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <utility>
 
 #include "observables/h5.hpp"
@@ -38,6 +39,13 @@ void DiskReserve::hold(std::uint64_t from_byte, std::uint64_t bytes) {
   if (err != 0)
     throw h5::Error(path_ + ": cannot hold " + std::to_string(bytes >> 20) + " MiB of disk ahead of its end: " +
                     std::strerror(err));
+}
+
+void DiskReserve::hold_past_end(const std::string& path, std::uint64_t bytes) {
+  std::error_code ec;
+  const std::uint64_t end = std::filesystem::file_size(path, ec);
+  if (ec) throw h5::Error(path + ": cannot hold disk space for it: " + ec.message());
+  DiskReserve(path).hold(end, bytes);
 }
 
 void DiskReserve::release(std::uint64_t end_byte) {

@@ -24,6 +24,9 @@ class DiskReserve {
   void hold(std::uint64_t from_byte, std::uint64_t bytes);
   // cuts the file back to end_byte: gives back what is held past it
   void release(std::uint64_t end_byte);
+  // holds `bytes` past the file's present end, for writes of a closed HDF5 file reopened
+  // (HDF5 allocates from the end; its close cuts the file back to what it used)
+  static void hold_past_end(const std::string& path, std::uint64_t bytes);
 
  private:
   std::string path_;

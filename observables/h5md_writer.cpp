@@ -260,6 +260,7 @@ H5mdWriter::~H5mdWriter() {
   // a destructor cannot report: what is lost here is what flush() would have thrown about
   try {
     for (auto& [name, s] : impl_->series) impl_->write_pending(s);
+    impl_->reserve.release(impl_->end_of_file());  // the file ends where HDF5's data do
   } catch (...) {
   }
 }

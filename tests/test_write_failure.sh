@@ -2,8 +2,10 @@
 # A run whose output outgrows the space it may use (the file-size limit stands in for a full
 # disk: with SIGXFSZ ignored, growing past it fails with EFBIG as growing past a full disk
 # fails with ENOSPC) stops with exit status 4 and one line naming the file and the cause; no
-# crash. The output is then whole: h5py opens it, every element's step, time and value have
-# the same length, and it holds the snapshots up to the stop.
+# crash. Whatever the limit, the output is whole: h5py opens it and every element's step,
+# time and value have the same length. The limits run from below the first flush to above the
+# whole run, so the stop falls at every stage: the header, the samples, the results, the
+# final state, the XDMF views.
 #   tests/test_write_failure.sh VIBRODEM SOURCE_DIR WORK_DIR
 set -uo pipefail
 VIBRODEM=$1; SRC=$2; WORK=$3
@@ -11,18 +13,23 @@ rm -rf "$WORK"; mkdir -p "$WORK"
 # 2 s of N = 300 with a snapshot every 0.01 s: about 7.5 MB of output
 sed -e 's/^duration_s = .*/duration_s = 2.0/' "$SRC/scenes/paper-blade/blade_N300_G39.8.toml" > "$WORK/bed.toml"
 printf '\n[observers]\nsnapshot_every_s = 0.01\n' >> "$WORK/bed.toml"
-for limit_kib in 64 10240; do
+stopped_with_samples=0; completed=0
+for limit_kib in 64 4096 8192 10240 12288 14336 15360 15872 16384 20480 32768; do
   out="$WORK/run_$limit_kib.h5"
   (trap '' XFSZ; ulimit -f $limit_kib; exec "$VIBRODEM" run "$WORK/bed.toml" --out "$out") > "$WORK/run_$limit_kib.log" 2>&1
   rc=$?
-  tail -1 "$WORK/run_$limit_kib.log"
-  [ "$rc" = 4 ] || { echo "FAIL: limit $limit_kib KiB: exit status $rc, expected 4"; exit 1; }
-  grep -q "error: writing $out: .*File too large" "$WORK/run_$limit_kib.log" ||
-    { echo "FAIL: limit $limit_kib KiB: the message names no file or cause"; exit 1; }
-  /usr/bin/python3 - "$out" "$limit_kib" <<'PY' || exit 1
+  if [ "$rc" = 4 ]; then
+    grep -q "error: writing $out: .*File too large" "$WORK/run_$limit_kib.log" ||
+      { echo "FAIL: limit $limit_kib KiB: the message names no file or cause"; tail -1 "$WORK/run_$limit_kib.log"; exit 1; }
+  elif [ "$rc" = 0 ]; then
+    completed=$((completed + 1))
+  else
+    echo "FAIL: limit $limit_kib KiB: exit status $rc, expected 4 or 0"; tail -3 "$WORK/run_$limit_kib.log"; exit 1
+  fi
+  line=$(/usr/bin/python3 - "$out" <<'PY'
 import sys
 import h5py
-path, limit_kib = sys.argv[1], int(sys.argv[2])
+path = sys.argv[1]
 with h5py.File(path, "r") as f:
     elements = []
     def check(name, obj):
@@ -34,10 +41,14 @@ with h5py.File(path, "r") as f:
             elements.append(name)
     f.visititems(check)
     frames = f["particles/grains/position/value"].shape[0] if "particles/grains/position" in f else 0
-# under 64 KiB nothing but the header fits; under 10 MiB (8 MiB held ahead), part of the run
-if limit_kib > 1024 and frames < 10:
-    sys.exit(f"FAIL: {path}: {frames} snapshots kept under a {limit_kib} KiB limit")
-print(f"{path}: readable, {len(elements)} elements, {frames} snapshots")
+    parts = [g for g in ("results", "state", "run", "xdmf") if g in f]
+print(f"{frames} {len(elements)} {','.join(parts) or '-'}")
 PY
+) || { echo "FAIL: limit $limit_kib KiB: $line"; exit 1; }
+  read -r frames elements parts <<< "$line"
+  echo "limit $limit_kib KiB: exit $rc, readable: $frames snapshots, $elements elements, groups $parts"
+  [ "$rc" = 4 ] && [ "$frames" -ge 10 ] && stopped_with_samples=$((stopped_with_samples + 1))
 done
+[ "$stopped_with_samples" -ge 3 ] || { echo "FAIL: only $stopped_with_samples limits stopped the run after its samples began"; exit 1; }
+[ "$completed" -ge 1 ] || { echo "FAIL: no limit let the run complete"; exit 1; }
 echo "PASS"

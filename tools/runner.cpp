@@ -16,6 +16,7 @@
 #include <stdexcept>
 
 #include "observables/bed_summary.hpp"
+#include "observables/disk_reserve.hpp"
 #include "observables/h5.hpp"
 #include "observables/h5md_writer.hpp"
 #include "tools/checkpoint_file.hpp"
@@ -414,8 +415,16 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     writer->write_result(r.group, r.name, r.data, r.rows, r.cols, r.unit_si, r.description);
   writer->flush();
   writer.reset();
+  // the last writes reopen the output: disk is held for them first (the final state, the XDMF
+  // views, 8 MiB of HDF5's own beside them), so that a full disk stops the run here, with the
+  // output whole up to its results, not half-way through those writes
+  constexpr std::uint64_t kHeldForFinalBytes = std::uint64_t{8} << 20;
+  DiskReserve::hold_past_end(out, kHeldForFinalBytes + e.grains().size() * 16 * sizeof(double));
   write_final(out, s, w, steps, loop_s, c.segments + 1, oc);
-  if (snapshot_every) write_xdmf(out, xdmf_companion(out));
+  if (snapshot_every) {
+    DiskReserve::hold_past_end(out, kHeldForFinalBytes + (c.done / snapshot_every + 1) * 4096);
+    write_xdmf(out, xdmf_companion(out));
+  }
   std::filesystem::remove(ckpt);  // the run is complete: nothing to resume
 
   const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
