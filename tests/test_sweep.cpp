@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <fcntl.h>
 
@@ -332,6 +333,25 @@ base = "blade.toml"
   ASSERT_EQ(waitpid(again, &status, 0), again);
   EXPECT_EQ(WEXITSTATUS(status), 0);
   for (const PointStatus& p : sweep_status(out)) EXPECT_EQ(p.state, PointState::kDone) << p.name;
+}
+
+// the summary's msd exponents against a msd of known exponents: ballistic (T^2) below
+// 0.1 s, diffusive (T) above, continuous at 0.1 s, on the multi-tau observer's geometric lags
+TEST(Summary, MsdExponentsOfABallisticThenDiffusiveMsd) {
+  std::vector<double> lag, msd;
+  for (double t = 1.62e-3; t < 300; t *= 1.25) {
+    lag.push_back(t);
+    msd.push_back(t < 0.1 ? 3e-4 * t * t : 3e-5 * t);
+  }
+  EXPECT_NEAR(msd_exponent(lag, msd, 0.002, 0.02), 2.0, 1e-12);
+  EXPECT_NEAR(msd_exponent(lag, msd, 2, 20), 1.0, 1e-12);
+  EXPECT_NEAR(msd_exponent(lag, msd, 20, 200), 1.0, 1e-12);
+  const double across = msd_exponent(lag, msd, 0.02, 0.5);
+  EXPECT_GT(across, 1.0);
+  EXPECT_LT(across, 2.0);
+  EXPECT_TRUE(std::isnan(msd_exponent(lag, msd, 0.1, 0.11)));    // one or two lags
+  std::vector<double> zero(msd.size(), 0.0);
+  EXPECT_TRUE(std::isnan(msd_exponent(lag, zero, 2, 20)));       // nothing moved
 }
 
 }  // namespace

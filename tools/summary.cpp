@@ -6,6 +6,7 @@
 // the pour. The run-long quantities (C, the msd, the spectra) are the observers' own.
 #include "tools/summary.hpp"
 
+#include <Eigen/QR>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -97,18 +98,26 @@ double increment_correlation(const Series& x, const Series& y, double lag_s) {
   return cxx > 0 && cyy > 0 ? cxy / std::sqrt(cxx * cyy) : kNaN;
 }
 
-// least-squares slope of log msd against log lag over the lags in [lo, hi]
+}  // namespace
+
+// by QR of the design matrix (1, log lag): no cancellation between the normal equations' sums
 double msd_exponent(const std::vector<double>& lag, const std::vector<double>& msd, double lo, double hi) {
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  int n = 0;
+  std::vector<std::pair<double, double>> points;
   for (std::size_t i = 0; i < std::min(lag.size(), msd.size()); ++i)
-    if (lag[i] >= lo && lag[i] <= hi && msd[i] > 0) {
-      const double x = std::log(lag[i]), y = std::log(msd[i]);
-      sx += x, sy += y, sxx += x * x, sxy += x * y, ++n;
-    }
-  if (n < 3) return kNaN;
-  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    if (lag[i] >= lo && lag[i] <= hi && msd[i] > 0) points.emplace_back(std::log(lag[i]), std::log(msd[i]));
+  if (points.size() < 3) return kNaN;
+  Eigen::MatrixX2d design(points.size(), 2);
+  Eigen::VectorXd log_msd(points.size());
+  for (std::size_t k = 0; k < points.size(); ++k) {
+    design.row(static_cast<Eigen::Index>(k)) << 1.0, points[k].first;
+    log_msd(static_cast<Eigen::Index>(k)) = points[k].second;
+  }
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixX2d> qr(design);
+  if (qr.rank() < 2) return kNaN;  // every lag the same
+  return qr.solve(log_msd)(1);
 }
+
+namespace {
 
 double scalar_result(hid_t f, const std::string& path) {
   if (!h5::exists(f, path)) return kNaN;

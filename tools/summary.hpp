@@ -4,10 +4,15 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace vd {
 
 // Returns 0; throws on a directory that is not a sweep. Points not done are listed as such.
 int write_summary(const std::string& dir, const std::function<void(const std::string&)>& say);
+
+// the msd's exponent over a lag window: the least-squares slope of log msd against log lag
+// over the lags in [lo_s, hi_s] (NaN with fewer than three, or a msd not positive)
+double msd_exponent(const std::vector<double>& lag_s, const std::vector<double>& msd, double lo_s, double hi_s);
 
 }  // namespace vd
