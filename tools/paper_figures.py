@@ -257,6 +257,7 @@ def fig_c_vs_n(s, out, made):
     if not heights:
         return print("fig3B: no blade points")
     fig, axes = plt.subplots(1, len(heights), figsize=(COLUMN_IN * 1.35, 2.2), sharey=True, squeeze=False)
+    far_labelled = False  # one legend entry for the dotted curves, in each Gamma's colour
     for ax, z in zip(axes[0], heights):
         for g in GAMMAS:
             for key, style, what in (("C_thetac_theta", "-o", r"$C(\Theta_c,\theta)$"),
@@ -265,9 +266,13 @@ def fig_c_vs_n(s, out, made):
                 if not c:
                     continue
                 ns = sorted(c)
+                label = None
+                if key == "C_thetac_theta" and ax is axes[0][0]:
+                    label = f"{what}, $\\Gamma$ = {g:g}"
+                elif key == "C_thetafar_theta" and not far_labelled:
+                    label, far_labelled = f"{what} (dotted, same colours)", True
                 ax.errorbar(ns, [c[n][0] for n in ns], yerr=[0 if math.isnan(c[n][1]) else c[n][1] for n in ns],
-                            fmt=style, ms=2.5, capsize=1.5, color=gamma_colour(g), lw=0.8,
-                            label=f"{what}, $\\Gamma$ = {g:g}" if key == "C_thetac_theta" or g == 39.8 else None)
+                            fmt=style, ms=2.5, capsize=1.5, color=gamma_colour(g), lw=0.8, label=label)
         ax.axvspan(1300, 1600, color="0.9", zorder=0)
         ax.set_xscale("log")
         ax.set_xticks([300, 700, 1300, 2600])
