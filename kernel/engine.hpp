@@ -214,7 +214,10 @@ class Engine {
     double next_budget_max_m = 0;  // the largest of its grains' next budgets
     std::size_t touching_contacts = 0;  // pairs overlapping at the last evaluation
     EnergyLedger energy;  // of its pairs
-    std::vector<EnergyLedger> boundary_energy;  // of its grains' boundary contacts, by boundary
+    // of its grains' boundary contacts, by boundary; a cache line each, or the two partitions'
+    // small blocks could share one
+    struct alignas(64) BoundaryLedger : EnergyLedger {};
+    std::vector<BoundaryLedger> boundary_energy;
     double boundary_deepest = 0;  // the deepest boundary contact at the last evaluation
     // the guard: what went wrong (empty: nothing) and at which step
     std::string fault;
