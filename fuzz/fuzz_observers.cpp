@@ -7,10 +7,10 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
-#include <cstring>
 #include <stdexcept>
 #include <vector>
 
+#include "fuzz/part_edits.hpp"
 #include "observables/observer_set.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
@@ -69,27 +69,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }();
   static const double valid_time_s = 60.0 * static_cast<double>(bed.config.sample_every_steps) * bed.config.dt_s;
   std::vector<vd::NamedState> state = valid;
-  constexpr std::size_t kPair = sizeof(std::uint32_t) + sizeof(double);
-  for (std::size_t k = 0; k + kPair <= size; k += kPair) {
-    std::uint32_t index;
-    double value;
-    std::memcpy(&index, data + k, sizeof index);
-    std::memcpy(&value, data + k + sizeof index, sizeof value);
-    std::size_t i = index;
-    bool done = false;
-    for (vd::NamedState& p : state) {
-      if (i < p.values.size()) {
-        p.values[i] = value;
-        done = true;
-        break;
-      }
-      i -= p.values.size();
-    }
-    if (!done) {  // past the end: resize one part (longer or shorter)
-      std::vector<double>& p = state[index % state.size()].values;
-      p.resize((index / state.size()) % (2 * p.size() + 2), value);
-    }
-  }
+  std::vector<std::vector<double>*> parts;
+  for (vd::NamedState& p : state) parts.push_back(&p.values);
+  apply_part_edits<std::uint32_t>(data, size, parts);
   vd::GrainState g = bed.grains;
   vd::ObserverSet set(bed.config, g);
   try {

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "fuzz/part_edits.hpp"
 #include "kernel/engine.hpp"
 #include "tools/scene.hpp"
 #include "tools/world.hpp"
@@ -41,27 +42,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!keys.empty()) std::memcpy(keys.data(), state.contact_keys.data(), keys.size() * sizeof(double));
   std::vector<std::vector<double>*> parts{&state.grains, &state.contact_shear_m, &keys};
   for (vd::NamedState& b : state.boundaries) parts.push_back(&b.values);
-  constexpr std::size_t kPair = sizeof(std::uint16_t) + sizeof(double);
-  for (std::size_t k = 0; k + kPair <= size; k += kPair) {
-    std::uint16_t index;
-    double value;
-    std::memcpy(&index, data + k, sizeof index);
-    std::memcpy(&value, data + k + sizeof index, sizeof value);
-    std::size_t i = index;
-    bool done = false;
-    for (std::vector<double>* p : parts) {
-      if (i < p->size()) {
-        (*p)[i] = value;
-        done = true;
-        break;
-      }
-      i -= p->size();
-    }
-    if (!done) {  // past the end: resize one part (longer or shorter)
-      std::vector<double>& p = *parts[index % parts.size()];
-      p.resize((index / parts.size()) % (2 * p.size() + 2), value);
-    }
-  }
+  apply_part_edits<std::uint16_t>(data, size, parts);
   state.contact_keys.assign(keys.size(), 0);  // any 64-bit pattern
   if (!keys.empty()) std::memcpy(state.contact_keys.data(), keys.data(), keys.size() * sizeof(double));
   vd::World w = three_grains();
