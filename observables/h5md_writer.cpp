@@ -284,9 +284,10 @@ void H5mdWriter::append_snapshot(std::uint64_t step, double time_s, const GrainS
                     std::to_string(m.n));
   }
   // position, velocity and spin, and once radius, mass and material
-  m.will_append(n * 9 * sizeof(double) + (h5::exists(f, g + "/radius") ? 0 : n * 3 * sizeof(double)));
+  const bool first = !h5::exists(f, g + "/radius");
+  m.will_append(n * 9 * sizeof(double) + (first ? n * 3 * sizeof(double) : 0));
   // constant per grain: H5MD time-independent elements, plain datasets
-  if (!h5::exists(f, g + "/radius")) {
+  if (first) {
     h5::Handle pg = h5::open_group(f, g);
     std::vector<double> radius(n), mass(n);
     std::vector<std::int64_t> material(n);
