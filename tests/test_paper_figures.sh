@@ -20,8 +20,8 @@ TOML
 /usr/bin/python3 "$SRC/tools/paper_figures.py" "$WORK/run" --out "$WORK/figs" | tee "$WORK/figures.log"
 for f in fig2A_probe_msd_by_N_z6mm fig2A_probe_msd_by_N_z20mm fig2D_theta_series_z20mm fig3A_theta_vs_thetac_G39.8 \
          fig3B_C_against_null_G39.8 C_null_vs_run_length_G39.8 increments_correlation_by_lag_G39.8 \
-         fig3B_C_vs_N_by_height C_vs_blade_height_G39.8 fig3C_thetac_blade_free fig4A_msd_thetac_thetas \
-         fig4B_spectra_omegac_omegas fig5_msd_100_grains supp_packing_fraction; do
+         fig3B_C_vs_N_by_height C_vs_blade_height_G39.8 fig3C_thetac_blade_free_G39.8 fig4A_msd_thetac_thetas \
+         fig4B_spectra_omegac_omegas fig5_msd_100_grains supp_packing_fraction crossover_vs_bed_state; do
   for ext in png pdf; do
     [ -s "$WORK/figs/$f.$ext" ] || { echo "FAIL: $f.$ext missing"; exit 1; }
   done

@@ -515,6 +515,61 @@ def fig_c_vs_height(s, out, made, gamma=39.8):
     save(fig, out, f"C_vs_blade_height_G{gamma:g}", made)
 
 
+HEIGHT_MARKERS = {0.006: "o", 0.013: "s", 0.020: "^"}
+
+
+def by_point_class(s):
+    """(Gamma, blade height or None, N) -> the rows of its seeds"""
+    groups = {}
+    for r in s.rows:
+        groups.setdefault((r["gamma"], r["z"] if r["blade"] else None, r["N"]), []).append(r)
+    return groups
+
+
+def fig_crossover_vs_state(s, out, made):
+    """C and Theta_c's msd exponent at 2-20 s against the bed's packing fraction and kinetic
+    energy per grain, every Gamma and height: does the crossover follow N, or the bed's state?"""
+    groups = by_point_class(s)
+    if not groups:
+        return print("crossover vs state: no points")
+    fig, axes = plt.subplots(2, 2, figsize=(COLUMN_IN * 1.35, 3.6), sharex="col", sharey="row")
+    abscissae = (("phi", 100, r"packing fraction $\phi$ (%)"),
+                 ("ke", 1e6, r"kinetic energy per grain ($\mu$J)"))
+    ordinates = (("C_thetac_theta", r"$C(\Theta_c,\theta)$"),
+                 ("msd_exponent_theta_c_2-20s", r"exponent of $\Theta_c$'s msd, 2-20 s"))
+    for (g, z, n), rows in sorted(groups.items(), key=lambda kv: (kv[0][0], kv[0][1] or 1, kv[0][2])):
+        ke = [number(r, "ke_translational_per_grain_j") + number(r, "ke_rotational_per_grain_j") for r in rows]
+        x_of = {"phi": [number(r, "phi") for r in rows], "ke": ke}
+        for i, (ykey, _) in enumerate(ordinates):
+            y = [number(r, ykey) for r in rows]
+            if not all(math.isfinite(v) for v in y):
+                continue
+            for j, (xkey, scale, _) in enumerate(abscissae):
+                marker = "*" if z is None else HEIGHT_MARKERS.get(round(z, 3), "D")
+                axes[i][j].errorbar(scale * np.mean(x_of[xkey]), np.mean(y),
+                                    yerr=np.std(y, ddof=1) if len(y) > 1 else 0, fmt=marker,
+                                    ms=3.5 if z is None else 2.5, capsize=1.2, lw=0.6, color=gamma_colour(g),
+                                    mfc="none" if z is None else gamma_colour(g))
+    for j, (_, _, label) in enumerate(abscissae):
+        axes[1][j].set_xlabel(label)
+    axes[0][1].set_xscale("log")
+    for i, (_, label) in enumerate(ordinates):
+        axes[i][0].set_ylabel(label)
+    for ax in axes[0]:
+        ax.axhline(0, color="0.6", lw=0.5)
+    for ax in axes[1]:
+        ax.axhline(1, color="0.6", lw=0.5)
+    handles = [matplotlib.lines.Line2D([], [], ls="none", marker="o", color=gamma_colour(g), ms=3, label=f"$\\Gamma$ = {g:g}")
+               for g in GAMMAS if any(k[0] == g for k in groups)]
+    handles += [matplotlib.lines.Line2D([], [], ls="none", marker=m, color="0.3", ms=3, label=f"blade at {z * 1e3:g} mm")
+                for z, m in HEIGHT_MARKERS.items()]
+    handles.append(matplotlib.lines.Line2D([], [], ls="none", marker="*", color="0.3", mfc="none", ms=4, label="blade-free"))
+    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.99), ncol=4)
+    fig.text(0.99, 0.005, "mean and std over seeds", ha="right", va="bottom", fontsize=5.5, color="0.3")
+    fig.tight_layout()
+    save(fig, out, "crossover_vs_bed_state", made)
+
+
 def fig_thetac_blade_free(s, out, made, gamma=39.8):
     rows = s.pick(blade=False, gamma=gamma, seed=1)
     if not rows:
@@ -526,7 +581,7 @@ def fig_thetac_blade_free(s, out, made, gamma=39.8):
     ax.set_xlabel("t (s)")
     ax.set_ylabel(r"$\Theta_c(t)$ (rad)")
     legend_above(ax, title=f"blade-free, $\\Gamma$ = {gamma:g}", title_fontsize=7)
-    save(fig, out, "fig3C_thetac_blade_free", made)
+    save(fig, out, f"fig3C_thetac_blade_free_G{gamma:g}", made)
 
 
 def dilute_dense(s, gamma=39.8):
@@ -760,6 +815,34 @@ def tables(s, out, made):
                         f"{np.mean(ke):.3g} / {blade_mean(g, n, 'ke'):.3g} | "
                         f"{100 * np.mean(col('phi')):.1f} / {100 * blade_mean(g, n, 'phi'):.1f} |\n")
     made.append("blade_free.md")
+    with open(out / "crossover_brackets.md", "w") as f:
+        f.write("Where each measure crosses its midpoint, by Gamma and blade height: the last N below and the first "
+                "N at or above it (mean over seeds), with the bed's packing fraction and kinetic energy per grain "
+                "there (J, translational + rotational)\n\n| measure (midpoint) | Gamma | blade edge (mm) | N below -> "
+                "at or above | phi (%) | KE per grain (J) |\n|---|---|---|---|---|---|\n")
+        groups = by_point_class(s)
+        for key, mid, what in (("C_thetac_theta", 0.5, "C(Theta_c, theta) (0.5)"),
+                               ("msd_exponent_theta_c_2-20s", 1.5, "Theta_c's msd exponent, 2-20 s (1.5)")):
+            for g in GAMMAS:
+                for z in [*s.heights(), None]:
+                    ns = sorted(n for gg, zz, n in groups if gg == g and zz == z)
+                    mean = lambda n, k: float(np.mean([number(r, k) for r in groups[(g, z, n)]]))  # noqa: E731
+                    ke = lambda n: mean(n, "ke_translational_per_grain_j") + mean(n, "ke_rotational_per_grain_j")  # noqa: E731
+                    vals = [(n, mean(n, key)) for n in ns if math.isfinite(mean(n, key))]
+                    if not vals:
+                        continue
+                    first = next((i for i, (_, v) in enumerate(vals) if v >= mid), None)
+                    place = "-" if z is None else f"{z * 1e3:g}"
+                    if first is None:
+                        f.write(f"| {what} | {g:g} | {place} | below at every N to {vals[-1][0]} | | |\n")
+                    elif first == 0:
+                        f.write(f"| {what} | {g:g} | {place} | at or above from N = {vals[0][0]} | "
+                                f"{100 * mean(vals[0][0], 'phi'):.1f} | {ke(vals[0][0]):.2g} |\n")
+                    else:
+                        lo, hi = vals[first - 1][0], vals[first][0]
+                        f.write(f"| {what} | {g:g} | {place} | {lo} -> {hi} | {100 * mean(lo, 'phi'):.1f} -> "
+                                f"{100 * mean(hi, 'phi'):.1f} | {ke(lo):.2g} -> {ke(hi):.2g} |\n")
+    made.append("crossover_brackets.md")
 
 
 def main():
@@ -788,7 +871,9 @@ def main():
     significance_table(s, tests, out, made)
     fig_c_vs_height(s, out, made)
     fig_c_vs_height(s, out, made, gamma=19.5)
+    fig_crossover_vs_state(s, out, made)
     fig_thetac_blade_free(s, out, made)
+    fig_thetac_blade_free(s, out, made, gamma=19.5)
     fig_slow_msd_and_spectra(s, out, made)
     fig_heterogeneity(s, out, made)
     fig_phi(s, out, made)
