@@ -43,7 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     static const std::string scene = csv_scene();
     const vd::Scene s = vd::load_scene_text(scene, (dir / "scene.toml").string());
-    vd::explicit_grains(s);
+    vd::explicit_grains(s, vd::read_initial_grains(s));
   } catch (const vd::SceneError&) {
   }
   return 0;

@@ -73,11 +73,12 @@ class SceneFiles : public ::testing::Test {
     t.replace(at, from.size(), to);
     return write("scene.toml", t);
   }
+  // the scene's initial file read and its grains checked (none when it pours its own)
+  static GrainState grains_of(const Scene& s) { return explicit_grains(s, read_initial_grains(s)); }
   // loading must fail with a message containing each fragment
   void expect_error(const std::string& path, const std::vector<std::string>& fragments) {
     try {
-      Scene s = load_scene(path);
-      if (!s.explicit_grains.empty()) explicit_grains(s);
+      grains_of(load_scene(path));
       ADD_FAILURE() << "no error for " << path;
     } catch (const SceneError& e) {
       for (const auto& f : fragments) EXPECT_NE(std::string(e.what()).find(f), std::string::npos) << e.what() << "\n  lacks: " << f;
@@ -206,7 +207,7 @@ TEST_F(SceneFiles, ExplicitGrainsAreChecked) {
   expect_error(variant(csv_key, "count = 3\ninitial_csv = \"ok.csv\""), {"[grains] count", "the initial file has 2 grains"});
   // and a good file loads, velocities included
   const Scene s = load_scene(variant(csv_key, "initial_csv = \"ok.csv\""));
-  const GrainState g = explicit_grains(s);
+  const GrainState g = grains_of(s);
   ASSERT_EQ(g.size(), 2u);
   EXPECT_EQ(g.vx[0], 0.1);
   EXPECT_EQ(g.vz[1], -0.1);
@@ -230,9 +231,9 @@ TEST_F(SceneFiles, EngineStatesMayHoldCollidingGrains) {
     }
     const Scene from_state = load_scene(variant("count = 60", "initial_state = \"pair.h5\""));
     if (overlap_fraction < 0.25) {
-      EXPECT_EQ(explicit_grains(from_state).size(), 2u);
+      EXPECT_EQ(grains_of(from_state).size(), 2u);
     } else {
-      EXPECT_THROW(explicit_grains(from_state), SceneError);
+      EXPECT_THROW(grains_of(from_state), SceneError);
     }
   }
 }
@@ -256,7 +257,9 @@ TEST_F(SceneFiles, StateFilesAreCheckedAndMatchedByName) {
   with_glass += "\n[[contact]]\nbetween = [\"glass\", \"glass\"]\nkn_pa = 1e8\nkt_pa = 1e8\ngamma_n_per_s_m = 1e4\ngamma_t_per_s_m = 1e4\nmu = 0.5\n";
   const Scene s = load_scene(write("glass.toml", with_glass));
   ASSERT_EQ(s.material_names.front(), "glass");
-  for (const ExplicitGrain& e : s.explicit_grains) EXPECT_EQ(e.material, s.material_id("steel"));
+  const InitialGrains initial = read_initial_grains(s);
+  ASSERT_EQ(initial.grains.size(), 2u);
+  for (const ExplicitGrain& e : initial.grains) EXPECT_EQ(e.material, s.material_id("steel"));
 
   // HDF5's failures say why
   write("garbage.h5", "not an HDF5 file\n");
@@ -326,7 +329,7 @@ TEST_F(SceneFiles, FilledBedIsSavedAndReused) {
     write_state(f.id(), g, 0.0, 0, s.material_names);
   }
   const Scene again = load_scene(variant("count = 60", "initial_state = \"filled.h5\""));
-  const GrainState g2 = explicit_grains(again);
+  const GrainState g2 = grains_of(again);
   ASSERT_EQ(g2.size(), g.size());
   for (std::size_t k = 0; k < g.size(); ++k) {
     EXPECT_EQ(g2.x[k], g.x[g.slot_of_id[k]]);
@@ -462,13 +465,13 @@ TEST_F(SceneFiles, ExplicitGrainsMustNotOverlapTheBlade) {
   write("inside.csv", "x_m,y_m,z_m\n0.01,0,0.0135\n");
   expect_error(scene("inside.csv", ""), {"initial_csv", "grain 1", "overlaps the blade", "-0.003 m from", "the blade at theta = 0 rad"});
   // the same grain beside the blade turned by 90 degrees, 7 mm from its face
-  EXPECT_NO_THROW(explicit_grains(load_scene(scene("inside.csv", "initial_theta_rad = 1.5707963267948966"))));
+  EXPECT_NO_THROW(grains_of(load_scene(scene("inside.csv", "initial_theta_rad = 1.5707963267948966"))));
   // 1 mm into the side face
   write("deep.csv", "x_m,y_m,z_m\n0,0.004,0.0135\n");
   expect_error(scene("deep.csv", ""), {"grain 1", "overlaps the blade", "0.001 m from the blade's surface"});
   // resting on top of it is allowed
   write("on_top.csv", "x_m,y_m,z_m\n0,0,0.023\n");
-  EXPECT_NO_THROW(explicit_grains(load_scene(scene("on_top.csv", ""))));
+  EXPECT_NO_THROW(grains_of(load_scene(scene("on_top.csv", ""))));
 }
 
 // a bed poured around the blade, saved with the blade's state and reused: the blade comes
@@ -489,11 +492,12 @@ TEST_F(SceneFiles, FilledBedAroundTheBladeIsSavedAndReused) {
   std::string again = text;
   again.replace(again.find("count = 60"), 10, "initial_state = \"filled.h5\"");
   const Scene s2 = load_scene(write("again.toml", again));
-  ASSERT_TRUE(s2.blade && s2.state_blade);
-  EXPECT_EQ(s2.blade->initial_theta_rad, w.blade->theta());
-  EXPECT_EQ(s2.blade->initial_omega_rad_s, 2.0);
-  EXPECT_NO_THROW(explicit_grains(s2));
-  World w2 = initial_world(s2, nullptr);
+  const InitialGrains initial = read_initial_grains(s2);
+  ASSERT_TRUE(s2.blade && initial.blade);
+  EXPECT_EQ(initial.blade->theta_rad, w.blade->theta());
+  EXPECT_EQ(initial.blade->omega_rad_s, 2.0);
+  EXPECT_NO_THROW(explicit_grains(s2, initial));
+  World w2 = initial_world(s2, initial, nullptr);
   EXPECT_EQ(w2.blade->theta(), w.blade->theta());
   EXPECT_EQ(w2.blade->omega(), 2.0);
 }

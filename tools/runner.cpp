@@ -197,9 +197,10 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
       throw SceneError(fmt::format("--duration-s {}: {}", o.duration_s, why));
   }
 
+  const InitialGrains initial = read_initial_grains(s);
   {  // the memory a run needs, before it allocates: the observers keep ~12 kB a grain (the
      // displacement histograms' rings of 1000 samples, the multiple-tau msd's levels), the engine ~1 kB
-    const double grains = s.explicit_grains.empty() ? s.grains.count : static_cast<double>(s.explicit_grains.size());
+    const double grains = initial.grains.empty() ? s.grains.count : static_cast<double>(initial.grains.size());
     const double need = grains * 16e3, have = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * ::sysconf(_SC_PAGE_SIZE);
     if (have > 0 && need > 0.8 * have)
       throw SceneError(fmt::format("{}: [grains] {:.0f} grains need about {:.1f} GB, more than 80 % of this machine's "
@@ -207,7 +208,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   }
   World w;  // for a resume, only the shape: restore() replaces the state
   try {
-    w = initial_world(s, say, [] { return g_signal != 0; });
+    w = initial_world(s, initial, say, [] { return g_signal != 0; });
   } catch (const FillStopped& stopped) {  // nothing is written before the fill ends
     say(fmt::format("{}: nothing written", stopped.what()));
     return g_signal == SIGTERM ? kExitTerminated : kExitInterrupted;
@@ -241,7 +242,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   bool said_fast = false;
   const auto watch_speed = [&](double v_m_s) {
     max_speed_m_s = std::max(max_speed_m_s, v_m_s);
-    const double steps = v_m_s > 0 ? smallest_impact_time_s(s, 2 * v_m_s) / s.dt_s : INFINITY;
+    const double steps = v_m_s > 0 ? smallest_impact_time_s(s, initial.smallest, 2 * v_m_s) / s.dt_s : INFINITY;
     if (!said_fast && steps < min_steps_per_contact(s.collision)) {
       said_fast = true;
       say(fmt::format("warning: at t = {:.4g} s a grain moves at {:.3g} m/s: an impact at up to {:.3g} m/s lasts {:.1f} steps, "
@@ -439,7 +440,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
                   b.mean_height_m * 1e3, b.kinetic_translational_j / n, b.kinetic_rotational_j / n));
   if (w.blade) say(fmt::format("  blade: theta = {:.4g} rad, omega = {:.4g} rad/s", w.blade->theta(), w.blade->omega()));
   say(fmt::format("  fastest grain at the samples: {:.3g} m/s; an impact at twice that lasts {:.1f} steps{}", max_speed_m_s,
-                  smallest_impact_time_s(s, 2 * std::max(max_speed_m_s, 1e-9)) / s.dt_s,
+                  smallest_impact_time_s(s, initial.smallest, 2 * std::max(max_speed_m_s, 1e-9)) / s.dt_s,
                   said_fast ? " (warned above)" : ""));
   say(fmt::format("  neighbour-list builds {}, Morton sorts {}", e.counters().list_builds, e.counters().sorts));
   say(fmt::format("  observers: {} samples; output: {}{}", observers.samples(), out,

@@ -11,7 +11,6 @@
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "tools/state_file.hpp"
 
 namespace vd {
 
@@ -150,75 +149,6 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-std::string relative_to(const std::string& scene_path, const std::string& p) {
-  if (p.empty() || p[0] == '/') return p;
-  const auto slash = scene_path.find_last_of('/');
-  return slash == std::string::npos ? p : scene_path.substr(0, slash + 1) + p;
-}
-
-// explicit grains from CSV: a header naming the columns, then one grain per line.
-// x_m,y_m,z_m are required; vx_m_s,vy_m_s,vz_m_s, wx_rad_s,wy_rad_s,wz_rad_s and
-// diameter_m are optional.
-std::vector<ExplicitGrain> read_grain_csv(const std::string& scene_file, const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))  // a FIFO or a device could block or never end
-    throw SceneError(fmt::format("{}: [grains] initial_csv = \"{}\": not a regular file", scene_file, path));
-  std::ifstream in(path);
-  if (!in) throw SceneError(fmt::format("{}: [grains] initial_csv = \"{}\": cannot open the file", scene_file, path));
-  const std::vector<std::string> known = {"x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s",
-                                          "wx_rad_s", "wy_rad_s", "wz_rad_s", "diameter_m"};
-  auto split = [](const std::string& line) {
-    std::vector<std::string> out;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) {
-      const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
-      out.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
-    }
-    return out;
-  };
-  std::string line;
-  if (!std::getline(in, line)) throw SceneError(fmt::format("{}: {}: empty file, expected a header line", scene_file, path));
-  const auto header = split(line);
-  std::vector<int> column_of(known.size(), -1);
-  for (std::size_t c = 0; c < header.size(); ++c) {
-    const auto it = std::find(known.begin(), known.end(), header[c]);
-    if (it == known.end())
-      throw SceneError(fmt::format("{}: {}: line 1: unknown column '{}' (allowed: {})", scene_file, path, header[c], fmt::join(known, ", ")));
-    column_of[it - known.begin()] = static_cast<int>(c);
-  }
-  for (int k = 0; k < 3; ++k)
-    if (column_of[k] < 0) throw SceneError(fmt::format("{}: {}: line 1: column '{}' is required", scene_file, path, known[k]));
-  std::vector<ExplicitGrain> grains;
-  int line_no = 1;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto cells = split(line);
-    if (cells.size() != header.size())
-      throw SceneError(fmt::format("{}: {}: line {}: {} values, the header has {}", scene_file, path, line_no, cells.size(), header.size()));
-    double v[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-    for (std::size_t k = 0; k < known.size(); ++k) {
-      if (column_of[k] < 0) continue;
-      const std::string& s = cells[column_of[k]];
-      char* end = nullptr;
-      v[k] = std::strtod(s.c_str(), &end);
-      if (s.empty() || *end != '\0' || !std::isfinite(v[k]))
-        throw SceneError(fmt::format("{}: {}: line {}: {} = '{}': must be a finite number", scene_file, path, line_no, known[k], s));
-    }
-    if (column_of[9] >= 0 && !(v[9] > 0))
-      throw SceneError(fmt::format("{}: {}: line {}: diameter_m = {}: must be > 0", scene_file, path, line_no, v[9]));
-    ExplicitGrain g;
-    g.position = {v[0], v[1], v[2]};
-    g.velocity = {v[3], v[4], v[5]};
-    g.spin = {v[6], v[7], v[8]};
-    g.diameter_m = v[9];
-    grains.push_back(g);
-  }
-  if (grains.empty()) throw SceneError(fmt::format("{}: {}: no grains after the header", scene_file, path));
-  return grains;
-}
-
 }  // namespace
 
 int Scene::material_id(const std::string& n) const {
@@ -285,9 +215,37 @@ double hertz_impact_time_s(double r_eff_m, double m_eff_kg, double kn_pa, double
   return 0.8 * std::beta(0.4, 0.5) * xi_max / v_m_s;  // t_c = (4/5) B(2/5, 1/2) xi_max / v
 }
 
-double smallest_impact_time_s(const Scene& s, double v_m_s) {
+double smallest_impact_time_s(const Scene& s, const SmallestGrain& g, double v_m_s) {
   const int gm = s.material_id(s.grains.material);
-  return hertz_impact_time_s(s.smallest_radius_m / 2, s.smallest_mass_kg / 2, s.contact(gm, gm).kn_pa, v_m_s);
+  return hertz_impact_time_s(g.radius_m / 2, g.mass_kg / 2, s.contact(gm, gm).kn_pa, v_m_s);
+}
+
+double floor_speed_m_s(const Scene& s) {
+  return s.vibration_frequency_hz > 0 ? 2 * M_PI * s.vibration_frequency_hz * s.vibration_amplitude_m : 0.1;
+}
+
+std::string step_problem(const Scene& s, const SmallestGrain& g) {
+  // the stability limit of explicit DEM: a step must resolve the surface waves that carry a
+  // contact's force across a grain (Rayleigh time; the paper takes 0.2 t_R of the smallest)
+  const int gm = s.material_id(s.grains.material);
+  const double density = g.mass_kg / (4.0 / 3.0 * M_PI * std::pow(g.radius_m, 3));
+  const double t_r = rayleigh_time_s(s.materials[gm], g.radius_m, density);
+  if (s.dt_s > t_r)
+    return fmt::format("must be <= the Rayleigh time {:.4g} s of the smallest grain, {} (the paper uses 0.2 t_R = {:.4g} s)",
+                       t_r, g.what, 0.2 * t_r);
+  // and an impact of two of them at the floor's speed must last 3 steps: at 1-1.3 steps a
+  // contact's restitution is off by 50-100 % and it may leave nearly twice as fast as it came
+  // (tests/test_hard_cases.cpp); the contact time is Hertz's, t_c ~ r v^(-1/5)
+  const double v_floor = floor_speed_m_s(s), tc_min = smallest_impact_time_s(s, g, v_floor);
+  if (s.dt_s > tc_min / 3)
+    return fmt::format("an impact of two of the smallest grains ({}) at the floor's {:.3g} m/s lasts {:.3g} s, {:.1f} steps: "
+                       "must be >= 3 steps, so dt_s <= {:.4g} s", g.what, v_floor, tc_min, tc_min / s.dt_s, tc_min / 3);
+  return "";
+}
+
+double resolved_speed_limit_m_s(const Scene& s, const SmallestGrain& g) {
+  const double v_floor = floor_speed_m_s(s);  // Hertz's t_c ~ v^(-1/5)
+  return v_floor * std::pow(smallest_impact_time_s(s, g, v_floor) / (3 * s.dt_s), 5);
 }
 
 double min_steps_per_contact(Collision c) { return c == Collision::resolved ? 4.5 : 13.0; }
@@ -380,16 +338,6 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
     if (g.diameter_std_fraction > 0 && g.diameter_components < 2) r.fail("diameter_components", "must be >= 2 with diameter_std_fraction > 0");
     if (g.diameter_std_fraction > 0 && has_mass) r.fail("mass_kg", "a polydisperse bed needs density_kg_m3, not one mass");
     r.finish();
-    if (!g.initial_csv.empty()) s.explicit_grains = read_grain_csv(f, relative_to(f, g.initial_csv));
-    if (!g.initial_state.empty() && std::filesystem::exists(relative_to(f, g.initial_state)) &&
-        !std::filesystem::is_regular_file(relative_to(f, g.initial_state)))
-      r.fail("initial_state", "not a regular file");
-    if (!g.initial_state.empty()) s.explicit_grains = read_state_grains(relative_to(f, g.initial_state), s.material_names, s.state_time_s, &s.state_blade);
-    if (explicit_positions) {
-      if (g.count != 0 && g.count != static_cast<int>(s.explicit_grains.size()))
-        r.fail("count", fmt::format("= {} but the initial file has {} grains", g.count, s.explicit_grains.size()));
-      g.count = static_cast<int>(s.explicit_grains.size());
-    }
     const int gm = s.material_id(g.material);
     if (!s.contacts.count({gm, gm}))
       throw SceneError(fmt::format("{}: [[contact]]: no table between \"{}\" and \"{}\" (grain-grain)", f, g.material, g.material));
@@ -465,11 +413,6 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
     const int gm = s.material_id(s.grains.material);
     if (!s.contacts.count({std::min(gm, bm), std::max(gm, bm)}))
       throw SceneError(fmt::format("{}: [[contact]]: no table between \"{}\" and \"{}\" (grain-blade)", f, s.grains.material, b.material));
-    // a saved bed settled around the blade where the file says it is
-    if (s.state_blade) {
-      b.initial_theta_rad = s.state_blade->theta_rad;
-      b.initial_omega_rad_s = s.state_blade->omega_rad_s;
-    }
     s.blade = b;
   }
 
@@ -508,51 +451,15 @@ Scene load_scene_text(const std::string& text, const std::string& path) {
     if (s.duration_s / s.dt_s > kMaxSteps)
       r.fail("dt_s", fmt::format("duration_s / dt_s = {:.3g} steps: must be <= {:.0e} (a 3600 s run at the paper's step "
                                  "is 2.7e8)", s.duration_s / s.dt_s, kMaxSteps));
-    // the stability limit of explicit DEM: a step must resolve the surface waves that carry
-    // a contact's force across a grain (Rayleigh time; the paper takes 0.2 t_R of the
-    // smallest grain). The smallest grain present: the scene's, the distribution's smallest,
-    // or an explicit grain's.
-    const int gm = s.material_id(s.grains.material);
-    double r_min = s.grains.diameter_m / 2, density = s.grains.density_kg_m3;
-    std::string smallest = fmt::format("[grains] diameter_m = {}", s.grains.diameter_m);
+    // the smallest grain of the scene's own sizes (an explicit grain may be smaller:
+    // read_initial_grains checks it against the step again)
+    SmallestGrain& g = s.smallest;
+    g.radius_m = s.grains.diameter_m / 2;
+    g.what = fmt::format("[grains] diameter_m = {}", s.grains.diameter_m);
     for (const auto& [d, w] : diameter_distribution(s.grains))
-      if (d / 2 < r_min) r_min = d / 2, smallest = fmt::format("the distribution's smallest diameter {:.4g} m", d);
-    for (std::size_t i = 0; i < s.explicit_grains.size(); ++i) {
-      const ExplicitGrain& e = s.explicit_grains[i];
-      if (e.diameter_m > 0 && e.diameter_m / 2 < r_min) {
-        r_min = e.diameter_m / 2;
-        smallest = fmt::format("explicit grain {} (diameter {:.4g} m)", i + 1, e.diameter_m);
-        if (e.mass_kg > 0) density = e.mass_kg / (M_PI / 6 * e.diameter_m * e.diameter_m * e.diameter_m);
-      }
-    }
-    const double t_r = rayleigh_time_s(s.materials[gm], r_min, density);
-    if (s.dt_s > t_r)
-      r.fail("dt_s", fmt::format("must be <= the Rayleigh time {:.4g} s of the smallest grain, {} (the paper uses 0.2 t_R = "
-                                 "{:.4g} s)", t_r, smallest, 0.2 * t_r));
-    // and an impact of two of the smallest grains at the floor's speed must last 3 steps:
-    // at 1-1.3 steps a contact's restitution is off by 50-100 % and it may leave nearly twice
-    // as fast as it came (tests/test_hard_cases.cpp); the contact time is Hertz's, t_c ~ r v^(-1/5)
-    const double v_floor = s.vibration_frequency_hz > 0 ? 2 * M_PI * s.vibration_frequency_hz * s.vibration_amplitude_m : 0.1;
-    const double m_min = density * 4.0 / 3.0 * M_PI * r_min * r_min * r_min;
-    s.smallest_radius_m = r_min, s.smallest_mass_kg = m_min, s.smallest_grain = smallest;
-    const double tc_min = smallest_impact_time_s(s, v_floor);
-    if (s.dt_s > tc_min / 3)
-      r.fail("dt_s", fmt::format("an impact of two of the smallest grains ({}) at the floor's {:.3g} m/s lasts {:.3g} s, "
-                                 "{:.1f} steps: must be >= 3 steps, so dt_s <= {:.4g} s", smallest, v_floor, tc_min,
-                                 tc_min / s.dt_s, tc_min / 3));
-    // the same for an explicit grain's own speed (its centre's and its surface's): Hertz's
-    // t_c ~ v^(-1/5) gives the fastest speed whose impact lasts 3 steps
-    const double v_allowed = v_floor * std::pow(tc_min / (3 * s.dt_s), 5);
-    for (std::size_t i = 0; i < s.explicit_grains.size(); ++i) {
-      const ExplicitGrain& e = s.explicit_grains[i];
-      const double r_i = (e.diameter_m > 0 ? e.diameter_m : s.grains.diameter_m) / 2;
-      const double speed = std::hypot(e.velocity.x, e.velocity.y, e.velocity.z) + r_i * std::hypot(e.spin.x, e.spin.y, e.spin.z);
-      if (speed > s.fastest_explicit_speed_m_s) s.fastest_explicit_speed_m_s = speed, s.fastest_explicit_grain = i;
-      if (!(speed <= v_allowed))
-        r.fail("dt_s", fmt::format("explicit grain {} moves at {:.4g} m/s (centre plus surface): an impact at that "
-                                   "speed lasts fewer than 3 steps; speeds up to {:.4g} m/s at this step",
-                                   i + 1, speed, v_allowed));
-    }
+      if (d / 2 < g.radius_m) g.radius_m = d / 2, g.what = fmt::format("the distribution's smallest diameter {:.4g} m", d);
+    g.mass_kg = s.grains.density_kg_m3 * 4.0 / 3.0 * M_PI * std::pow(g.radius_m, 3);
+    if (const std::string why = step_problem(s, g); !why.empty()) r.fail("dt_s", why);
   }
 
   if (const auto* t = top.table("neighbor")) {

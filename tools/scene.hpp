@@ -1,7 +1,8 @@
-// A scene file parsed into plain data, checked at the boundary.
+// A scene file parsed into plain configuration, checked at the boundary.
 //
-// Everything the engine needs is here, in SI units, after validation: a Scene that exists
-// is runnable. Parsing never half-succeeds: bad input throws SceneError with a message that
+// Everything the engine needs but the grains a scene may name from a file
+// (tools/initial_grains.hpp) is here, in SI units, after validation: a Scene that exists is
+// runnable. Parsing never half-succeeds: bad input throws SceneError with a message that
 // names the file, the key and the allowed range, before anything is computed or written.
 #pragma once
 
@@ -47,11 +48,6 @@ struct BladeDef {
   // an initial_state file's blade state, when it has one, replaces both initial values
 };
 
-// the blade's degree of freedom as an initial_state file records it
-struct BladeState {
-  double theta_rad = 0, omega_rad_s = 0;
-};
-
 struct GrainsDef {
   int count = 0;
   double diameter_m = 0;       // mean diameter if polydisperse
@@ -62,6 +58,7 @@ struct GrainsDef {
   int diameter_components = 1;
   std::string initial_csv;     // explicit positions (and optionally velocities, spins, diameters)
   std::string initial_state;   // an HDF5 file written by `vibrodem fill` or `vibrodem run`
+  // with either, count is the file's (0 when the scene omits it): tools/initial_grains.hpp reads it
 };
 
 // [observers]: what the run measures while it goes (observables/observer_set.hpp)
@@ -88,12 +85,10 @@ struct FillDef {
   double settle_ke_per_grain_j = 1e-7; // settled below this mean kinetic energy
 };
 
-// one grain as given by a CSV or state file
-struct ExplicitGrain {
-  Vec3 position, velocity{0, 0, 0}, spin{0, 0, 0};
-  double diameter_m = 0;   // 0: the scene's diameter
-  double mass_kg = 0;      // 0: from the density
-  int material = -1;       // -1: the scene's grain material
+// the smallest grain present, whose contacts are the shortest the step must resolve
+struct SmallestGrain {
+  double radius_m = 0, mass_kg = 0;
+  std::string what;        // for messages: "[grains] diameter_m = 0.004", "explicit grain 7 (...)"
 };
 
 struct Scene {
@@ -111,20 +106,11 @@ struct Scene {
   double vibration_frequency_hz = 0;
   double vibration_amplitude_m = 0;
   GrainsDef grains;
-  std::vector<ExplicitGrain> explicit_grains;  // from initial_csv or initial_state
-  double state_time_s = 0;                     // clock of an initial_state file
-  std::optional<BladeState> state_blade;       // and its blade, if it recorded one
 
   Vec3 gravity_m_s2{0, 0, -9.81};
   double dt_s = 1.35e-5;
   double duration_s = 1.0;
-  // the smallest grain present (the scene's, its distribution's or an explicit one), whose
-  // contacts are the shortest the step must resolve
-  double smallest_radius_m = 0, smallest_mass_kg = 0;
-  std::string smallest_grain;
-  // the fastest explicit grain, its centre's speed plus its surface's (0: none)
-  double fastest_explicit_speed_m_s = 0;
-  std::size_t fastest_explicit_grain = 0;  // its index in explicit_grains
+  SmallestGrain smallest;  // of [grains] and its distribution (explicit grains: InitialGrains)
   Collision collision = Collision::verlet;  // [time] collision
   double skin_m = 0.5e-3;
   int sort_every_builds = 20;
@@ -148,10 +134,17 @@ struct Scene {
 Scene load_scene(const std::string& path);
 
 // Hertz's duration of a head-on impact at relative speed v_m_s of a pair of reduced radius
-// and mass r_eff_m, m_eff_kg under the law's k_n (s), and that of two of the scene's smallest
-// grains: the shortest contact the step must resolve
+// and mass r_eff_m, m_eff_kg under the law's k_n (s), and that of two grains of size g of the
+// scene's grain material: for the smallest, the shortest contact the step must resolve
 double hertz_impact_time_s(double r_eff_m, double m_eff_kg, double kn_pa, double v_m_s);
-double smallest_impact_time_s(const Scene& s, double v_m_s);
+double smallest_impact_time_s(const Scene& s, const SmallestGrain& g, double v_m_s);
+// the speed of the vibrated floor, 2 pi nu A (0.1 m/s without vibration): a typical impact's
+double floor_speed_m_s(const Scene& s);
+// why the scene's step cannot resolve grains of size g ("" if it can): dt_s must be within
+// their Rayleigh time, and an impact of two of them at the floor's speed must last 3 steps
+std::string step_problem(const Scene& s, const SmallestGrain& g);
+// the fastest speed (centre plus surface) whose impact of two grains of size g lasts 3 steps
+double resolved_speed_limit_m_s(const Scene& s, const SmallestGrain& g);
 // the steps per contact below which a grain-grain impact of the paper's weakly damped law
 // may leave faster than it came, per scheme (tests/test_hard_cases.cpp, docs/physics.md)
 double min_steps_per_contact(Collision c);

@@ -10,7 +10,7 @@
 
 #include "geometry/blade.hpp"
 #include "kernel/grains.hpp"
-#include "tools/scene.hpp"
+#include "tools/initial_grains.hpp"
 
 namespace vd {
 

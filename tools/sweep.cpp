@@ -18,6 +18,7 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "tools/initial_grains.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
 
@@ -375,7 +376,7 @@ Sweep load_sweep(const std::string& path) {
   sw.points = std::move(first);
   for (const SweepPoint& p : sw.points) {
     try {
-      load_scene_text(p.scene_text, "points/" + p.name + "/scene.toml");
+      read_initial_grains(load_scene_text(p.scene_text, "points/" + p.name + "/scene.toml"));
     } catch (const SceneError& e) {
       throw SceneError(fmt::format("{}: point {}: {}", path, p.name, e.what()));
     }

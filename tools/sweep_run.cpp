@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "tools/initial_grains.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
 #include "tools/sweep.hpp"
@@ -35,7 +36,8 @@ std::map<std::string, double> point_work(const Sweep& s, const std::string& dir)
   std::map<std::string, double> work;
   for (const SweepPoint& p : s.points) {
     const Scene sc = load_scene_text(p.scene_text, (fs::path(dir) / "points" / p.name / "scene.toml").string());
-    work[p.name] = static_cast<double>(sc.steps()) * sc.grains.count;
+    const double grains = sc.grains.count > 0 ? sc.grains.count : static_cast<double>(read_initial_grains(sc).grains.size());
+    work[p.name] = static_cast<double>(sc.steps()) * grains;
   }
   return work;
 }

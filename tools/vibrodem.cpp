@@ -42,14 +42,15 @@ void say(const std::string& line) {
 }
 
 // what a scene implies, for `check` and the head of every run
-void describe(const Scene& s) {
+void describe(const Scene& s, const InitialGrains& initial) {
   const int gm = s.material_id(s.grains.material);
   const double r = s.grains.diameter_m / 2;
   const double m = s.grains.density_kg_m3 * M_PI / 6 * std::pow(s.grains.diameter_m, 3);
   const double t_r = rayleigh_time_s(s.materials[gm], r, s.grains.density_kg_m3);
   say(fmt::format("scene {} ({}){}", s.file, s.name.empty() ? "unnamed" : s.name,
                   s.container ? "" : ": open, no container"));
-  say(fmt::format("  grains: N = {}, diameter {} m{}, mass {:.4g} kg, material {}", s.grains.count, s.grains.diameter_m,
+  const std::size_t count = initial.grains.empty() ? static_cast<std::size_t>(s.grains.count) : initial.grains.size();
+  say(fmt::format("  grains: N = {}, diameter {} m{}, mass {:.4g} kg, material {}", count, s.grains.diameter_m,
                   s.grains.diameter_std_fraction > 0 ? fmt::format(" (std {:.0f} %, {} sizes)", 100 * s.grains.diameter_std_fraction, s.grains.diameter_components) : "",
                   m, s.grains.material));
   if (s.container) {
@@ -67,7 +68,7 @@ void describe(const Scene& s) {
                     b.length_m * 1e3, b.thickness_m * 1e3, b.height_m * 1e3, b.z_bottom_m * 1e3,
                     (b.z_bottom_m + b.height_m) * 1e3, b.moment_of_inertia_kg_m2, b.material));
   }
-  const double v_typ = s.vibration_frequency_hz > 0 ? 2 * M_PI * s.vibration_frequency_hz * s.vibration_amplitude_m : 0.1;
+  const double v_typ = floor_speed_m_s(s);
   const auto& gg = s.contact(gm, gm);
   const auto hertz_tc = [&](double r_eff, double m_eff, double kn) { return hertz_impact_time_s(r_eff, m_eff, kn, v_typ); };
   const double tc_gg = hertz_tc(r / 2, m / 2, gg.kn_pa);
@@ -86,8 +87,8 @@ void describe(const Scene& s) {
   if (s.dt_s > 0.3 * t_r)
     say(fmt::format("  warning: dt = {:.2f} t_Rayleigh, above the 0.2-0.3 t_R of DEM practice: see bench/results/speed_error_*", s.dt_s / t_r));
   // explicit grains faster than the vibration's typical impacts (centre plus surface): their impacts are shorter
-  const double v_max = s.fastest_explicit_speed_m_s;
-  const std::size_t fastest = s.fastest_explicit_grain;
+  const double v_max = initial.fastest_speed_m_s;
+  const std::size_t fastest = initial.fastest;
   if (v_max > 3 * v_typ) {
     const double tc = tc_gg * std::pow(v_typ / v_max, 0.2);
     if (tc / s.dt_s < 10)
@@ -97,25 +98,30 @@ void describe(const Scene& s) {
   }
   // impacts of the smallest grains at three times the floor's speed
   const double fast = 3 * v_typ, min_steps = min_steps_per_contact(s.collision);
-  const double tc_fast = smallest_impact_time_s(s, fast);
+  const double tc_fast = smallest_impact_time_s(s, initial.smallest, fast);
   if (tc_fast / s.dt_s < min_steps)
     say(fmt::format("  warning: a grain-grain impact of the smallest grains ({}) at {:.2g} m/s lasts {:.1f} steps, fewer "
                     "than {:g}: at this step it may leave faster than it came (its restitution's error grows as "
-                    "(dt / t_c)^2)", s.smallest_grain, fast, tc_fast / s.dt_s, min_steps));
+                    "(dt / t_c)^2)", initial.smallest.what, fast, tc_fast / s.dt_s, min_steps));
 }
 
 int cmd_check(const std::string& scene_path) {
   const Scene s = load_scene(scene_path);
-  describe(s);
-  if (!s.explicit_grains.empty()) explicit_grains(s);  // overlaps and container
+  const InitialGrains initial = read_initial_grains(s);
+  describe(s, initial);
+  if (!initial.grains.empty()) explicit_grains(s, initial);  // overlaps and container
   say("scene is valid");
   return 0;
 }
 
 int cmd_fill(const std::string& scene_path, const std::string& out, const std::string& command_line) {
   const Scene s = load_scene(scene_path);
+  if (!s.grains.initial_csv.empty() || !s.grains.initial_state.empty())
+    throw SceneError(fmt::format("{}: [grains] {}: fill pours the scene's own grains, and this scene starts from a file "
+                                 "(run it, or drop the key)", s.file,
+                                 s.grains.initial_csv.empty() ? "initial_state" : "initial_csv"));
   check_output_path(s, out);
-  describe(s);
+  describe(s, {});
   World w = fill(s, say);
   const std::string part = out + ".part";
   struct RemovePart {  // a bed that is not whole is not left behind
@@ -151,7 +157,7 @@ int cmd_run(const std::string& scene_path, RunOptions o) {
   Scene s = load_scene(scene_path);
   if (o.duration_s > 0 && !o.resume) s.duration_s = o.duration_s;  // what the header says is what runs
   if (o.resume_or_start) o.resume = std::filesystem::exists(checkpoint_path(s, output_path(s, o)));
-  describe(s);
+  describe(s, read_initial_grains(s));
   const std::string out = output_path(s, o);
   try {
     return run_scene(s, o, say);

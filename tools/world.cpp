@@ -69,10 +69,10 @@ std::vector<WallShape> container_walls(const ContainerDef& c) {
           PlaneWall{{0, 0, c.height_m}, {0, 0, -1}}};
 }
 
-GrainState explicit_grains(const Scene& s) {
+GrainState explicit_grains(const Scene& s, const InitialGrains& initial) {
   GrainState g;
   const int gm = s.material_id(s.grains.material);
-  for (const ExplicitGrain& e : s.explicit_grains) {
+  for (const ExplicitGrain& e : initial.grains) {
     const double d = e.diameter_m > 0 ? e.diameter_m : s.grains.diameter_m;
     const double m = e.mass_kg > 0 ? e.mass_kg : grain_mass(d, s.grains.density_kg_m3);
     const auto slot = g.add(e.position.x, e.position.y, e.position.z, d / 2, m, e.material >= 0 ? e.material : gm);
@@ -103,7 +103,7 @@ GrainState explicit_grains(const Scene& s) {
     }
   }
   if (s.container) {
-    const double z_c = Vibration{s.vibration_amplitude_m, s.vibration_frequency_hz}.offset_z(s.state_time_s);
+    const double z_c = Vibration{s.vibration_amplitude_m, s.vibration_frequency_hz}.offset_z(initial.time_s);
     const auto walls = container_walls(*s.container);
     for (std::size_t i = 0; i < g.size(); ++i) {
       const Vec3 p{g.x[i], g.y[i], g.z[i] - z_c};
@@ -121,14 +121,15 @@ GrainState explicit_grains(const Scene& s) {
   if (s.blade) {
     // the blade does not vibrate: its position is the lab frame's at any clock
     const BladeShape shape = blade_shape(*s.blade);
+    const double theta_rad = initial.blade ? initial.blade->theta_rad : s.blade->initial_theta_rad;
     for (std::size_t i = 0; i < g.size(); ++i) {
-      const BladeContact bc = blade_contact(shape, s.blade->initial_theta_rad, {g.x[i], g.y[i], g.z[i]});
+      const BladeContact bc = blade_contact(shape, theta_rad, {g.x[i], g.y[i], g.z[i]});
       if (bc.distance_m < g.radius_m[i] * (1 - max_blade_overlap))
         throw SceneError(fmt::format("{}: grain {} at ({:.4g}, {:.4g}, {:.4g}) m overlaps the blade: its centre is {:.4g} m from "
                                      "the blade's surface (radius {:.4g} m, allowed overlap {} of it; negative: inside; the "
                                      "blade at theta = {} rad)",
                                      source, i + 1, g.x[i], g.y[i], g.z[i], bc.distance_m, g.radius_m[i],
-                                     max_blade_overlap, s.blade->initial_theta_rad));
+                                     max_blade_overlap, theta_rad));
     }
   }
   return g;
@@ -248,9 +249,12 @@ World fill(const Scene& s, const ProgressFn& progress, const StopFn& stop) {
   return out;
 }
 
-World initial_world(const Scene& s, const ProgressFn& progress, const StopFn& stop) {
-  if (!s.explicit_grains.empty()) return make_world(s, explicit_grains(s), s.state_time_s);
-  return fill(s, progress, stop);
+World initial_world(const Scene& s, const InitialGrains& initial, const ProgressFn& progress, const StopFn& stop) {
+  if (initial.grains.empty()) return fill(s, progress, stop);
+  World w = make_world(s, explicit_grains(s, initial), initial.time_s);
+  // a saved bed settled around the blade where the file says it is
+  if (w.blade && initial.blade) w.blade->set_state(initial.blade->theta_rad, initial.blade->omega_rad_s);
+  return w;
 }
 
 }  // namespace vd

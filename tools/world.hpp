@@ -11,6 +11,7 @@
 #include "geometry/blade.hpp"
 #include "geometry/walls.hpp"
 #include "kernel/engine.hpp"
+#include "tools/initial_grains.hpp"
 #include "tools/scene.hpp"
 
 namespace vd {
@@ -28,9 +29,9 @@ BladeShape blade_shape(const BladeDef& b);
 std::vector<WallShape> container_walls(const ContainerDef& c);
 inline constexpr std::size_t kLidWall = 2;
 
-// grains of the scene's explicit list, checked for overlaps and for lying inside the
-// container and outside the blade (at its initial angle); throws SceneError
-GrainState explicit_grains(const Scene& s);
+// the initial file's grains, checked for overlaps and for lying inside the container and
+// outside the blade (at the file's angle, else the scene's); throws SceneError
+GrainState explicit_grains(const Scene& s, const InitialGrains& initial);
 
 enum class WorldMode { kRun, kPour };
 // Engine and walls for the scene around the given grains, clock at `t_s`
@@ -49,7 +50,7 @@ struct FillStopped : std::runtime_error {
 };
 World fill(const Scene& s, const ProgressFn& progress, const StopFn& stop = nullptr);
 
-// The scene's starting bed: explicit grains if given, else filled
-World initial_world(const Scene& s, const ProgressFn& progress, const StopFn& stop = nullptr);
+// The scene's starting bed: the initial file's grains (and blade) if it names one, else filled
+World initial_world(const Scene& s, const InitialGrains& initial, const ProgressFn& progress, const StopFn& stop = nullptr);
 
 }  // namespace vd
