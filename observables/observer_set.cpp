@@ -149,7 +149,7 @@ double ObserverSet::packing_fraction(const GrainState& g, double mean_height_m) 
   return grains / v;
 }
 
-void ObserverSet::sample(const GrainState& grains, std::uint64_t step, double t_s, double z_offset_m,
+BedSummary ObserverSet::sample(const GrainState& grains, std::uint64_t step, double t_s, double z_offset_m,
                          const std::optional<ProbeReading>& probe, const SeriesSink& sink,
                          const std::optional<EnergyReading>& energy) {
   Parts& p = *p_;
@@ -208,8 +208,8 @@ void ObserverSet::sample(const GrainState& grains, std::uint64_t step, double t_
     if (p.msd_probe) p.msd_probe->add(probe->theta_rad);
     if (p.omega_var) p.omega_var->add(probe->omega_rad_s);
   }
+  const BedSummary b = summarize(grains, cfg_.gravity_m_s2, z_offset_m);
   if (g.bed) {
-    const BedSummary b = summarize(grains, cfg_.gravity_m_s2, z_offset_m);
     const double n = static_cast<double>(std::max<std::size_t>(grains.size(), 1));
     const double ke[2] = {b.kinetic_translational_j / n, b.kinetic_rotational_j / n};
     out("kinetic_energy", step, t_s, ke, 2, "J");
@@ -226,6 +226,7 @@ void ObserverSet::sample(const GrainState& grains, std::uint64_t step, double t_
     }
   }
   ++samples_;
+  return b;
 }
 
 void ObserverSet::snapshot(const GrainState& grains, std::uint64_t step, double t_s, const SeriesSink& out) {

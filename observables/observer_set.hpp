@@ -42,6 +42,7 @@
 #include "kernel/energy_ledger.hpp"
 #include "kernel/engine_snapshot.hpp"
 #include "kernel/grains.hpp"
+#include "observables/bed_summary.hpp"
 #include "observables/crystal_order.hpp"
 #include "observables/far_collective.hpp"
 
@@ -115,8 +116,9 @@ class ObserverSet {
   ObserverSet(const ObserverSet&) = delete;
   ObserverSet& operator=(const ObserverSet&) = delete;
 
-  // one sample at `step` (time t_s); z_offset_m: the container's displacement
-  void sample(const GrainState& grains, std::uint64_t step, double t_s, double z_offset_m,
+  // one sample at `step` (time t_s); z_offset_m: the container's displacement. Returns the
+  // bed's bulk quantities at the sample, which the caller may watch too
+  BedSummary sample(const GrainState& grains, std::uint64_t step, double t_s, double z_offset_m,
               const std::optional<ProbeReading>& probe, const SeriesSink& out,
               const std::optional<EnergyReading>& energy = std::nullopt);
   // on snapshots: the crystalline fraction (series crystalline_fraction)

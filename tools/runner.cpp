@@ -252,12 +252,11 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   };
   const auto sample = [&] {
     const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;
-    const BedSummary bed = summarize(e.grains(), s.gravity_m_s2, z_c);
-    watch_speed(bed.max_speed_m_s);
     std::optional<ProbeReading> probe;
     if (w.blade) probe = ProbeReading{w.blade->theta(), w.blade->omega()};
-    observers.sample(e.grains(), e.step_index(), e.time_s(), z_c, probe, series,
-                     EnergyReading{e.energy(), e.boundary_kinetic_energy_j()});
+    const BedSummary bed = observers.sample(e.grains(), e.step_index(), e.time_s(), z_c, probe, series,
+                                            EnergyReading{e.energy(), e.boundary_kinetic_energy_j()});
+    watch_speed(bed.max_speed_m_s);
   };
   const auto snapshot = [&] {
     writer->append_snapshot(e.step_index(), e.time_s(), e.grains());
