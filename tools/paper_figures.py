@@ -548,8 +548,8 @@ def fig_crossover_vs_state(s, out, made):
                 marker = "*" if z is None else HEIGHT_MARKERS.get(round(z, 3), "D")
                 axes[i][j].errorbar(scale * np.mean(x_of[xkey]), np.mean(y),
                                     yerr=np.std(y, ddof=1) if len(y) > 1 else 0, fmt=marker,
-                                    ms=3.5 if z is None else 2.5, capsize=1.2, lw=0.6, color=gamma_colour(g),
-                                    mfc="none" if z is None else gamma_colour(g))
+                                    ms=6 if z is None else 2.5, capsize=1.2, lw=0.6, color=gamma_colour(g),
+                                    mec="k" if z is None else gamma_colour(g), mew=0.4, zorder=3 if z is None else 2)
     for j, (_, _, label) in enumerate(abscissae):
         axes[1][j].set_xlabel(label)
     axes[0][1].set_xscale("log")
@@ -563,7 +563,8 @@ def fig_crossover_vs_state(s, out, made):
                for g in GAMMAS if any(k[0] == g for k in groups)]
     handles += [matplotlib.lines.Line2D([], [], ls="none", marker=m, color="0.3", ms=3, label=f"blade at {z * 1e3:g} mm")
                 for z, m in HEIGHT_MARKERS.items()]
-    handles.append(matplotlib.lines.Line2D([], [], ls="none", marker="*", color="0.3", mfc="none", ms=4, label="blade-free"))
+    handles.append(matplotlib.lines.Line2D([], [], ls="none", marker="*", color="0.3", mec="k", mew=0.4, ms=6,
+                                           label="blade-free"))
     fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.99), ncol=4)
     fig.text(0.99, 0.005, "mean and std over seeds", ha="right", va="bottom", fontsize=5.5, color="0.3")
     fig.tight_layout()
