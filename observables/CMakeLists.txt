@@ -1,6 +1,6 @@
 add_library(vd_observables bed_summary.cpp disk_reserve.cpp h5.cpp h5md_writer.cpp)
 target_sources(vd_observables PRIVATE observer_set.cpp)
-target_link_libraries(vd_observables PUBLIC vd_geometry fmt::fmt Eigen3::Eigen)
+target_link_libraries(vd_observables PUBLIC vd_kernel fmt::fmt Eigen3::Eigen)
 target_include_directories(vd_observables PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(vd_observables PUBLIC ${HDF5_C_LIBRARIES})
 include(${CMAKE_CURRENT_SOURCE_DIR}/observers.cmake)
