@@ -54,6 +54,11 @@ set_tests_properties(paraview_xdmf PROPERTIES LABELS paraview TIMEOUT 300)
 vd_test(test_hard_cases validation test_hard_cases.cpp)
 target_link_libraries(test_hard_cases PRIVATE vd_tools)
 target_compile_definitions(test_hard_cases PRIVATE VD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# the command line: bad input exits 2 naming the file and the item, writes nothing
+add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:vibrodem>
+         ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli)
+set_tests_properties(cli PROPERTIES LABELS unit TIMEOUT 120
+                     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_hdf5.supp")
 # a run whose output cannot be written: exit 4 with the file and the cause
 add_test(NAME write_failure COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_write_failure.sh $<TARGET_FILE:vibrodem>
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/write_failure)
