@@ -127,7 +127,7 @@ def number(r, key):
 
 def save(fig, out, name, made):
     fig.savefig(out / f"{name}.png", bbox_inches="tight")
-    fig.savefig(out / f"{name}.pdf", bbox_inches="tight")
+    fig.savefig(out / f"{name}.pdf", bbox_inches="tight", metadata={"CreationDate": None})  # same data, same bytes
     plt.close(fig)
     made.append(name)
 
