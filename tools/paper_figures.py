@@ -1,10 +1,12 @@
 #!/usr/bin/python3
 """The paper's figures (Plati et al., PRL 2019, and its supplement) from a vibrodem sweep.
 
-    /usr/bin/python3 tools/paper_figures.py DIR --out FIGDIR [--variants VDIR]
+    /usr/bin/python3 tools/paper_figures.py DIR --out FIGDIR [--variants VDIR] [--onset ODIR]
 
 DIR is a sweep directory after `vibrodem summary DIR` (summary.csv, summary.h5); VDIR the
-same for sweeps/variants.toml (the supplement's polydisperse, half-mass and damping runs).
+same for sweeps/variants.toml (the supplement's polydisperse, half-mass and damping runs);
+ODIR for sweeps/onset.toml (blade-free beds at more Gammas, added to the figure and table of
+where the crossover falls).
 Every figure is written as FIGDIR/NAME.png (300 dpi) and FIGDIR/NAME.pdf, sized for a
 journal column (3.4 in wide); a figure whose points are not in the sweep yet is skipped with
 a line that says which. The probe's figures take seed 1 and are drawn once per blade height;
@@ -518,18 +520,19 @@ def fig_c_vs_height(s, out, made, gamma=39.8):
 HEIGHT_MARKERS = {0.006: "o", 0.013: "s", 0.020: "^"}
 
 
-def by_point_class(s):
-    """(Gamma, blade height or None, N) -> the rows of its seeds"""
+def by_point_class(sweeps):
+    """(Gamma, blade height or None, N) -> the rows of its seeds, over the sweeps given"""
     groups = {}
-    for r in s.rows:
-        groups.setdefault((r["gamma"], r["z"] if r["blade"] else None, r["N"]), []).append(r)
+    for s in sweeps:
+        for r in s.rows:
+            groups.setdefault((r["gamma"], r["z"] if r["blade"] else None, r["N"]), []).append(r)
     return groups
 
 
-def fig_crossover_vs_state(s, out, made):
+def fig_crossover_vs_state(sweeps, out, made):
     """C and Theta_c's msd exponent at 2-20 s against the bed's packing fraction and kinetic
     energy per grain, every Gamma and height: does the crossover follow N, or the bed's state?"""
-    groups = by_point_class(s)
+    groups = by_point_class(sweeps)
     if not groups:
         return print("crossover vs state: no points")
     fig, axes = plt.subplots(2, 2, figsize=(COLUMN_IN * 1.35, 3.6), sharex="col", sharey="row")
@@ -816,32 +819,40 @@ def tables(s, out, made):
                         f"{np.mean(ke):.3g} / {blade_mean(g, n, 'ke'):.3g} | "
                         f"{100 * np.mean(col('phi')):.1f} / {100 * blade_mean(g, n, 'phi'):.1f} |\n")
     made.append("blade_free.md")
+
+
+def brackets_table(sweeps, out, made):
+    """where C and Theta_c's msd exponent cross their midpoints, by Gamma and height, with
+    the bed's phi and kinetic energy there"""
     with open(out / "crossover_brackets.md", "w") as f:
-        f.write("Where each measure crosses its midpoint, by Gamma and blade height: the last N below and the first "
-                "N at or above it (mean over seeds), with the bed's packing fraction and kinetic energy per grain "
+        f.write("Where each measure last rises through its midpoint, by Gamma and blade height: the last N below it and the next "
+                "N (mean over seeds), with the bed's packing fraction and kinetic energy per grain "
                 "there (J, translational + rotational)\n\n| measure (midpoint) | Gamma | blade edge (mm) | N below -> "
                 "at or above | phi (%) | KE per grain (J) |\n|---|---|---|---|---|---|\n")
-        groups = by_point_class(s)
+        groups = by_point_class(sweeps)
+        heights = sorted({z for _, z, _ in groups if z is not None})
         for key, mid, what in (("C_thetac_theta", 0.5, "C(Theta_c, theta) (0.5)"),
                                ("msd_exponent_theta_c_2-20s", 1.5, "Theta_c's msd exponent, 2-20 s (1.5)")):
             for g in GAMMAS:
-                for z in [*s.heights(), None]:
+                for z in [*heights, None]:
                     ns = sorted(n for gg, zz, n in groups if gg == g and zz == z)
                     mean = lambda n, k: float(np.mean([number(r, k) for r in groups[(g, z, n)]]))  # noqa: E731
                     ke = lambda n: mean(n, "ke_translational_per_grain_j") + mean(n, "ke_rotational_per_grain_j")  # noqa: E731
                     vals = [(n, mean(n, key)) for n in ns if math.isfinite(mean(n, key))]
                     if not vals:
                         continue
-                    first = next((i for i, (_, v) in enumerate(vals) if v >= mid), None)
+                    # the last rise through the midpoint; one below it that is not monotonic is said so
+                    last_below = max((i for i, (_, v) in enumerate(vals) if v < mid), default=None)
                     place = "-" if z is None else f"{z * 1e3:g}"
-                    if first is None:
-                        f.write(f"| {what} | {g:g} | {place} | below at every N to {vals[-1][0]} | | |\n")
-                    elif first == 0:
+                    if last_below is None:
                         f.write(f"| {what} | {g:g} | {place} | at or above from N = {vals[0][0]} | "
                                 f"{100 * mean(vals[0][0], 'phi'):.1f} | {ke(vals[0][0]):.2g} |\n")
+                    elif last_below == len(vals) - 1:
+                        f.write(f"| {what} | {g:g} | {place} | below at N = {vals[-1][0]} | | |\n")
                     else:
-                        lo, hi = vals[first - 1][0], vals[first][0]
-                        f.write(f"| {what} | {g:g} | {place} | {lo} -> {hi} | {100 * mean(lo, 'phi'):.1f} -> "
+                        lo, hi = vals[last_below][0], vals[last_below + 1][0]
+                        dip = " (above, then below, at smaller N)" if any(v >= mid for _, v in vals[:last_below]) else ""
+                        f.write(f"| {what} | {g:g} | {place} | {lo} -> {hi}{dip} | {100 * mean(lo, 'phi'):.1f} -> "
                                 f"{100 * mean(hi, 'phi'):.1f} | {ke(lo):.2g} -> {ke(hi):.2g} |\n")
     made.append("crossover_brackets.md")
 
@@ -851,6 +862,7 @@ def main():
     ap.add_argument("dir", help="sweep directory with summary.csv and summary.h5")
     ap.add_argument("--out", required=True, help="directory for the figures")
     ap.add_argument("--variants", help="sweep directory of sweeps/variants.toml")
+    ap.add_argument("--onset", help="sweep directory of sweeps/onset.toml")
     a = ap.parse_args()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -872,7 +884,8 @@ def main():
     significance_table(s, tests, out, made)
     fig_c_vs_height(s, out, made)
     fig_c_vs_height(s, out, made, gamma=19.5)
-    fig_crossover_vs_state(s, out, made)
+    with_onset = [s, Sweep(a.onset)] if a.onset else [s]
+    fig_crossover_vs_state(with_onset, out, made)
     fig_thetac_blade_free(s, out, made)
     fig_thetac_blade_free(s, out, made, gamma=19.5)
     fig_slow_msd_and_spectra(s, out, made)
@@ -880,6 +893,7 @@ def main():
     fig_phi(s, out, made)
     fig_displacements(s, out, made)
     tables(s, out, made)
+    brackets_table(with_onset, out, made)
     if a.variants:
         fig_variants(Sweep(a.variants), out, made)
     print(f"paper_figures: {len(made)} figures in {out}: {', '.join(made)}")
