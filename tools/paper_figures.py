@@ -21,6 +21,7 @@ import sys
 import h5py
 import matplotlib
 import matplotlib.lines
+import matplotlib.patches
 import matplotlib.ticker
 
 matplotlib.use("Agg")
@@ -574,6 +575,47 @@ def fig_crossover_vs_state(sweeps, out, made):
     save(fig, out, "crossover_vs_bed_state", made)
 
 
+def fig_onset_map(sweeps, out, made, phi_band=(0.34, 0.37), exponent_mid=1.5):
+    """the blade-free beds on the (N, Gamma) plane: filled where Theta_c's msd exponent at
+    2-20 s reaches exponent_mid (the bed turns as a whole), open where not; per Gamma, the N
+    at which the bed's phi (linear in N between the points) crosses phi_band, shaded"""
+    groups = {k: v for k, v in by_point_class(sweeps).items() if k[1] is None}
+    gammas = sorted({g for g, _, _ in groups})
+    if not gammas:
+        return print("onset map: no blade-free points")
+    fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.3))
+    ax.axvspan(1300, 1600, color="0.92", zorder=0)
+    ax.text(1450, gammas[-1] + 2.2, "paper's $N_c$", ha="center", fontsize=5.5, color="0.4")
+    for g in gammas:
+        ns = sorted(n for gg, _, n in groups if gg == g)
+        mean = lambda n, k: float(np.mean([number(r, k) for r in groups[(g, None, n)]]))  # noqa: E731
+        phi = [mean(n, "phi") for n in ns]
+        if len(ns) > 1 and phi[0] < phi_band[1] and phi[-1] > phi_band[0]:
+            lo, hi = np.interp(list(phi_band), phi, ns)
+            ax.fill_between([lo, hi], g - 0.9, g + 0.9, color=gamma_colour(g), alpha=0.25, lw=0, zorder=1)
+        for n in ns:
+            e = mean(n, "msd_exponent_theta_c_2-20s")
+            if not math.isfinite(e):
+                continue
+            turning = e >= exponent_mid
+            ax.plot(n, g, "o", ms=4, color=gamma_colour(g), mfc=gamma_colour(g) if turning else "white", mew=0.8, zorder=3)
+    ax.set_xscale("log")
+    ax.set_xticks([300, 700, 1300, 2000, 2600])
+    ax.set_xticklabels(["300", "700", "1300", "2000", "2600"])
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_yticks(gammas)
+    ax.set_ylim(gammas[0] - 2.5, gammas[-1] + 4)
+    ax.set_xlabel("N")
+    ax.set_ylabel(r"$\Gamma$")
+    handles = [matplotlib.lines.Line2D([], [], ls="none", marker="o", color="0.3", ms=4, label=f"turns (exponent $\\geq$ {exponent_mid:g})"),
+               matplotlib.lines.Line2D([], [], ls="none", marker="o", color="0.3", mfc="white", ms=4, label="diffuses"),
+               matplotlib.patches.Patch(color="0.5", alpha=0.35, lw=0,
+                                        label=f"$\\phi$ = {100 * phi_band[0]:g}-{100 * phi_band[1]:g} % (in each $\\Gamma$'s colour)")]
+    legend_above(ax, handles=handles, title="blade-free beds: $\\Theta_c$'s msd exponent at 2-20 s, mean over seeds",
+                 title_fontsize=6.5)
+    save(fig, out, "onset_map_blade_free", made)
+
+
 def fig_thetac_blade_free(s, out, made, gamma=39.8):
     rows = s.pick(blade=False, gamma=gamma, seed=1)
     if not rows:
@@ -886,6 +928,7 @@ def main():
     fig_c_vs_height(s, out, made, gamma=19.5)
     with_onset = [s, Sweep(a.onset)] if a.onset else [s]
     fig_crossover_vs_state(with_onset, out, made)
+    fig_onset_map(with_onset, out, made)
     fig_thetac_blade_free(s, out, made)
     fig_thetac_blade_free(s, out, made, gamma=19.5)
     fig_slow_msd_and_spectra(s, out, made)
