@@ -867,7 +867,7 @@ def brackets_table(sweeps, out, made):
     """where C and Theta_c's msd exponent cross their midpoints, by Gamma and height, with
     the bed's phi and kinetic energy there"""
     with open(out / "crossover_brackets.md", "w") as f:
-        f.write("Where each measure last rises through its midpoint, by Gamma and blade height: the last N below it and the next "
+        f.write("Where each measure first rises through its midpoint (and, where it dips below again, its last rise), by Gamma and blade height: the last N below it and the next "
                 "N (mean over seeds), with the bed's packing fraction and kinetic energy per grain "
                 "there (J, translational + rotational)\n\n| measure (midpoint) | Gamma | blade edge (mm) | N below -> "
                 "at or above | phi (%) | KE per grain (J) |\n|---|---|---|---|---|---|\n")
@@ -883,18 +883,30 @@ def brackets_table(sweeps, out, made):
                     vals = [(n, mean(n, key)) for n in ns if math.isfinite(mean(n, key))]
                     if not vals:
                         continue
-                    # the last rise through the midpoint; one below it that is not monotonic is said so
-                    last_below = max((i for i, (_, v) in enumerate(vals) if v < mid), default=None)
+                    # the first rise through the midpoint, and the last where the measure dips below it again
                     place = "-" if z is None else f"{z * 1e3:g}"
-                    if last_below is None:
-                        f.write(f"| {what} | {g:g} | {place} | at or above from N = {vals[0][0]} | "
-                                f"{100 * mean(vals[0][0], 'phi'):.1f} | {ke(vals[0][0]):.2g} |\n")
-                    elif last_below == len(vals) - 1:
-                        f.write(f"| {what} | {g:g} | {place} | below at N = {vals[-1][0]} | | |\n")
+                    above = [v >= mid for _, v in vals]
+                    rises = [i for i in range(1, len(vals)) if above[i] and not above[i - 1]]
+                    if all(above):
+                        cell, lo, hi = f"at or above from N = {vals[0][0]}", vals[0][0], None
+                    elif not rises:
+                        f.write(f"| {what} | {g:g} | {place} | below at every N to {vals[-1][0]} | | |\n")
+                        continue
                     else:
-                        lo, hi = vals[last_below][0], vals[last_below + 1][0]
-                        dip = " (above, then below, at smaller N)" if any(v >= mid for _, v in vals[:last_below]) else ""
-                        f.write(f"| {what} | {g:g} | {place} | {lo} -> {hi}{dip} | {100 * mean(lo, 'phi'):.1f} -> "
+                        lo, hi = vals[rises[0] - 1][0], vals[rises[0]][0]
+                        cell = f"{lo} -> {hi}"
+                    if above[0] and rises:
+                        cell += f" (above at N = {vals[0][0]}, then below)"
+                    dips = [vals[i][0] for i in range(len(vals)) if not above[i] and any(above[:i])]
+                    if dips and not (above[0] and len(rises) == 1 and dips[-1] < hi):
+                        cell += f"; below again at N = {', '.join(map(str, dips))}"
+                        if len(rises) > 1:
+                            a, b = vals[rises[-1] - 1][0], vals[rises[-1]][0]
+                            cell += f", last rise {a} -> {b} (phi {100 * mean(a, 'phi'):.1f} -> {100 * mean(b, 'phi'):.1f} %)"
+                    if hi is None:
+                        f.write(f"| {what} | {g:g} | {place} | {cell} | {100 * mean(lo, 'phi'):.1f} | {ke(lo):.2g} |\n")
+                    else:
+                        f.write(f"| {what} | {g:g} | {place} | {cell} | {100 * mean(lo, 'phi'):.1f} -> "
                                 f"{100 * mean(hi, 'phi'):.1f} | {ke(lo):.2g} -> {ke(hi):.2g} |\n")
     made.append("crossover_brackets.md")
 
