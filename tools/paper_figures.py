@@ -1,12 +1,12 @@
 #!/usr/bin/python3
 """The paper's figures (Plati et al., PRL 2019, and its supplement) from a vibrodem sweep.
 
-    /usr/bin/python3 tools/paper_figures.py DIR --out FIGDIR [--variants VDIR] [--onset ODIR]
+    /usr/bin/python3 tools/paper_figures.py DIR --out FIGDIR [--variants VDIR] [--onset ODIR ...]
 
 DIR is a sweep directory after `vibrodem summary DIR` (summary.csv, summary.h5); VDIR the
 same for sweeps/variants.toml (the supplement's polydisperse, half-mass and damping runs);
-ODIR for sweeps/onset.toml (blade-free beds at more Gammas, added to the figure and table of
-where the crossover falls).
+ODIR for sweeps/onset.toml and onset-pours.toml (blade-free beds at more Gammas and pours,
+added to the figure and table of where the crossover falls; pours of one point are averaged).
 Every figure is written as FIGDIR/NAME.png (300 dpi) and FIGDIR/NAME.pdf, sized for a
 journal column (3.4 in wide); a figure whose points are not in the sweep yet is skipped with
 a line that says which. The probe's figures take seed 1 and are drawn once per blade height;
@@ -916,7 +916,7 @@ def main():
     ap.add_argument("dir", help="sweep directory with summary.csv and summary.h5")
     ap.add_argument("--out", required=True, help="directory for the figures")
     ap.add_argument("--variants", help="sweep directory of sweeps/variants.toml")
-    ap.add_argument("--onset", help="sweep directory of sweeps/onset.toml")
+    ap.add_argument("--onset", nargs="+", default=[], help="sweep directories of sweeps/onset*.toml")
     a = ap.parse_args()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -938,7 +938,7 @@ def main():
     significance_table(s, tests, out, made)
     fig_c_vs_height(s, out, made)
     fig_c_vs_height(s, out, made, gamma=19.5)
-    with_onset = [s, Sweep(a.onset)] if a.onset else [s]
+    with_onset = [s, *(Sweep(d) for d in a.onset)]
     fig_crossover_vs_state(with_onset, out, made)
     fig_onset_map(with_onset, out, made)
     fig_thetac_blade_free(s, out, made)
