@@ -121,7 +121,7 @@ int cmd_fill(const std::string& scene_path, const std::string& out, const std::s
                                  "(run it, or drop the key)", s.file,
                                  s.grains.initial_csv.empty() ? "initial_state" : "initial_csv"));
   check_output_path(s, out);
-  describe(s, {});
+  describe(s, read_initial_grains(s));  // no file: only the scene's smallest grain
   World w = fill(s, say);
   const std::string part = out + ".part";
   struct RemovePart {  // a bed that is not whole is not left behind
