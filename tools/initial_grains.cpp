@@ -25,9 +25,6 @@ std::string relative_to(const std::string& scene_path, const std::string& p) {
 // x_m,y_m,z_m are required; vx_m_s,vy_m_s,vz_m_s, wx_rad_s,wy_rad_s,wz_rad_s and
 // diameter_m are optional.
 std::vector<ExplicitGrain> read_grain_csv(const std::string& scene_file, const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))  // a FIFO or a device could block or never end
-    throw SceneError(fmt::format("{}: [grains] initial_csv = \"{}\": not a regular file", scene_file, path));
   std::ifstream in(path);
   if (!in) throw SceneError(fmt::format("{}: [grains] initial_csv = \"{}\": cannot open the file", scene_file, path));
   const std::vector<std::string> known = {"x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s",
@@ -92,15 +89,14 @@ InitialGrains read_initial_grains(const Scene& s) {
   const GrainsDef& g = s.grains;
   if (g.initial_csv.empty() && g.initial_state.empty()) return in;
   const std::string& f = s.file;
-  if (!g.initial_csv.empty()) {
-    in.grains = read_grain_csv(f, relative_to(f, g.initial_csv));
-  } else {
-    const std::string path = relative_to(f, g.initial_state);
-    std::error_code ec;
-    if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))
-      throw SceneError(fmt::format("{}: [grains] initial_state = \"{}\": not a regular file", f, g.initial_state));
-    in.grains = read_state_grains(path, s.material_names, in.time_s, &in.blade);
-  }
+  const bool csv = !g.initial_csv.empty();
+  const std::string& given = csv ? g.initial_csv : g.initial_state;
+  const std::string path = relative_to(f, given);
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))  // a FIFO or a device could block or never end
+    throw SceneError(fmt::format("{}: [grains] {} = \"{}\": not a regular file", f, csv ? "initial_csv" : "initial_state", given));
+  if (csv) in.grains = read_grain_csv(f, path);
+  else in.grains = read_state_grains(path, s.material_names, in.time_s, &in.blade);
   if (g.count != 0 && g.count != static_cast<int>(in.grains.size()))
     throw SceneError(fmt::format("{}: [grains] count = {}: the initial file has {} grains", f, g.count, in.grains.size()));
 
