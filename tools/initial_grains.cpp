@@ -15,12 +15,6 @@ namespace vd {
 
 namespace {
 
-std::string relative_to(const std::string& scene_path, const std::string& p) {
-  if (p.empty() || p[0] == '/') return p;
-  const auto slash = scene_path.find_last_of('/');
-  return slash == std::string::npos ? p : scene_path.substr(0, slash + 1) + p;
-}
-
 // explicit grains from CSV: a header naming the columns, then one grain per line.
 // x_m,y_m,z_m are required; vx_m_s,vy_m_s,vz_m_s, wx_rad_s,wy_rad_s,wz_rad_s and
 // diameter_m are optional.
@@ -91,7 +85,7 @@ InitialGrains read_initial_grains(const Scene& s) {
   const std::string& f = s.file;
   const bool csv = !g.initial_csv.empty();
   const std::string& given = csv ? g.initial_csv : g.initial_state;
-  const std::string path = relative_to(f, given);
+  const std::string path = scene_relative_path(s, given);
   std::error_code ec;
   if (std::filesystem::exists(path, ec) && !std::filesystem::is_regular_file(path, ec))  // a FIFO or a device could block or never end
     throw SceneError(fmt::format("{}: [grains] {} = \"{}\": not a regular file", f, csv ? "initial_csv" : "initial_state", given));

@@ -129,12 +129,9 @@ void check_output_path(const Scene& s, const std::string& out) {
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::path target = fs::weakly_canonical(out, ec);
-  const fs::path dir = fs::path(s.file).parent_path();
-  // the scene's own path is as given; its input files' are relative to the scene
-  const auto in_scene_dir = [&](const std::string& p) { return p.empty() || fs::path(p).is_absolute() ? p : (dir / p).string(); };
   for (const auto& [what, p] : {std::pair<const char*, std::string>{"the scene file", s.file},
-                                {"[grains] initial_state", in_scene_dir(s.grains.initial_state)},
-                                {"[grains] initial_csv", in_scene_dir(s.grains.initial_csv)}}) {
+                                {"[grains] initial_state", scene_relative_path(s, s.grains.initial_state)},
+                                {"[grains] initial_csv", scene_relative_path(s, s.grains.initial_csv)}}) {
     if (p.empty()) continue;
     const fs::path input = fs::weakly_canonical(p, ec);
     if (!ec && input == target)

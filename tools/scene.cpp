@@ -166,6 +166,12 @@ double Scene::gamma() const {
   return vibration_amplitude_m * w * w / std::sqrt(dot(gravity_m_s2, gravity_m_s2));
 }
 
+std::string scene_relative_path(const Scene& s, const std::string& p) {
+  if (p.empty() || p[0] == '/') return p;
+  const auto slash = s.file.find_last_of('/');
+  return slash == std::string::npos ? p : s.file.substr(0, slash + 1) + p;
+}
+
 std::string sampling_problem(const Scene& s) {
   const double interval = s.dt_s * static_cast<double>(s.observers.sample_every_steps);
   constexpr double kSlowWindowS = 1.35;  // Omega_s's tau, the shortest window an observer needs filled

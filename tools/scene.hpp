@@ -132,6 +132,8 @@ struct Scene {
 
 // Reads and validates a scene; throws SceneError.
 Scene load_scene(const std::string& path);
+// the path of a file the scene names (an initial bed): relative paths are the scene file's
+std::string scene_relative_path(const Scene& s, const std::string& p);
 
 // Hertz's duration of a head-on impact at relative speed v_m_s of a pair of reduced radius
 // and mass r_eff_m, m_eff_kg under the law's k_n (s), and that of two grains of size g of the
