@@ -5,7 +5,7 @@
 
 DIR is a sweep directory after `vibrodem summary DIR` (summary.csv, summary.h5); VDIR the
 same for sweeps/variants.toml (the supplement's polydisperse, half-mass and damping runs);
-ODIR for sweeps/onset.toml and onset-pours.toml (blade-free beds at more Gammas and pours,
+ODIR for sweeps/onset*.toml (blade-free beds at more Gammas and pours,
 added to the figure and table of where the crossover falls; pours of one point are averaged).
 Every figure is written as FIGDIR/NAME.png (300 dpi) and FIGDIR/NAME.pdf, sized for a
 journal column (3.4 in wide); a figure whose points are not in the sweep yet is skipped with
@@ -616,6 +616,55 @@ def fig_onset_map(sweeps, out, made, phi_band=(0.34, 0.37), exponent_mid=1.5):
     save(fig, out, "onset_map_blade_free", made)
 
 
+def fig_onset_pours(sweeps, out, made, phi_band=(0.34, 0.37), exponent_mid=1.5):
+    """the blade-free beds' Theta_c msd exponent at 2-20 s, every pour, against N and against
+    phi: which of the two places the onset of rotation at one value for every Gamma?"""
+    groups = {k: v for k, v in by_point_class(sweeps).items() if k[1] is None}
+    if not groups:
+        return print("onset pours: no blade-free points")
+    fig, axes = plt.subplots(1, 2, figsize=(COLUMN_IN * 1.35, 2.2), sharey=True)
+    key = "msd_exponent_theta_c_2-20s"
+    axes[1].axvspan(100 * phi_band[0], 100 * phi_band[1], color="0.92", zorder=0)
+    axes[0].axvspan(1300, 1600, color="0.92", zorder=0)
+    for g in GAMMAS:
+        ns = sorted(n for gg, _, n in groups if gg == g)
+        if not ns:
+            continue
+        c = gamma_colour(g)
+        means = []
+        for n in ns:
+            pours = [(number(r, "phi"), number(r, key)) for r in groups[(g, None, n)]]
+            pours = [(p, e) for p, e in pours if math.isfinite(e)]
+            if not pours:
+                continue
+            phis, exps = zip(*pours)
+            axes[0].plot([n] * len(exps), exps, "o", ms=2.2, color=c, alpha=0.55, mew=0, zorder=2)
+            axes[1].plot([100 * v for v in phis], exps, "o", ms=2.2, color=c, alpha=0.55, mew=0, zorder=2)
+            means.append((n, 100 * float(np.mean(phis)), float(np.mean(exps))))
+        if means:
+            n_m, phi_m, e_m = zip(*means)
+            axes[0].plot(n_m, e_m, "-", lw=0.9, color=c, zorder=3, label=f"$\\Gamma$ = {g:g}")
+            axes[1].plot(phi_m, e_m, "-", lw=0.9, color=c, zorder=3)
+    for ax in axes:
+        ax.axhline(exponent_mid, color="0.5", lw=0.5, ls="--")
+        ax.axhline(1, color="0.7", lw=0.4)
+    axes[0].set_xscale("log")
+    axes[0].set_xticks([300, 700, 1300, 2000])
+    axes[0].set_xticklabels(["300", "700", "1300", "2000"])
+    axes[0].xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    axes[0].set_xlabel("N")
+    axes[0].text(1450, 0.03, "paper's\n$N_c$", ha="center", va="bottom", fontsize=5.5, color="0.4",
+                 transform=axes[0].get_xaxis_transform())
+    axes[1].set_xlabel(r"packing fraction $\phi$ (%)")
+    axes[1].text(100 * sum(phi_band) / 2, 0.03, f"{100 * phi_band[0]:g}-\n{100 * phi_band[1]:g} %", ha="center",
+                 va="bottom", fontsize=5.5, color="0.4", transform=axes[1].get_xaxis_transform())
+    axes[0].set_ylabel(r"exponent of $\Theta_c$'s msd, 2-20 s")
+    fig.legend(loc="lower center", bbox_to_anchor=(0.5, 0.99), ncol=4,
+               title="blade-free beds: each pour a dot, the mean over pours a line", title_fontsize=6.5)
+    fig.tight_layout()
+    save(fig, out, "onset_pours_blade_free", made)
+
+
 def fig_thetac_blade_free(s, out, made, gamma=39.8):
     rows = s.pick(blade=False, gamma=gamma, seed=1)
     if not rows:
@@ -941,6 +990,7 @@ def main():
     with_onset = [s, *(Sweep(d) for d in a.onset)]
     fig_crossover_vs_state(with_onset, out, made)
     fig_onset_map(with_onset, out, made)
+    fig_onset_pours(with_onset, out, made)
     fig_thetac_blade_free(s, out, made)
     fig_thetac_blade_free(s, out, made, gamma=19.5)
     fig_slow_msd_and_spectra(s, out, made)
