@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +15,14 @@
 namespace vd {
 
 namespace {
+
+// a cell as a message shows it: control bytes (a NUL would end the message) as \xNN
+std::string printable(const std::string& s) {
+  std::string out;
+  for (const char c : s)
+    out += std::iscntrl(static_cast<unsigned char>(c)) ? fmt::format("\\x{:02x}", static_cast<unsigned char>(c)) : std::string(1, c);
+  return out;
+}
 
 // explicit grains from CSV: a header naming the columns, then one grain per line.
 // x_m,y_m,z_m are required; vx_m_s,vy_m_s,vz_m_s, wx_rad_s,wy_rad_s,wz_rad_s and
@@ -31,6 +40,8 @@ std::vector<ExplicitGrain> read_grain_csv(const std::string& scene_file, const s
       const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
       out.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
     }
+    const auto last = line.find_last_not_of(" \t\r");
+    if (last != std::string::npos && line[last] == ',') out.push_back("");  // getline drops a trailing empty cell
     return out;
   };
   std::string line;
@@ -39,8 +50,12 @@ std::vector<ExplicitGrain> read_grain_csv(const std::string& scene_file, const s
   std::vector<int> column_of(known.size(), -1);
   for (std::size_t c = 0; c < header.size(); ++c) {
     const auto it = std::find(known.begin(), known.end(), header[c]);
+    if (header[c].empty())
+      throw SceneError(fmt::format("{}: {}: line 1: column {} has no name (a trailing comma?)", scene_file, path, c + 1));
     if (it == known.end())
-      throw SceneError(fmt::format("{}: {}: line 1: unknown column '{}' (allowed: {})", scene_file, path, header[c], fmt::join(known, ", ")));
+      throw SceneError(fmt::format("{}: {}: line 1: unknown column '{}' (allowed: {})", scene_file, path, printable(header[c]), fmt::join(known, ", ")));
+    if (column_of[it - known.begin()] >= 0)
+      throw SceneError(fmt::format("{}: {}: line 1: column '{}' appears twice", scene_file, path, header[c]));
     column_of[it - known.begin()] = static_cast<int>(c);
   }
   for (int k = 0; k < 3; ++k)
@@ -59,8 +74,8 @@ std::vector<ExplicitGrain> read_grain_csv(const std::string& scene_file, const s
       const std::string& s = cells[column_of[k]];
       char* end = nullptr;
       v[k] = std::strtod(s.c_str(), &end);
-      if (s.empty() || *end != '\0' || !std::isfinite(v[k]))
-        throw SceneError(fmt::format("{}: {}: line {}: {} = '{}': must be a finite number", scene_file, path, line_no, known[k], s));
+      if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v[k]))  // the whole cell, NULs included
+        throw SceneError(fmt::format("{}: {}: line {}: {} = '{}': must be a finite number", scene_file, path, line_no, known[k], printable(s)));
     }
     if (column_of[9] >= 0 && !(v[9] > 0))
       throw SceneError(fmt::format("{}: {}: line {}: diameter_m = {}: must be > 0", scene_file, path, line_no, v[9]));
@@ -91,6 +106,9 @@ InitialGrains read_initial_grains(const Scene& s) {
     throw SceneError(fmt::format("{}: [grains] {} = \"{}\": not a regular file", f, csv ? "initial_csv" : "initial_state", given));
   if (csv) in.grains = read_grain_csv(f, path);
   else in.grains = read_state_grains(path, s.material_names, in.time_s, &in.blade);
+  if (!(std::isfinite(in.time_s) && in.time_s >= 0 && in.time_s <= 1e6))  // the clock a run continues, in steps
+    throw SceneError(fmt::format("{}: [grains] initial_state = \"{}\": /state time_s = {}: must be in [0, 1e6] s", f, given,
+                                 in.time_s));
   if (g.count != 0 && g.count != static_cast<int>(in.grains.size()))
     throw SceneError(fmt::format("{}: [grains] count = {}: the initial file has {} grains", f, g.count, in.grains.size()));
 

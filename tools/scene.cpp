@@ -105,7 +105,8 @@ class TableReader {
       fail(key, "must be an array of 3 numbers");
     double v[3];
     for (int i = 0; i < 3; ++i) {
-      v[i] = (*a)[i].value<double>().value();
+      const toml::node& e = (*a)[i];  // an integer beyond 2^53 has no exact double: toml++ gives none
+      v[i] = e.is_integer() ? static_cast<double>(e.as_integer()->get()) : e.value<double>().value();
       if (!std::isfinite(v[i]) || !r.contains(v[i])) fail(key, "each component " + r.describe());
     }
     return {v[0], v[1], v[2]};
@@ -140,14 +141,6 @@ class TableReader {
   const toml::table& t_;
   std::set<std::string> used_;
 };
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(fmt::format("{}: cannot open the scene file", path));
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 }  // namespace
 
@@ -256,7 +249,23 @@ double resolved_speed_limit_m_s(const Scene& s, const SmallestGrain& g) {
 
 double min_steps_per_contact(Collision c) { return c == Collision::resolved ? 4.5 : 13.0; }
 
-Scene load_scene(const std::string& path) { return load_scene_text(slurp(path), path); }
+std::string read_input_file(const std::string& path, std::uintmax_t max_bytes) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) throw SceneError(fmt::format("{}: no such file", path));
+  if (fs::is_directory(st)) throw SceneError(fmt::format("{}: is a directory, not a file", path));
+  if (!fs::is_regular_file(st)) throw SceneError(fmt::format("{}: not a regular file (a FIFO or a device is not read)", path));
+  if (const std::uintmax_t size = fs::file_size(path, ec); !ec && size > max_bytes)
+    throw SceneError(fmt::format("{}: {} bytes, more than the {} a scene or sweep file may have", path, size, max_bytes));
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw SceneError(fmt::format("{}: cannot open the file", path));
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Scene load_scene(const std::string& path) { return load_scene_text(read_input_file(path), path); }
 
 Scene load_scene_text(const std::string& text, const std::string& path) {
   Scene s;

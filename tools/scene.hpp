@@ -132,6 +132,9 @@ struct Scene {
 
 // Reads and validates a scene; throws SceneError.
 Scene load_scene(const std::string& path);
+// the whole of a scene or sweep file: what is not a regular file (a FIFO would block, a
+// device never end) or is larger than max_bytes is refused with a SceneError naming it
+std::string read_input_file(const std::string& path, std::uintmax_t max_bytes = 1 << 20);
 // the path of a file the scene names (an initial bed): relative paths are the scene file's
 std::string scene_relative_path(const Scene& s, const std::string& p);
 
