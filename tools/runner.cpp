@@ -125,18 +125,43 @@ std::string output_path(const Scene& s, const RunOptions& o) {
   return o.out.empty() ? std::filesystem::path(s.file).stem().string() + ".h5" : o.out;
 }
 
-void check_output_path(const Scene& s, const std::string& out) {
+namespace {
+// a file the run will write must have a directory to go to and must not be a directory itself
+void check_writable_path(const std::string& item, const std::string& p) {
   namespace fs = std::filesystem;
   std::error_code ec;
-  const fs::path target = fs::weakly_canonical(out, ec);
+  if (fs::is_directory(p, ec)) throw SceneError(fmt::format("{} {}: is a directory (give a file name)", item, p));
+  const fs::path dir = fs::path(p).parent_path();
+  if (!dir.empty() && !fs::is_directory(dir, ec))
+    throw SceneError(fmt::format("{} {}: the directory {} does not exist", item, p, dir.string()));
+}
+}  // namespace
+
+void check_output_path(const Scene& s, const std::string& out) {
+  namespace fs = std::filesystem;
+  const std::string ckpt = checkpoint_path(s, out);
+  const std::string ckpt_item = s.checkpoint.file.empty() ? "the checkpoint" : fmt::format("{}: [checkpoint] file", s.file);
+  check_writable_path("--out", out);
+  check_writable_path(ckpt_item, ckpt);
+  std::error_code ec;
+  const auto same = [&](const std::string& a, const std::string& b) {
+    const fs::path ca = fs::weakly_canonical(a, ec);
+    if (ec) return false;
+    const fs::path cb = fs::weakly_canonical(b, ec);
+    return !ec && ca == cb;
+  };
   for (const auto& [what, p] : {std::pair<const char*, std::string>{"the scene file", s.file},
                                 {"[grains] initial_state", scene_relative_path(s, s.grains.initial_state)},
                                 {"[grains] initial_csv", scene_relative_path(s, s.grains.initial_csv)}}) {
     if (p.empty()) continue;
-    const fs::path input = fs::weakly_canonical(p, ec);
-    if (!ec && input == target)
+    if (same(p, out))
       throw SceneError(fmt::format("--out {}: is {} ({}): the output would overwrite its own input", out, what, p));
+    if (same(p, ckpt))
+      throw SceneError(fmt::format("{} {}: is {} ({}): the checkpoint would overwrite the run's input", ckpt_item, ckpt,
+                                   what, p));
   }
+  if (same(out, ckpt))
+    throw SceneError(fmt::format("{} {}: is the output (--out {}): give the checkpoint its own file", ckpt_item, ckpt, out));
 }
 
 namespace {
@@ -163,6 +188,15 @@ class OutputLock {
   int fd_ = -1;
 };
 }  // namespace
+
+void check_memory(const Scene& s, double grains) {
+  // the observers keep ~12 kB a grain (the displacement histograms' rings of 1000 samples, the
+  // multiple-tau msd's levels), the engine ~1 kB
+  const double need = grains * 16e3, have = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * ::sysconf(_SC_PAGE_SIZE);
+  if (have > 0 && need > 0.8 * have)
+    throw SceneError(fmt::format("{}: [grains] {:.0f} grains need about {:.1f} GB, more than 80 % of this machine's "
+                                 "{:.1f} GB", s.file, grains, need / 1e9, have / 1e9));
+}
 
 std::string checkpoint_path(const Scene& s, const std::string& out) {
   return s.checkpoint.file.empty() ? out + ".checkpoint" : s.checkpoint.file;
@@ -195,14 +229,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   }
 
   const InitialGrains initial = read_initial_grains(s);
-  {  // the memory a run needs, before it allocates: the observers keep ~12 kB a grain (the
-     // displacement histograms' rings of 1000 samples, the multiple-tau msd's levels), the engine ~1 kB
-    const double grains = initial.grains.empty() ? s.grains.count : static_cast<double>(initial.grains.size());
-    const double need = grains * 16e3, have = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * ::sysconf(_SC_PAGE_SIZE);
-    if (have > 0 && need > 0.8 * have)
-      throw SceneError(fmt::format("{}: [grains] {:.0f} grains need about {:.1f} GB, more than 80 % of this machine's "
-                                   "{:.1f} GB", s.file, grains, need / 1e9, have / 1e9));
-  }
+  check_memory(s, initial.grains.empty() ? s.grains.count : static_cast<double>(initial.grains.size()));
   World w;  // for a resume, only the shape: restore() replaces the state
   try {
     w = initial_world(s, initial, say, [] { return g_signal != 0; });

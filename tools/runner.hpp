@@ -50,12 +50,17 @@ inline constexpr int kExitTerminated = 143;   // SIGTERM
 // the scene's [observers] as the observer set's config
 ObserverConfig observer_config(const Scene& s);
 
+// Refuses a bed of this many grains that would need more than 80 % of the machine's memory,
+// before anything is allocated. Throws SceneError.
+void check_memory(const Scene& s, double grains);
+
 // the output and checkpoint file names the options and scene imply
 std::string output_path(const Scene& s, const RunOptions& o);
 std::string checkpoint_path(const Scene& s, const std::string& out);
 
-// Refuses an output path that is one of the scene's own input files (the scene, its
-// initial_state or initial_csv): writing it would destroy the input. Throws SceneError.
+// Refuses an output or checkpoint path that is one of the scene's own input files (the scene,
+// its initial_state or initial_csv) or the other of the two, is a directory, or lies in a
+// directory that does not exist: before anything runs. Throws SceneError.
 void check_output_path(const Scene& s, const std::string& out);
 
 // a wall-clock duration for progress lines: "42 s", "3.5 min", "1.25 h" ("?" if not finite)

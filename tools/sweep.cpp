@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <csignal>
 #include <deque>
 #include <cstdio>
@@ -28,13 +29,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw SceneError(fmt::format("{}: cannot open the file", path));
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string slurp(const std::string& path) { return read_input_file(path); }
 
 // writes FILE.part and renames it: a file that exists is whole
 void write_atomic(const std::string& path, const std::string& text) {
@@ -55,8 +50,15 @@ std::vector<std::string> split_key(const std::string& key) {
   return parts;
 }
 
-bool is_index(const std::string& s) {
-  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+bool is_index(const std::string& s) {  // at most 6 digits: no array in a scene is longer
+  return !s.empty() && s.size() <= 6 && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// a point's name is a directory name and a word in a shell script: letters, digits and . _ + - = ,
+bool is_safe_name(const std::string& s) {
+  return !s.empty() && s != "." && s != ".." && std::all_of(s.begin(), s.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '+' || c == '-' || c == '=' || c == ',';
+  });
 }
 
 // the tables whose presence makes the scene what it is: a key into one the base lacks does
@@ -113,7 +115,12 @@ std::string value_text(const toml::node& n) {
 }
 
 bool same_value(const toml::node& a, const toml::node& b) {
-  if (a.is_number() && b.is_number()) return a.value<double>().value() == b.value<double>().value();
+  if (a.is_number() && b.is_number()) {  // an integer beyond 2^53 has no exact double: toml++ gives none
+    const auto number = [](const toml::node& n) {
+      return n.is_integer() ? static_cast<double>(n.as_integer()->get()) : n.value<double>().value();
+    };
+    return number(a) == number(b);
+  }
   return value_text(a) == value_text(b) && a.type() == b.type();
 }
 
@@ -199,6 +206,8 @@ Sweep load_sweep(const std::string& path) {
       throw SceneError(fmt::format("{}: [sweep] {}: unknown key (allowed: name, base, order)", path, k.str()));
   sw.name = head->get("name") && head->get("name")->is_string() ? head->get("name")->value<std::string>().value() : "";
   if (sw.name.empty()) throw SceneError(fmt::format("{}: [sweep] name: missing (a non-empty string)", path));
+  if (!is_safe_name(sw.name))
+    throw SceneError(fmt::format("{}: [sweep] name = \"{}\": may hold only letters, digits and . _ + - = ,", path, sw.name));
 
   // the base scenes by label: a file's stem, or the key of base = { label = "file" }
   std::vector<std::string> bases;
@@ -241,6 +250,9 @@ Sweep load_sweep(const std::string& path) {
       const toml::array* a = v.as_array();
       if (!a || a->empty()) throw SceneError(fmt::format("{}: [axes] \"{}\": must be a non-empty list of values", path, k.str()));
       Axis axis{std::string(k.str()), "", {}};
+      if (axis.key == "base" || axis.key == "variant")
+        throw SceneError(fmt::format("{}: [axes] \"{}\": reserved (the {} axis comes from {})", path, axis.key, axis.key,
+                                     axis.key == "base" ? "[sweep] base" : "[variants]"));
       for (const toml::node& e : *a) axis.values.push_back(&e);
       axes.push_back(axis);
     }
@@ -347,6 +359,13 @@ Sweep load_sweep(const std::string& path) {
             assign(scene, std::string(k.str()), v, fmt::format("{}: [[when]] set", path));
       for (const auto& [label, text] : p.axis_values) p.name += (p.name.empty() ? "" : ",") + label + "=" + text;
       if (p.name.empty()) p.name = "point";
+      if (!is_safe_name(p.name))
+        throw SceneError(fmt::format("{}: point {}: a point's name (its axes' values) may hold only letters, digits and "
+                                     ". _ + - = , (to sweep over files, name them in [variants] NAME = {{ \"grains.initial_csv\" "
+                                     "= \"...\" }})", path, p.name));
+      if (find(scene, "checkpoint.file"))
+        throw SceneError(fmt::format("{}: point {}: [checkpoint] file: a sweep writes each point's checkpoint beside its "
+                                     "run (points/POINT/run.h5.checkpoint); drop the key", path, p.name));
       if (!scene.contains("scene")) scene.insert("scene", toml::table{});
       assign(scene, "scene.name", toml::value<std::string>(p.name), "");
       absolute_paths(scene, fs::path(sweep_dir / base_file[base]).parent_path());
@@ -465,6 +484,8 @@ std::vector<PointStatus> sweep_status(const std::string& dir) {
 int run_point(const std::string& point_dir, int threads) {
   const fs::path d(point_dir);
   const fs::path scene = d / "scene.toml", out = d / "run.h5", status = d / "status";
+  if (!fs::is_regular_file(scene))  // nothing is written into a directory that is not a point
+    throw SceneError(fmt::format("{}: not a sweep point (no scene.toml): give DIR/points/POINT", point_dir));
   const int fd = ::open((d / "lock").c_str(), O_RDWR | O_CREAT, 0644);
   if (fd < 0) throw std::runtime_error(fmt::format("{}: cannot open its lock file", point_dir));
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {

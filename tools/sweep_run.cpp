@@ -54,6 +54,13 @@ pid_t spawn_worker(const std::string& self, const std::string& point_dir, int th
   ::_exit(127);
 }
 
+// s as one word of a POSIX shell: in single quotes, each ' closed, escaped and reopened
+std::string shell_quoted(const std::string& s) {
+  std::string q = "'";
+  for (const char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
 std::string slurp_first_line(const fs::path& p) {
   std::ifstream in(p);
   std::string line;
@@ -180,11 +187,11 @@ std::string write_slurm_script(const Sweep& s, const std::string& dir, const Swe
      << "# largest point: " << fmt::format("{:.3g}", largest) << " grain-steps at "
      << fmt::format("{:.3g}", o.grain_steps_per_s) << " grain-steps/s, x 1.5 + 10 min\n"
      << "points=(\n";
-  for (const std::string& t : tasks) sh << "  '" << t << "'\n";
+  for (const std::string& t : tasks) sh << "  " << shell_quoted(t) << "\n";
   sh << ")\n"
-     << "dir='" << fs::absolute(fs::path(dir) / "points").string() << "'/\"${points[$SLURM_ARRAY_TASK_ID]}\"\n"
+     << "dir=" << shell_quoted(fs::absolute(fs::path(dir) / "points").string()) << "/\"${points[$SLURM_ARRAY_TASK_ID]}\"\n"
      << "# a job step, so that Slurm's signals (the time limit's warning, scancel --signal) reach it\n"
-     << "exec srun --ntasks=1 --cpus-per-task=" << o.threads_per_point << " '" << o.self << "' run-point \"$dir\" --threads "
+     << "exec srun --ntasks=1 --cpus-per-task=" << o.threads_per_point << " " << shell_quoted(o.self) << " run-point \"$dir\" --threads "
      << o.threads_per_point << " >> \"$dir/log.txt\" 2>&1\n";
   const std::string path = (sdir / "sweep.sbatch").string();
   {
@@ -217,7 +224,7 @@ std::string run_command(const std::string& cmd, int& status) {
 std::string submit_slurm(const std::string& dir) {
   const fs::path sdir = fs::path(dir) / "slurm";
   int status = 0;
-  std::string out = run_command(fmt::format("sbatch --parsable '{}' 2>&1", (sdir / "sweep.sbatch").string()), status);
+  std::string out = run_command(fmt::format("sbatch --parsable {} 2>&1", shell_quoted((sdir / "sweep.sbatch").string())), status);
   while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
   if (status != 0) throw std::runtime_error(fmt::format("sbatch failed: {}", out));
   const std::string job = out.substr(0, out.find(';'));  // "id" or "id;cluster"
@@ -236,7 +243,7 @@ std::map<std::string, std::string> slurm_states(const std::string& dir) {
   }
   int status = 0;
   const std::string job = slurp_first_line(sdir / "job_id");
-  const std::string out = run_command(fmt::format("squeue -h -r -j '{}' -o '%K %T %R' 2>/dev/null", job), status);
+  const std::string out = run_command(fmt::format("squeue -h -r -j {} -o '%K %T %R' 2>/dev/null", shell_quoted(job)), status);
   if (status != 0) return states;
   std::istringstream in(out);
   for (std::string line; std::getline(in, line);) {

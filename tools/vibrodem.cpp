@@ -121,6 +121,7 @@ int cmd_fill(const std::string& scene_path, const std::string& out, const std::s
                                  "(run it, or drop the key)", s.file,
                                  s.grains.initial_csv.empty() ? "initial_state" : "initial_csv"));
   check_output_path(s, out);
+  check_memory(s, s.grains.count);
   describe(s, read_initial_grains(s));  // no file: only the scene's smallest grain
   World w = fill(s, say);
   const std::string part = out + ".part";
@@ -164,8 +165,8 @@ int cmd_run(const std::string& scene_path, RunOptions o) {
   } catch (const h5::Error& e) {  // name the file: the HDF5 layer does not always know it
     std::string cause = e.what();
     if (cause.rfind(out + ": ", 0) == 0) cause.erase(0, out.size() + 2);
-    throw h5::Error(fmt::format("writing {}: {} (the output is whole up to its last flush; once there is space, "
-                                "resume from the last checkpoint if one was written: vibrodem run {} --resume-or-start{})",
+    throw h5::Error(fmt::format("writing {}: {} (the output is whole up to its last flush; if the disk was full, once "
+                                "there is space resume from the last checkpoint if one was written: vibrodem run {} --resume-or-start{})",
                                 out, cause, s.file, o.out.empty() ? "" : " --out " + o.out));
   }
 }
