@@ -49,6 +49,8 @@ Series read_series(hid_t f, const std::string& name, std::size_t column = 0) {
   if (!h5::exists(f, "observables/" + name + "/value")) return s;
   std::size_t rows = 0, cols = 0;
   const std::vector<double> v = h5::read_dataset(f, "observables/" + name + "/value", rows, cols);
+  if (column >= cols)
+    throw h5::Error(fmt::format("observables/{}/value has {} column(s); the summary reads column {}", name, cols, column + 1));
   std::size_t trows = 0, tcols = 0;
   s.t = h5::read_dataset(f, "observables/" + name + "/time", trows, tcols);
   s.v.resize(rows);
@@ -216,6 +218,25 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
   std::ostringstream csv;
   for (std::size_t i = 0; i < header.size(); ++i) csv << (i ? "," : "") << header[i];
   csv << "\n";
+  // A done point whose run.h5 is gone (a sweep directory kept without its large outputs, or
+  // carried to another machine) keeps its row and curves from the summary written before.
+  const fs::path kept_h5_path = fs::path(dir) / "summary.h5";
+  const auto kept_rows = fs::exists(kept_h5_path) ? done_rows(fs::path(dir) / "summary.csv")
+                                                  : std::map<std::string, std::map<std::string, std::string>>{};
+  h5::Handle kept_h5;
+  try {
+    if (!kept_rows.empty()) kept_h5 = h5::open_file_read(kept_h5_path.string());
+  } catch (const h5::Error& e) {
+    throw h5::Error(fmt::format("{}: the summary before is unreadable ({}): move it away to summarize from the runs "
+                                "alone (a done point without its run.h5 is then lost)", kept_h5_path.string(), e.what()));
+  }
+  struct RemovePart {  // a summary that is not whole is not left behind
+    std::string path;
+    ~RemovePart() {
+      std::error_code ec;
+      std::filesystem::remove(path, ec);
+    }
+  } part_guard{h5_path + ".part"};
   h5::Handle out = h5::create_file_v110(h5_path + ".part");
   h5::write_attribute(out.id(), "description",
                       std::string("vibrodem summary of a sweep: /points/POINT holds each finished point's curves as "
@@ -224,12 +245,6 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
                                   "theta_c_far, omega_s, thinned; crystalline_fraction), and for the blade-free beds "
                                   "msd_per_grain and displacements/; summary.csv its numbers"));
   h5::Handle all = h5::create_group(out.id(), "points");
-  // A done point whose run.h5 is gone (a sweep directory kept without its large outputs, or
-  // carried to another machine) keeps its row and curves from the summary written before.
-  const fs::path kept_h5_path = fs::path(dir) / "summary.h5";
-  const auto kept_rows = fs::exists(kept_h5_path) ? done_rows(fs::path(dir) / "summary.csv")
-                                                  : std::map<std::string, std::map<std::string, std::string>>{};
-  h5::Handle kept_h5 = kept_rows.empty() ? h5::Handle() : h5::open_file_read(kept_h5_path.string());
   std::size_t done = 0, kept = 0;
   std::vector<std::string> lost;
   for (const PointStatus& p : points) {
@@ -250,147 +265,161 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
     row["dt_s"] = scene_value(scene, "time.dt_s");
     row["collision"] = scene.at_path("time.collision") ? scene_value(scene, "time.collision") : "verlet";
     const fs::path run = fs::path(p.dir) / "run.h5";
+    // a run.h5 that cannot be read whole (cut short, altered) leaves no half a row and no half
+    // its curves: the point falls back to the summary before, as a point without its run.h5 does
+    bool summarized = false;
+    std::string unreadable;
     if (p.state == PointState::kDone && fs::exists(run)) {
-      h5::Handle f = h5::open_file_read(run.string());
-      const Series theta_c = read_series(f.id(), "theta_c"), theta = read_series(f.id(), "probe_theta");
-      const Series theta_far = read_series(f.id(), "theta_c_far"), omega_s = read_series(f.id(), "omega_s");
-      const double duration = theta_c.t.empty() ? 0 : theta_c.t.back();
-      const double skip = std::min(10.0, 0.1 * duration);
-      row["phi"] = cell(mean_after(read_series(f.id(), "packing_fraction"), skip));
-      row["ke_translational_per_grain_j"] = cell(mean_after(read_series(f.id(), "kinetic_energy", 0), skip));
-      row["ke_rotational_per_grain_j"] = cell(mean_after(read_series(f.id(), "kinetic_energy", 1), skip));
-      row["mean_height_m"] = cell(mean_after(read_series(f.id(), "mean_height"), skip));
-      row["crystalline_fraction"] = cell(mean_after(read_series(f.id(), "crystalline_fraction"), skip));
-      row["probe_omega_variance_rad2_s2"] = cell(scalar_result(f.id(), "results/covariance/omega_variance"));
-      row["C_thetac_theta"] = cell(scalar_result(f.id(), "results/covariance/C_thetac_theta"));
-      row["C_thetafar_theta"] = cell(scalar_result(f.id(), "results/covariance/C_thetafar_theta"));
-      if (!theta.v.empty() && theta.v.size() == theta_c.v.size()) {
-        const double dt = duration / static_cast<double>(theta_c.v.size() - 1);
-        const auto w = static_cast<std::size_t>(std::llround(kCovarianceWindowS / dt));
-        std::vector<double> cs;
-        for (std::size_t a = 0; w > 1 && a + w <= theta_c.v.size(); a += w) cs.push_back(covariance_c(theta_c.v, theta.v, a, a + w));
-        if (!cs.empty()) {
-          double m = 0, s = 0;
-          for (double c : cs) m += c;
-          m /= static_cast<double>(cs.size());
-          for (double c : cs) s += (c - m) * (c - m);
-          row["C_50s_mean"] = cell(m);
-          row["C_50s_std"] = cell(cs.size() > 1 ? std::sqrt(s / static_cast<double>(cs.size() - 1)) : kNaN);
-          row["C_50s_min"] = cell(*std::min_element(cs.begin(), cs.end()));
-          row["C_50s_max"] = cell(*std::max_element(cs.begin(), cs.end()));
+      const auto scene_cells = row;
+      try {
+        h5::Handle f = h5::open_file_read(run.string());
+        const Series theta_c = read_series(f.id(), "theta_c"), theta = read_series(f.id(), "probe_theta");
+        const Series theta_far = read_series(f.id(), "theta_c_far"), omega_s = read_series(f.id(), "omega_s");
+        const double duration = theta_c.t.empty() ? 0 : theta_c.t.back();
+        const double skip = std::min(10.0, 0.1 * duration);
+        row["phi"] = cell(mean_after(read_series(f.id(), "packing_fraction"), skip));
+        row["ke_translational_per_grain_j"] = cell(mean_after(read_series(f.id(), "kinetic_energy", 0), skip));
+        row["ke_rotational_per_grain_j"] = cell(mean_after(read_series(f.id(), "kinetic_energy", 1), skip));
+        row["mean_height_m"] = cell(mean_after(read_series(f.id(), "mean_height"), skip));
+        row["crystalline_fraction"] = cell(mean_after(read_series(f.id(), "crystalline_fraction"), skip));
+        row["probe_omega_variance_rad2_s2"] = cell(scalar_result(f.id(), "results/covariance/omega_variance"));
+        row["C_thetac_theta"] = cell(scalar_result(f.id(), "results/covariance/C_thetac_theta"));
+        row["C_thetafar_theta"] = cell(scalar_result(f.id(), "results/covariance/C_thetafar_theta"));
+        if (!theta.v.empty() && theta.v.size() == theta_c.v.size()) {
+          const double dt = duration / static_cast<double>(theta_c.v.size() - 1);
+          const auto w = static_cast<std::size_t>(std::llround(kCovarianceWindowS / dt));
+          std::vector<double> cs;
+          for (std::size_t a = 0; w > 1 && a + w <= theta_c.v.size(); a += w) cs.push_back(covariance_c(theta_c.v, theta.v, a, a + w));
+          if (!cs.empty()) {
+            double m = 0, s = 0;
+            for (double c : cs) m += c;
+            m /= static_cast<double>(cs.size());
+            for (double c : cs) s += (c - m) * (c - m);
+            row["C_50s_mean"] = cell(m);
+            row["C_50s_std"] = cell(cs.size() > 1 ? std::sqrt(s / static_cast<double>(cs.size() - 1)) : kNaN);
+            row["C_50s_min"] = cell(*std::min_element(cs.begin(), cs.end()));
+            row["C_50s_max"] = cell(*std::max_element(cs.begin(), cs.end()));
+          }
+          for (double lag : kIncrementLags) {
+            row[fmt::format("increments_corr_{}s", lag)] = cell(increment_correlation(theta, theta_c, lag));
+            row[fmt::format("increments_corr_far_{}s", lag)] = cell(increment_correlation(theta, theta_far, lag));
+          }
         }
-        for (double lag : kIncrementLags) {
-          row[fmt::format("increments_corr_{}s", lag)] = cell(increment_correlation(theta, theta_c, lag));
-          row[fmt::format("increments_corr_far_{}s", lag)] = cell(increment_correlation(theta, theta_far, lag));
+        for (const char* v : {"theta", "theta_c"}) {
+          const std::string g = std::string("results/msd/") + v;
+          if (!h5::exists(f.id(), g + "/lag_s")) continue;
+          std::size_t r = 0, c = 0;
+          const auto lag = h5::read_dataset(f.id(), g + "/lag_s", r, c), msd = h5::read_dataset(f.id(), g + "/msd", r, c);
+          for (const LagWindow& w : kMsdWindows)  // a window beyond a tenth of the run: too few independent lags
+            row[fmt::format("msd_exponent_{}_{}", v, w.name)] =
+                w.hi <= 0.1 * duration ? cell(msd_exponent(lag, msd, w.lo, w.hi)) : "";
         }
-      }
-      for (const char* v : {"theta", "theta_c"}) {
-        const std::string g = std::string("results/msd/") + v;
-        if (!h5::exists(f.id(), g + "/lag_s")) continue;
-        std::size_t r = 0, c = 0;
-        const auto lag = h5::read_dataset(f.id(), g + "/lag_s", r, c), msd = h5::read_dataset(f.id(), g + "/msd", r, c);
-        for (const LagWindow& w : kMsdWindows)  // a window beyond a tenth of the run: too few independent lags
-          row[fmt::format("msd_exponent_{}_{}", v, w.name)] =
-              w.hi <= 0.1 * duration ? cell(msd_exponent(lag, msd, w.lo, w.hi)) : "";
-      }
-      // reversals of Omega_s: its sign at every tau (non-overlapping windows)
-      const double tau = scalar_result(f.id(), "results/definitions/slow_components");
-      if (!omega_s.v.empty() && tau > 0) {
-        const double dt = duration / static_cast<double>(omega_s.v.size() - 1);
-        const auto w = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(tau / dt)));
-        int reversals = 0, last = 0;
-        double first_t = kNaN, last_t = kNaN;
-        for (std::size_t i = 0; i < omega_s.v.size(); i += w) {
-          if (!std::isfinite(omega_s.v[i]) || omega_s.v[i] == 0) continue;
-          const int sign = omega_s.v[i] > 0 ? 1 : -1;
-          if (last != 0 && sign != last) ++reversals;
-          last = sign;
-          if (!std::isfinite(first_t)) first_t = omega_s.t[i];
-          last_t = omega_s.t[i];
+        // reversals of Omega_s: its sign at every tau (non-overlapping windows)
+        const double tau = scalar_result(f.id(), "results/definitions/slow_components");
+        if (!omega_s.v.empty() && tau > 0) {
+          const double dt = duration / static_cast<double>(omega_s.v.size() - 1);
+          const auto w = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(tau / dt)));
+          int reversals = 0, last = 0;
+          double first_t = kNaN, last_t = kNaN;
+          for (std::size_t i = 0; i < omega_s.v.size(); i += w) {
+            if (!std::isfinite(omega_s.v[i]) || omega_s.v[i] == 0) continue;
+            const int sign = omega_s.v[i] > 0 ? 1 : -1;
+            if (last != 0 && sign != last) ++reversals;
+            last = sign;
+            if (!std::isfinite(first_t)) first_t = omega_s.t[i];
+            last_t = omega_s.t[i];
+          }
+          row["omega_s_reversals"] = fmt::format("{}", reversals);
+          row["t_coll_s"] = cell(reversals > 0 ? (last_t - first_t) / reversals : kNaN);
         }
-        row["omega_s_reversals"] = fmt::format("{}", reversals);
-        row["t_coll_s"] = cell(reversals > 0 ? (last_t - first_t) / reversals : kNaN);
-      }
-      row["grains_in_probe_reach"] = cell(mean_after(read_series(f.id(), "grains_in_probe_reach"), skip));
-      if (h5::exists(f.id(), "run")) {
-        h5::Handle r = h5::open_group(f.id(), "run");
-        row["grain_steps_per_s"] = cell(h5::read_double_attribute(r.id(), "grain_steps_per_s"));
-        row["loop_wall_s"] = cell(h5::read_double_attribute(r.id(), "loop_wall_s"));
-      }
+        row["grains_in_probe_reach"] = cell(mean_after(read_series(f.id(), "grains_in_probe_reach"), skip));
+        if (h5::exists(f.id(), "run")) {
+          h5::Handle r = h5::open_group(f.id(), "run");
+          row["grain_steps_per_s"] = cell(h5::read_double_attribute(r.id(), "grain_steps_per_s"));
+          row["loop_wall_s"] = cell(h5::read_double_attribute(r.id(), "loop_wall_s"));
+        }
 
-      // the curves
-      h5::Handle g = h5::create_group(all.id(), p.name);
-      for (const char* key : {"N", "gamma", "blade", "blade_z_bottom_m", "seed", "duration_s", "dt_s", "collision"})
-        h5::write_attribute(g.id(), key, row[key]);
-      // a few tables a point rather than a dataset a curve: each HDF5 dataset costs about 3 kB
-      // of headers and index, more than a thinned curve's data. Columns named in `columns`.
-      const auto table = [&](const std::string& name, const std::vector<std::string>& columns,
-                             const std::vector<std::vector<double>>& data) {
-        const std::size_t rows = data.empty() ? 0 : data[0].size();
-        if (rows == 0) return;
-        std::vector<double> flat;
-        flat.reserve(rows * data.size());
-        for (std::size_t i = 0; i < rows; ++i)
-          for (const auto& c : data) flat.push_back(i < c.size() ? c[i] : kNaN);
-        write_f32(g.id(), name, flat, rows, data.size());
-        h5::write_attribute(h5::open_dataset(g.id(), name).id(), "columns", columns);
-      };
-      const auto result = [&](const std::string& path) {
-        std::size_t r = 0, c = 0;
-        return h5::exists(f.id(), path) ? h5::read_dataset(f.id(), path, r, c) : std::vector<double>{};
-      };
-      {  // msd: the lags (one grid for all), then one column a variable
-        std::vector<std::string> columns{"lag_s"};
-        std::vector<std::vector<double>> data{result("results/msd/theta_c/lag_s")};
-        for (const char* v : {"theta", "theta_c", "theta_s", "theta_i", "heterogeneity"})
-          if (h5::exists(f.id(), std::string("results/msd/") + v + "/msd")) {
-            columns.push_back(v);
-            data.push_back(result(std::string("results/msd/") + v + "/msd"));
-          }
-        table("msd", columns, data);
-        // the 100 grains' own msd (50 kB a point) only of the blade-free beds, which Fig. 5 shows
-        if (row["blade"] == "0" && h5::exists(f.id(), "results/msd/heterogeneity/msd_per_grain"))
-          copy_f32(f.id(), "results/msd/heterogeneity/msd_per_grain", g.id(), "msd_per_grain");
-      }
-      {  // spectra on one frequency grid
-        std::vector<std::string> columns{"frequency_hz"};
-        std::vector<std::vector<double>> data{result("results/spectrum/omega_c/frequency_hz")};
-        for (const char* v : {"omega_c", "omega_s"})
-          if (h5::exists(f.id(), std::string("results/spectrum/") + v + "/power")) {
-            columns.push_back(v);
-            data.push_back(result(std::string("results/spectrum/") + v + "/power"));
-          }
-        table("spectrum", columns, data);
-      }
-      // the displacement histograms (~4000 bins each: theta_i's heavy tails need them) only of the blade-free beds,
-      // which the supplement shows; every point's are in its run.h5
-      if (row["blade"] == "0" && h5::exists(f.id(), "results/displacements")) {
-        h5::Handle src = h5::open_group(f.id(), "results/displacements");
-        for (const std::string& d : h5::members(src.id())) {
-          h5::Handle m = h5::require_group(g.id(), "displacements/" + d);
-          for (const char* k : {"u", "density", "moments"}) copy_f32(src.id(), d + "/" + k, m.id(), k);
-        }
-      }
-      {  // the thinned series
-        const std::vector<std::size_t> keep = thinned_rows(theta_c.t.size());
-        const auto thin = [&](const Series& x) {
-          std::vector<double> v;
-          for (std::size_t i : keep) v.push_back(i < x.v.size() ? x.v[i] : kNaN);
-          return v;
+        // the curves
+        h5::Handle g = h5::create_group(all.id(), p.name);
+        for (const char* key : {"N", "gamma", "blade", "blade_z_bottom_m", "seed", "duration_s", "dt_s", "collision"})
+          h5::write_attribute(g.id(), key, row[key]);
+        // a few tables a point rather than a dataset a curve: each HDF5 dataset costs about 3 kB
+        // of headers and index, more than a thinned curve's data. Columns named in `columns`.
+        const auto table = [&](const std::string& name, const std::vector<std::string>& columns,
+                               const std::vector<std::vector<double>>& data) {
+          const std::size_t rows = data.empty() ? 0 : data[0].size();
+          if (rows == 0) return;
+          std::vector<double> flat;
+          flat.reserve(rows * data.size());
+          for (std::size_t i = 0; i < rows; ++i)
+            for (const auto& c : data) flat.push_back(i < c.size() ? c[i] : kNaN);
+          write_f32(g.id(), name, flat, rows, data.size());
+          h5::write_attribute(h5::open_dataset(g.id(), name).id(), "columns", columns);
         };
-        std::vector<std::string> columns{"time_s"};
-        std::vector<std::vector<double>> data(1);
-        for (std::size_t i : keep) data[0].push_back(theta_c.t[i]);
-        for (const auto& [name, x] : {std::pair<const char*, const Series*>{"theta_c", &theta_c}, {"probe_theta", &theta},
-                                      {"theta_c_far", &theta_far}, {"omega_s", &omega_s}})
-          if (!x->v.empty()) {
-            columns.push_back(name);
-            data.push_back(thin(*x));
+        const auto result = [&](const std::string& path) {
+          std::size_t r = 0, c = 0;
+          return h5::exists(f.id(), path) ? h5::read_dataset(f.id(), path, r, c) : std::vector<double>{};
+        };
+        {  // msd: the lags (one grid for all), then one column a variable
+          std::vector<std::string> columns{"lag_s"};
+          std::vector<std::vector<double>> data{result("results/msd/theta_c/lag_s")};
+          for (const char* v : {"theta", "theta_c", "theta_s", "theta_i", "heterogeneity"})
+            if (h5::exists(f.id(), std::string("results/msd/") + v + "/msd")) {
+              columns.push_back(v);
+              data.push_back(result(std::string("results/msd/") + v + "/msd"));
+            }
+          table("msd", columns, data);
+          // the 100 grains' own msd (50 kB a point) only of the blade-free beds, which Fig. 5 shows
+          if (row["blade"] == "0" && h5::exists(f.id(), "results/msd/heterogeneity/msd_per_grain"))
+            copy_f32(f.id(), "results/msd/heterogeneity/msd_per_grain", g.id(), "msd_per_grain");
+        }
+        {  // spectra on one frequency grid
+          std::vector<std::string> columns{"frequency_hz"};
+          std::vector<std::vector<double>> data{result("results/spectrum/omega_c/frequency_hz")};
+          for (const char* v : {"omega_c", "omega_s"})
+            if (h5::exists(f.id(), std::string("results/spectrum/") + v + "/power")) {
+              columns.push_back(v);
+              data.push_back(result(std::string("results/spectrum/") + v + "/power"));
+            }
+          table("spectrum", columns, data);
+        }
+        // the displacement histograms (~4000 bins each: theta_i's heavy tails need them) only of the blade-free beds,
+        // which the supplement shows; every point's are in its run.h5
+        if (row["blade"] == "0" && h5::exists(f.id(), "results/displacements")) {
+          h5::Handle src = h5::open_group(f.id(), "results/displacements");
+          for (const std::string& d : h5::members(src.id())) {
+            h5::Handle m = h5::require_group(g.id(), "displacements/" + d);
+            for (const char* k : {"u", "density", "moments"}) copy_f32(src.id(), d + "/" + k, m.id(), k);
           }
-        table("series", columns, data);
-        const Series crystal = read_series(f.id(), "crystalline_fraction");
-        if (!crystal.v.empty()) table("crystalline_fraction", {"time_s", "crystalline_fraction"}, {crystal.t, crystal.v});
+        }
+        {  // the thinned series
+          const std::vector<std::size_t> keep = thinned_rows(theta_c.t.size());
+          const auto thin = [&](const Series& x) {
+            std::vector<double> v;
+            for (std::size_t i : keep) v.push_back(i < x.v.size() ? x.v[i] : kNaN);
+            return v;
+          };
+          std::vector<std::string> columns{"time_s"};
+          std::vector<std::vector<double>> data(1);
+          for (std::size_t i : keep) data[0].push_back(theta_c.t[i]);
+          for (const auto& [name, x] : {std::pair<const char*, const Series*>{"theta_c", &theta_c}, {"probe_theta", &theta},
+                                        {"theta_c_far", &theta_far}, {"omega_s", &omega_s}})
+            if (!x->v.empty()) {
+              columns.push_back(name);
+              data.push_back(thin(*x));
+            }
+          table("series", columns, data);
+          const Series crystal = read_series(f.id(), "crystalline_fraction");
+          if (!crystal.v.empty()) table("crystalline_fraction", {"time_s", "crystalline_fraction"}, {crystal.t, crystal.v});
+        }
+        summarized = true;
+      } catch (const std::exception& e) {
+        unreadable = e.what();
+        row = scene_cells;
+        h5::remove(all.id(), p.name);
       }
+    }
+    if (summarized) {
       ++done;
     } else if (p.state == PointState::kDone && kept_rows.count(p.name) &&
                h5::exists(kept_h5.id(), "points/" + p.name)) {
@@ -399,28 +428,39 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
       h5::copy(kept_h5.id(), "points/" + p.name, all.id(), p.name);
       ++done, ++kept;
     } else if (p.state == PointState::kDone) {
-      lost.push_back(p.name);
-      row["state"] = "lost";
+      lost.push_back(unreadable.empty()
+                         ? fmt::format("summary: point {} is done but neither its run.h5 nor an earlier summary holds its "
+                                       "results", p.name)
+                         : fmt::format("summary: point {} is done but its run.h5 is unreadable ({}) and no earlier "
+                                       "summary holds its results", p.name, unreadable));
+      row["state"] = unreadable.empty() ? "lost" : "unreadable";
     }
+    if (!unreadable.empty() && row["state"] != "unreadable" && say)
+      say(fmt::format("summary: point {}: its run.h5 is unreadable ({}): kept from the summary before", p.name, unreadable));
     for (std::size_t i = 0; i < header.size(); ++i) {
       const std::string& v = row[header[i]];
       csv << (i ? "," : "") << (v.find(',') != std::string::npos ? "\"" + v + "\"" : v);
     }
     csv << "\n";
   }
-  out = h5::Handle();
+  all = h5::Handle();
+  out.close();  // throws if the curves did not reach the disk
   kept_h5 = h5::Handle();
-  fs::rename(h5_path + ".part", h5_path);
-  {
+  {  // both files whole or neither replaced: the table first, then the curves, then both renamed
     std::ofstream o(csv_path + ".part", std::ios::trunc);
     o << csv.str();
+    o.close();
+    if (!o) {
+      fs::remove(csv_path + ".part");
+      throw h5::Error(fmt::format("{}: cannot write the file (is the disk full?); the summary before is kept", csv_path + ".part"));
+    }
   }
+  fs::rename(h5_path + ".part", h5_path);
   fs::rename(csv_path + ".part", csv_path);
   if (say) {
-    say(fmt::format("summary: {} of {} points done ({} kept from the summary before: their run.h5 is gone); wrote {} and {}",
+    say(fmt::format("summary: {} of {} points done ({} kept from the summary before: their run.h5 is gone or unreadable); wrote {} and {}",
                     done, points.size(), kept, csv_path, h5_path));
-    for (const std::string& name : lost)
-      say(fmt::format("summary: point {} is done but neither its run.h5 nor an earlier summary holds its results", name));
+    for (const std::string& line : lost) say(line);
   }
   return 0;
 }
