@@ -59,6 +59,11 @@ add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli)
 set_tests_properties(cli PROPERTIES LABELS unit TIMEOUT 120
                      ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_hdf5.supp")
+# hostile files and paths refused before anything runs; a damaged sweep still summarizes
+add_test(NAME hostile_input COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_hostile_input.sh $<TARGET_FILE:vibrodem>
+         ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/hostile_input)
+set_tests_properties(hostile_input PROPERTIES LABELS unit TIMEOUT 300
+                     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_hdf5.supp")
 # a run whose output cannot be written: exit 4 with the file and the cause
 add_test(NAME write_failure COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_write_failure.sh $<TARGET_FILE:vibrodem>
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/write_failure)
