@@ -60,8 +60,8 @@ void describe(const Scene& s, const InitialGrains& initial) {
                     c.radius_m, c.height_m, c.funnel_depth_m, volume * 1e6, c.material));
   }
   if (s.vibration_frequency_hz > 0)
-    say(fmt::format("  vibration: nu = {} Hz, A = {:.4g} mm, Gamma = {:.3g}", s.vibration_frequency_hz,
-                    s.vibration_amplitude_m * 1e3, s.gamma()));
+    say(fmt::format("  vibration: nu = {} Hz, A = {:.4g} mm, {}", s.vibration_frequency_hz, s.vibration_amplitude_m * 1e3,
+                    std::isfinite(s.gamma()) ? fmt::format("Gamma = {:.3g}", s.gamma()) : "no gravity: Gamma undefined"));
   if (s.blade) {
     const auto& b = *s.blade;
     say(fmt::format("  blade: {:.4g} x {:.4g} x {:.4g} mm, lower edge {:.4g} mm above the apex (upper {:.4g} mm), I = {:.3g} kg m^2, {}",
