@@ -912,6 +912,87 @@ def tables(s, out, made):
     made.append("blade_free.md")
 
 
+def logistic_log_likelihood(x, turned, centre, width):
+    """log-likelihood of pours that turned (1) or not (0) under P(turn) = 1 / (1 + exp(-(x - centre) / width))"""
+    z = np.clip((np.asarray(x) - centre) / width, -50, 50)
+    p = 1 / (1 + np.exp(-z))
+    y = np.asarray(turned)
+    return float(np.sum(y * np.log(p + 1e-300) + (1 - y) * np.log(1 - p + 1e-300)))
+
+
+def chi2_survival(x, dof):
+    """P(chi^2 with dof degrees of freedom > x), for dof 1-3"""
+    if dof == 1:
+        return math.erfc(math.sqrt(x / 2))
+    if dof == 2:
+        return math.exp(-x / 2)
+    return math.erfc(math.sqrt(x / 2)) + math.sqrt(2 * x / math.pi) * math.exp(-x / 2)
+
+
+def onset_fit_table(sweeps, out, made, exponent_mid=1.5):
+    """Does one packing fraction or one N place the blade-free bed's onset of rotation at every
+    Gamma? Every pour is a trial (turned: Theta_c's msd exponent at 2-20 s >= exponent_mid),
+    fitted by maximum likelihood with a logistic step in phi and one in N: a threshold common
+    to every Gamma, and one threshold per Gamma (a common width), compared by their likelihood
+    ratio (chi^2 with one degree of freedom per extra threshold)"""
+    pours = []
+    for (g, z, n), rows in by_point_class(sweeps).items():
+        if z is not None:
+            continue
+        for r in rows:
+            e = number(r, "msd_exponent_theta_c_2-20s")
+            if math.isfinite(e):
+                pours.append((g, 100 * number(r, "phi"), float(n), 1.0 if e >= exponent_mid else 0.0))
+    gammas = sorted({p[0] for p in pours})
+    if len(gammas) < 2 or not any(p[3] for p in pours) or all(p[3] for p in pours):
+        return print("onset fit: too few blade-free pours on both sides of the onset")
+    widths = np.geomspace(1e-3, 1, 40)  # of the variable's range
+    with open(out / "onset_threshold_fit.md", "w") as f:
+        f.write(f"The blade-free bed's onset of rotation, fitted: each pour (of {len(pours)} at {len(gammas)} Gammas) "
+                f"counts as turning where Theta_c's msd exponent at 2-20 s is at least {exponent_mid:g}; P(turn) is a "
+                "logistic step in phi or in N, its threshold common to every Gamma or one per Gamma (a common "
+                "width). 95 % intervals from the profile likelihood; the last column tests the per-Gamma "
+                "thresholds against one (likelihood ratio, chi^2).\n\n"
+                "| variable | model | threshold (95 %) | width | log-likelihood | per Gamma against one: 2 dlogL, p |\n"
+                "|---|---|---|---|---|---|\n")
+        for var, column, unit, digits in (("phi", 1, "%", 1), ("N", 2, "", 0)):
+            x = np.array([p[column] for p in pours])
+            y = np.array([p[3] for p in pours])
+            span = float(x.max() - x.min())
+            centres = np.linspace(x.min(), x.max(), 801)
+            # one threshold: the profile over the width, its maximum and interval
+            profile = np.array([max(logistic_log_likelihood(x, y, c, w * span) for w in widths) for c in centres])
+            best = int(np.argmax(profile))
+            inside = centres[profile >= profile[best] - 1.92]
+            width = max(widths, key=lambda w: logistic_log_likelihood(x, y, centres[best], w * span)) * span
+            one = float(profile[best])
+            fmt_x = lambda v: f"{v:.{digits}f}{(' ' + unit) if unit else ''}"  # noqa: E731
+            f.write(f"| {var} | one for every Gamma | {fmt_x(centres[best])} ({fmt_x(inside.min())} - "
+                    f"{fmt_x(inside.max())}) | {width:.2g} | {one:.2f} | |\n")
+            # one threshold per Gamma, a common width
+            per_best, per_centres, per_ranges = -math.inf, {}, {}
+            for w in widths:
+                total, cs, rs = 0.0, {}, {}
+                for g in gammas:
+                    sel = np.array([p[0] == g for p in pours])
+                    ll = np.array([logistic_log_likelihood(x[sel], y[sel], c, w * span) for c in centres])
+                    k = int(np.argmax(ll))
+                    total += float(ll[k])
+                    cs[g] = float(centres[k])
+                    within = centres[ll >= ll[k] - 1.92]
+                    rs[g] = (float(within.min()), float(within.max()))
+                if total > per_best:
+                    per_best, per_centres, per_ranges, per_width = total, cs, rs, w * span
+            stat = max(0.0, 2 * (per_best - one))
+            dof = len(gammas) - 1
+            cells = "; ".join(f"{g:g}: {fmt_x(per_centres[g])} ({fmt_x(per_ranges[g][0])} - {fmt_x(per_ranges[g][1])})"
+                              for g in gammas)
+            p_value = chi2_survival(stat, dof) if dof <= 3 else float("nan")
+            f.write(f"| {var} | one per Gamma | {cells} | {per_width:.2g} | {per_best:.2f} | "
+                    f"{stat:.2f}, p = {p_value:.2g} ({dof} dof) |\n")
+    made.append("onset_threshold_fit.md")
+
+
 def brackets_table(sweeps, out, made):
     """where C and Theta_c's msd exponent cross their midpoints, by Gamma and height, with
     the bed's phi and kinetic energy there"""
@@ -999,6 +1080,7 @@ def main():
     fig_displacements(s, out, made)
     tables(s, out, made)
     brackets_table(with_onset, out, made)
+    onset_fit_table(with_onset, out, made)
     if a.variants:
         fig_variants(Sweep(a.variants), out, made)
     print(f"paper_figures: {len(made)} figures in {out}: {', '.join(made)}")
