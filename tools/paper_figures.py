@@ -929,12 +929,44 @@ def chi2_survival(x, dof):
     return math.erfc(math.sqrt(x / 2)) + math.sqrt(2 * x / math.pi) * math.exp(-x / 2)
 
 
+def fit_onset(pours, column):
+    """maximum-likelihood logistic steps of P(turn) in the variable pours[i][column], for pours
+    (gamma, phi %, N, turned 0/1): one threshold for every Gamma, and one per Gamma with a
+    common width. Returns the two fits (threshold, its 95 % profile interval, width, log-
+    likelihood) and the likelihood ratio of the second against the first with its p value"""
+    x = np.array([p[column] for p in pours], dtype=float)
+    y = np.array([p[3] for p in pours], dtype=float)
+    gammas = sorted({p[0] for p in pours})
+    span = float(x.max() - x.min())
+    widths = span * np.geomspace(1e-3, 1, 40)
+    centres = np.linspace(x.min(), x.max(), 801)
+    profile = np.array([max(logistic_log_likelihood(x, y, c, w) for w in widths) for c in centres])
+    best = int(np.argmax(profile))
+    inside = centres[profile >= profile[best] - 1.92]
+    one = {"threshold": float(centres[best]), "interval": (float(inside.min()), float(inside.max())),
+           "width": float(max(widths, key=lambda w: logistic_log_likelihood(x, y, centres[best], w))),
+           "log_likelihood": float(profile[best])}
+    per = {"log_likelihood": -math.inf}
+    for w in widths:
+        total, thresholds = 0.0, {}
+        for g in gammas:
+            sel = np.array([p[0] == g for p in pours])
+            ll = np.array([logistic_log_likelihood(x[sel], y[sel], c, w) for c in centres])
+            k = int(np.argmax(ll))
+            total += float(ll[k])
+            within = centres[ll >= ll[k] - 1.92]
+            thresholds[g] = (float(centres[k]), (float(within.min()), float(within.max())))
+        if total > per["log_likelihood"]:
+            per = {"log_likelihood": total, "thresholds": thresholds, "width": float(w)}
+    stat = max(0.0, 2 * (per["log_likelihood"] - one["log_likelihood"]))
+    dof = len(gammas) - 1
+    return one, per, stat, dof, (chi2_survival(stat, dof) if 1 <= dof <= 3 else float("nan"))
+
+
 def onset_fit_table(sweeps, out, made, exponent_mid=1.5):
     """Does one packing fraction or one N place the blade-free bed's onset of rotation at every
     Gamma? Every pour is a trial (turned: Theta_c's msd exponent at 2-20 s >= exponent_mid),
-    fitted by maximum likelihood with a logistic step in phi and one in N: a threshold common
-    to every Gamma, and one threshold per Gamma (a common width), compared by their likelihood
-    ratio (chi^2 with one degree of freedom per extra threshold)"""
+    fitted with a logistic step in phi and one in N (fit_onset)"""
     pours = []
     for (g, z, n), rows in by_point_class(sweeps).items():
         if z is not None:
@@ -946,7 +978,6 @@ def onset_fit_table(sweeps, out, made, exponent_mid=1.5):
     gammas = sorted({p[0] for p in pours})
     if len(gammas) < 2 or not any(p[3] for p in pours) or all(p[3] for p in pours):
         return print("onset fit: too few blade-free pours on both sides of the onset")
-    widths = np.geomspace(1e-3, 1, 40)  # of the variable's range
     with open(out / "onset_threshold_fit.md", "w") as f:
         f.write(f"The blade-free bed's onset of rotation, fitted: each pour (of {len(pours)} at {len(gammas)} Gammas) "
                 f"counts as turning where Theta_c's msd exponent at 2-20 s is at least {exponent_mid:g}; P(turn) is a "
@@ -955,40 +986,14 @@ def onset_fit_table(sweeps, out, made, exponent_mid=1.5):
                 "thresholds against one (likelihood ratio, chi^2).\n\n"
                 "| variable | model | threshold (95 %) | width | log-likelihood | per Gamma against one: 2 dlogL, p |\n"
                 "|---|---|---|---|---|---|\n")
-        for var, column, unit, digits in (("phi", 1, "%", 1), ("N", 2, "", 0)):
-            x = np.array([p[column] for p in pours])
-            y = np.array([p[3] for p in pours])
-            span = float(x.max() - x.min())
-            centres = np.linspace(x.min(), x.max(), 801)
-            # one threshold: the profile over the width, its maximum and interval
-            profile = np.array([max(logistic_log_likelihood(x, y, c, w * span) for w in widths) for c in centres])
-            best = int(np.argmax(profile))
-            inside = centres[profile >= profile[best] - 1.92]
-            width = max(widths, key=lambda w: logistic_log_likelihood(x, y, centres[best], w * span)) * span
-            one = float(profile[best])
-            fmt_x = lambda v: f"{v:.{digits}f}{(' ' + unit) if unit else ''}"  # noqa: E731
-            f.write(f"| {var} | one for every Gamma | {fmt_x(centres[best])} ({fmt_x(inside.min())} - "
-                    f"{fmt_x(inside.max())}) | {width:.2g} | {one:.2f} | |\n")
-            # one threshold per Gamma, a common width
-            per_best, per_centres, per_ranges = -math.inf, {}, {}
-            for w in widths:
-                total, cs, rs = 0.0, {}, {}
-                for g in gammas:
-                    sel = np.array([p[0] == g for p in pours])
-                    ll = np.array([logistic_log_likelihood(x[sel], y[sel], c, w * span) for c in centres])
-                    k = int(np.argmax(ll))
-                    total += float(ll[k])
-                    cs[g] = float(centres[k])
-                    within = centres[ll >= ll[k] - 1.92]
-                    rs[g] = (float(within.min()), float(within.max()))
-                if total > per_best:
-                    per_best, per_centres, per_ranges, per_width = total, cs, rs, w * span
-            stat = max(0.0, 2 * (per_best - one))
-            dof = len(gammas) - 1
-            cells = "; ".join(f"{g:g}: {fmt_x(per_centres[g])} ({fmt_x(per_ranges[g][0])} - {fmt_x(per_ranges[g][1])})"
-                              for g in gammas)
-            p_value = chi2_survival(stat, dof) if dof <= 3 else float("nan")
-            f.write(f"| {var} | one per Gamma | {cells} | {per_width:.2g} | {per_best:.2f} | "
+        for var, column, unit, digits in (("phi", 1, " %", 1), ("N", 2, "", 0)):
+            one, per, stat, dof, p_value = fit_onset(pours, column)
+            fmt_x = lambda v: f"{v:.{digits}f}{unit}"  # noqa: E731
+            lo, hi = one["interval"]
+            f.write(f"| {var} | one for every Gamma | {fmt_x(one['threshold'])} ({fmt_x(lo)} - {fmt_x(hi)}) | "
+                    f"{one['width']:.2g} | {one['log_likelihood']:.2f} | |\n")
+            cells = "; ".join(f"{g:g}: {fmt_x(c)} ({fmt_x(r[0])} - {fmt_x(r[1])})" for g, (c, r) in per["thresholds"].items())
+            f.write(f"| {var} | one per Gamma | {cells} | {per['width']:.2g} | {per['log_likelihood']:.2f} | "
                     f"{stat:.2f}, p = {p_value:.2g} ({dof} dof) |\n")
     made.append("onset_threshold_fit.md")
 

@@ -1,0 +1,58 @@
+#!/usr/bin/python3
+"""tools/paper_figures.fit_onset against pours drawn from a known onset: four Gammas whose beds
+reach a packing fraction at different N (as ours do). Drawn with one threshold in phi, the fit
+recovers it within its interval, prefers phi to N, and finds no need of a threshold per Gamma;
+drawn with one threshold in N, it prefers N and finds the per-Gamma thresholds in phi."""
+import pathlib
+import sys
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tools"))
+import paper_figures as pf  # noqa: E402
+
+rng = np.random.default_rng(2026)
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what)
+    if not ok:
+        failures.append(what)
+
+
+def pours(threshold_in, centre, width, pours_a_point=4):
+    """(gamma, phi %, N, turned) at N = 1000-2400; phi(N) falls with Gamma by 2 points a step"""
+    out = []
+    for k, gamma in enumerate((19.5, 26.8, 30.6, 39.8)):
+        for n in range(1000, 2500, 100):
+            phi = 20 + 10 * (n - 1000) / 700 - 2.0 * k
+            x = phi if threshold_in == "phi" else n
+            p_turn = 1 / (1 + np.exp(-(x - centre) / width))
+            out += [(gamma, phi, float(n), float(rng.random() < p_turn)) for _ in range(pours_a_point)]
+    return out
+
+
+by_phi = pours("phi", 35.0, 0.8)
+one_phi, per_phi, stat_phi, dof, p_phi = pf.fit_onset(by_phi, 1)
+one_n, per_n, stat_n, _, p_n = pf.fit_onset(by_phi, 2)
+check(one_phi["interval"][0] <= 35.0 <= one_phi["interval"][1],
+      f"one phi_c: 35 within {one_phi['interval'][0]:.2f}-{one_phi['interval'][1]:.2f} (fit {one_phi['threshold']:.2f})")
+check(one_phi["log_likelihood"] > one_n["log_likelihood"] + 5,
+      f"drawn in phi, phi fits better: logL {one_phi['log_likelihood']:.1f} against N's {one_n['log_likelihood']:.1f}")
+check(p_phi > 0.01, f"drawn in phi, no threshold per Gamma needed in phi: p = {p_phi:.2g}")
+check(p_n < 0.001, f"drawn in phi, N needs a threshold per Gamma: p = {p_n:.2g}")
+check(dof == 3, f"four Gammas: 3 extra thresholds ({dof})")
+
+by_n = pours("N", 1700.0, 40.0)
+one_phi, _, _, _, p_phi = pf.fit_onset(by_n, 1)
+one_n, _, _, _, p_n = pf.fit_onset(by_n, 2)
+check(one_n["interval"][0] <= 1700 <= one_n["interval"][1],
+      f"one N_c: 1700 within {one_n['interval'][0]:.0f}-{one_n['interval'][1]:.0f}")
+check(one_n["log_likelihood"] > one_phi["log_likelihood"] + 5,
+      f"drawn in N, N fits better: logL {one_n['log_likelihood']:.1f} against phi's {one_phi['log_likelihood']:.1f}")
+check(p_n > 0.01 and p_phi < 0.001, f"drawn in N, phi needs a threshold per Gamma (p = {p_phi:.2g}), N does not ({p_n:.2g})")
+
+check(abs(pf.chi2_survival(7.815, 3) - 0.05) < 1e-3 and abs(pf.chi2_survival(3.841, 1) - 0.05) < 1e-3,
+      "chi^2 survival at the 5 % points of 1 and 3 degrees of freedom")
+sys.exit(1 if failures else 0)
