@@ -8,16 +8,11 @@ import sys
 import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tools"))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import covariance_null as cn  # noqa: E402
+from checks import check, finish  # noqa: E402
 
 rng = np.random.default_rng(2026)
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
 
 
 def walks(n, ratio, coupling):
@@ -54,5 +49,4 @@ check(1.6 < short[1] / long[1] < 2.5, f"null of the increments' correlation narr
 p = np.array([cn.null_test(*walks(500, 1.0, 0.97), count=199, seed=i)["p"] for i in range(60)])
 check(np.mean(p < 0.05) > 0.8, f"coupled walks: rejection rate at 5 % {np.mean(p < 0.05):.2f} (> 0.8)")
 
-print("FAIL" if failures else "PASS")
-sys.exit(1 if failures else 0)
+finish()

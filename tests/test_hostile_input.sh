@@ -7,22 +7,7 @@ set -uo pipefail
 VIBRODEM=$1; SRC=$2; WORK=$3
 rm -rf "$WORK"; mkdir -p "$WORK"
 cd "$WORK" || exit 1
-fail() { echo "FAIL: $*"; exit 1; }
-
-# expect STATUS FRAGMENT... -- ARGS: runs vibrodem ARGS (at most 30 s: a hang fails), wants the
-# exit status and every fragment in its standard error
-expect() {
-  local want=$1; shift
-  local fragments=()
-  while [ "$1" != "--" ]; do fragments+=("$1"); shift; done
-  shift
-  timeout 30 "$VIBRODEM" "$@" > out.log 2> err.log < /dev/null
-  local rc=$?
-  [ "$rc" = "$want" ] || fail "vibrodem $*: exit status $rc, expected $want ($(tail -1 err.log))"
-  for f in "${fragments[@]}"; do
-    grep -qF -- "$f" err.log || fail "vibrodem $*: the error lacks '$f': $(cat err.log)"
-  done
-}
+. "$SRC/tests/cli_expect.sh"
 
 scene="$SRC/scenes/paper-blade/blade_N300_G39.8.toml"
 printf 'x_m,y_m,z_m\n0.03,0,0.03\n-0.03,0,0.03\n0,0.03,0.03\n' > three.csv

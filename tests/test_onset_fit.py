@@ -9,16 +9,11 @@ import sys
 import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tools"))
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 import paper_figures as pf  # noqa: E402
+from checks import check, finish  # noqa: E402
 
 rng = np.random.default_rng(2026)
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
 
 
 def pours(threshold_in, centre, width, pours_a_point=4):
@@ -55,4 +50,4 @@ check(p_n > 0.01 and p_phi < 0.001, f"drawn in N, phi needs a threshold per Gamm
 
 check(abs(pf.chi2_survival(7.815, 3) - 0.05) < 1e-3 and abs(pf.chi2_survival(3.841, 1) - 0.05) < 1e-3,
       "chi^2 survival at the 5 % points of 1 and 3 degrees of freedom")
-sys.exit(1 if failures else 0)
+finish()
