@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <thread>
 #include <fstream>
+#include <random>
 #include <set>
 
 #include "observables/h5.hpp"
@@ -352,6 +353,39 @@ TEST(Summary, MsdExponentsOfABallisticThenDiffusiveMsd) {
   EXPECT_TRUE(std::isnan(msd_exponent(lag, msd, 0.1, 0.11)));    // one or two lags
   std::vector<double> zero(msd.size(), 0.0);
   EXPECT_TRUE(std::isnan(msd_exponent(lag, zero, 2, 20)));       // nothing moved
+}
+
+// Theta_c's exponent window by window, on series whose exponent is known: a steady drift
+// (exactly 2), a random walk (1, less the log's bias of a noisy msd: a walk's msd at lag tau
+// from a window T has a relative variance of about 4 tau / 3 T, so log msd is low by about
+// 2 tau / 3 T, which lowers the slope over 2-20 s by about 0.05 at T = 100 s; 0.03 more is
+// left for the next orders), and a walk that starts to drift halfway through
+TEST(Summary, WindowedMsdExponentsSeeADriftComeAndGo) {
+  const double dt_s = 0.02;
+  std::vector<double> drift(30000);
+  for (std::size_t i = 0; i < drift.size(); ++i) drift[i] = 0.3 * dt_s * static_cast<double>(i);
+  const std::vector<double> steady = windowed_msd_exponents(drift, dt_s, 100, 2, 20);
+  ASSERT_EQ(steady.size(), 6u);  // 600 s: six whole windows
+  for (double e : steady) EXPECT_NEAR(e, 2.0, 1e-9);
+
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> step(0.0, std::sqrt(1e-3 * dt_s));  // D: msd = 1e-3 rad^2/s x lag
+  std::vector<double> walk(1000000);  // 200 windows of 100 s
+  for (std::size_t i = 1; i < walk.size(); ++i) walk[i] = walk[i - 1] + step(rng);
+  const std::vector<double> diffusive = windowed_msd_exponents(walk, dt_s, 100, 2, 20);
+  ASSERT_EQ(diffusive.size(), 200u);
+  double mean = 0, var = 0;
+  for (double e : diffusive) mean += e / 200;
+  for (double e : diffusive) var += (e - mean) * (e - mean) / 199;
+  EXPECT_NEAR(mean, 0.95, 3 * std::sqrt(var / 200) + 0.03) << "spread " << std::sqrt(var);
+
+  std::vector<double> turns(walk.begin(), walk.begin() + 30000);  // drift 0.3 rad/s from 300 s on
+  for (std::size_t i = 15000; i < turns.size(); ++i) turns[i] += 0.3 * dt_s * static_cast<double>(i - 15000);
+  const std::vector<double> e = windowed_msd_exponents(turns, dt_s, 100, 2, 20);
+  ASSERT_EQ(e.size(), 6u);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_LT(e[k], 1.6) << k;
+  for (std::size_t k = 3; k < 6; ++k) EXPECT_NEAR(e[k], 2.0, 0.03) << k;  // noise adds 1e-3 lag to 0.09 lag^2
+  EXPECT_TRUE(windowed_msd_exponents(turns, dt_s, 99, 2, 20).size() == 0);  // windows under 5 x the longest lag
 }
 
 }  // namespace

@@ -38,6 +38,10 @@ struct LagWindow {
 constexpr LagWindow kMsdWindows[] = {{0.002, 0.02, "0.002-0.02s"}, {0.02, 0.2, "0.02-0.2s"}, {0.2, 2, "0.2-2s"},
                                      {2, 20, "2-20s"}, {20, 200, "20-200s"}};
 constexpr double kCovarianceWindowS = 50;   // C over windows of this length, for its spread
+// Theta_c's exponent at 2-20 s lags over windows of these lengths: the first for its spread
+// within a run (summary.csv), the second the grid's run length, to set a long run's windows
+// beside the grid's runs (summary.h5)
+constexpr double kExponentWindowsS[] = {100, 300};
 constexpr std::size_t kThinnedRows = 1000;  // series rows kept in summary.h5
 
 struct Series {
@@ -119,6 +123,29 @@ double msd_exponent(const std::vector<double>& lag, const std::vector<double>& m
   return qr.solve(log_msd)(1);
 }
 
+std::vector<double> windowed_msd_exponents(const std::vector<double>& x, double dt_s, double window_s, double lo_s,
+                                           double hi_s) {
+  std::vector<double> exponents;
+  if (!(dt_s > 0) || !(lo_s > 0) || hi_s <= lo_s || window_s < 5 * hi_s) return exponents;
+  std::vector<std::size_t> lags;  // in samples, distinct
+  for (int k = 0; k < 10; ++k) {
+    const auto m = static_cast<std::size_t>(std::llround(lo_s * std::pow(hi_s / lo_s, k / 9.0) / dt_s));
+    if (m >= 1 && (lags.empty() || m != lags.back())) lags.push_back(m);
+  }
+  const auto n = static_cast<std::size_t>(std::llround(window_s / dt_s));
+  std::vector<double> lag(lags.size()), msd(lags.size());
+  for (std::size_t a = 0; n > lags.back() && a + n <= x.size(); a += n) {
+    for (std::size_t k = 0; k < lags.size(); ++k) {
+      double sum = 0;
+      for (std::size_t i = a; i + lags[k] < a + n; ++i) sum += (x[i + lags[k]] - x[i]) * (x[i + lags[k]] - x[i]);
+      lag[k] = static_cast<double>(lags[k]) * dt_s;
+      msd[k] = sum / static_cast<double>(n - lags[k]);
+    }
+    exponents.push_back(msd_exponent(lag, msd, lo_s, hi_s));
+  }
+  return exponents;
+}
+
 namespace {
 
 double scalar_result(hid_t f, const std::string& path) {
@@ -171,6 +198,22 @@ std::string scene_value(const toml::table& t, const std::string& key) {
 
 std::string cell(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; }
 
+// PREFIX_mean, _std (sample), _min and _max of the finite values
+void put_spread(std::map<std::string, std::string>& row, const std::string& prefix, const std::vector<double>& values) {
+  std::vector<double> v;
+  for (double x : values)
+    if (std::isfinite(x)) v.push_back(x);
+  if (v.empty()) return;
+  double m = 0, s = 0;
+  for (double x : v) m += x;
+  m /= static_cast<double>(v.size());
+  for (double x : v) s += (x - m) * (x - m);
+  row[prefix + "_mean"] = cell(m);
+  row[prefix + "_std"] = cell(v.size() > 1 ? std::sqrt(s / static_cast<double>(v.size() - 1)) : kNaN);
+  row[prefix + "_min"] = cell(*std::min_element(v.begin(), v.end()));
+  row[prefix + "_max"] = cell(*std::max_element(v.begin(), v.end()));
+}
+
 // one line of summary.csv split into its cells (a cell holding a comma is quoted)
 std::vector<std::string> csv_cells(const std::string& line) {
   std::vector<std::string> cells(1);
@@ -211,6 +254,7 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
   for (double lag : kIncrementLags) header.push_back(fmt::format("increments_corr_far_{}s", lag));
   for (const char* v : {"theta", "theta_c"})
     for (const LagWindow& w : kMsdWindows) header.push_back(fmt::format("msd_exponent_{}_{}", v, w.name));
+  for (const char* c : {"mean", "std", "min", "max"}) header.push_back(fmt::format("msd_exponent_theta_c_2-20s_100s_{}", c));
   for (const char* c : {"omega_s_reversals", "t_coll_s", "grains_in_probe_reach", "grain_steps_per_s", "loop_wall_s"})
     header.push_back(c);
 
@@ -242,7 +286,8 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
                       std::string("vibrodem summary of a sweep: /points/POINT holds each finished point's curves as "
                                   "float32 tables whose attribute `columns` names their columns (msd: lag_s and one column a "
                                   "variable; spectrum: frequency_hz, omega_c, omega_s; series: time_s, theta_c, probe_theta, "
-                                  "theta_c_far, omega_s, thinned; crystalline_fraction), and for the blade-free beds "
+                                  "theta_c_far, omega_s, thinned; crystalline_fraction; theta_c_exponent_windows: window_s, start_s, "
+                                  "exponent_2-20s), and for the blade-free beds "
                                   "msd_per_grain and displacements/; summary.csv its numbers"));
   h5::Handle all = h5::create_group(out.id(), "points");
   std::size_t done = 0, kept = 0;
@@ -290,16 +335,7 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
           const auto w = static_cast<std::size_t>(std::llround(kCovarianceWindowS / dt));
           std::vector<double> cs;
           for (std::size_t a = 0; w > 1 && a + w <= theta_c.v.size(); a += w) cs.push_back(covariance_c(theta_c.v, theta.v, a, a + w));
-          if (!cs.empty()) {
-            double m = 0, s = 0;
-            for (double c : cs) m += c;
-            m /= static_cast<double>(cs.size());
-            for (double c : cs) s += (c - m) * (c - m);
-            row["C_50s_mean"] = cell(m);
-            row["C_50s_std"] = cell(cs.size() > 1 ? std::sqrt(s / static_cast<double>(cs.size() - 1)) : kNaN);
-            row["C_50s_min"] = cell(*std::min_element(cs.begin(), cs.end()));
-            row["C_50s_max"] = cell(*std::max_element(cs.begin(), cs.end()));
-          }
+          put_spread(row, "C_50s", cs);
           for (double lag : kIncrementLags) {
             row[fmt::format("increments_corr_{}s", lag)] = cell(increment_correlation(theta, theta_c, lag));
             row[fmt::format("increments_corr_far_{}s", lag)] = cell(increment_correlation(theta, theta_far, lag));
@@ -313,6 +349,17 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
           for (const LagWindow& w : kMsdWindows)  // a window beyond a tenth of the run: too few independent lags
             row[fmt::format("msd_exponent_{}_{}", v, w.name)] =
                 w.hi <= 0.1 * duration ? cell(msd_exponent(lag, msd, w.lo, w.hi)) : "";
+        }
+        // Theta_c's exponent window by window
+        std::vector<double> window_s, window_start_s, window_exponent;
+        if (theta_c.v.size() > 1) {
+          const double dt = duration / static_cast<double>(theta_c.v.size() - 1);
+          for (double w : kExponentWindowsS) {
+            const std::vector<double> e = windowed_msd_exponents(theta_c.v, dt, w, 2, 20);
+            for (std::size_t k = 0; k < e.size(); ++k)
+              window_s.push_back(w), window_start_s.push_back(static_cast<double>(k) * w), window_exponent.push_back(e[k]);
+            if (w == kExponentWindowsS[0]) put_spread(row, "msd_exponent_theta_c_2-20s_100s", e);
+          }
         }
         // reversals of Omega_s: its sign at every tau (non-overlapping windows)
         const double tau = scalar_result(f.id(), "results/definitions/slow_components");
@@ -409,6 +456,7 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
               data.push_back(thin(*x));
             }
           table("series", columns, data);
+          table("theta_c_exponent_windows", {"window_s", "start_s", "exponent_2-20s"}, {window_s, window_start_s, window_exponent});
           const Series crystal = read_series(f.id(), "crystalline_fraction");
           if (!crystal.v.empty()) table("crystalline_fraction", {"time_s", "crystalline_fraction"}, {crystal.t, crystal.v});
         }

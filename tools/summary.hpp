@@ -15,4 +15,10 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
 // over the lags in [lo_s, hi_s] (NaN with fewer than three, or a msd not positive)
 double msd_exponent(const std::vector<double>& lag_s, const std::vector<double>& msd, double lo_s, double hi_s);
 
+// The msd exponent over [lo_s, hi_s] of each whole, non-overlapping window of window_s of a
+// series sampled every dt_s: a direct time average at ten log-spaced lags inside the window.
+// Shows whether a drift is there all along or comes and goes. Empty if window_s < 5 hi_s.
+std::vector<double> windowed_msd_exponents(const std::vector<double>& x, double dt_s, double window_s, double lo_s,
+                                           double hi_s);
+
 }  // namespace vd
