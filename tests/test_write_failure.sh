@@ -5,7 +5,8 @@
 # crash. Whatever the limit, the output is whole: h5py opens it and every element's step,
 # time and value have the same length. The limits run from below the first flush to above the
 # whole run, so the stop falls at every stage: the header, the samples, the results, the
-# final state, the XDMF views.
+# final state, the XDMF views. A sweep whose files (scenes, the Slurm script) outgrow the
+# limit stops naming the file and leaves no half-written one; rerun with room, it completes.
 #   tests/test_write_failure.sh VIBRODEM SOURCE_DIR WORK_DIR
 set -uo pipefail
 VIBRODEM=$1; SRC=$2; WORK=$3
@@ -51,4 +52,18 @@ PY
 done
 [ "$stopped_with_samples" -ge 3 ] || { echo "FAIL: only $stopped_with_samples limits stopped the run after its samples began"; exit 1; }
 [ "$completed" -ge 1 ] || { echo "FAIL: no limit let the run complete"; exit 1; }
+
+# a sweep of 400 points: each scene fits in 2 KiB, the Slurm script does not
+seeds=$(seq -s, 1 400)
+printf '[sweep]\nname = "wide"\nbase = "bed.toml"\n[axes]\n"scene.seed" = [%s]\n' "$seeds" > "$WORK/wide.toml"
+(trap '' XFSZ; ulimit -f 2; exec "$VIBRODEM" sweep "$WORK/wide.toml" --out "$WORK/wide" --backend slurm) > "$WORK/wide.log" 2>&1
+rc=$?
+[ "$rc" != 0 ] || { echo "FAIL: the sweep's Slurm script outgrew the limit and the sweep exited 0"; exit 1; }
+grep -Eq "error: .*wide/slurm/(sweep.sbatch|tasks.txt): cannot write the file" "$WORK/wide.log" ||
+  { echo "FAIL: the sweep's message names no file:"; tail -2 "$WORK/wide.log"; exit 1; }
+[ -z "$(find "$WORK/wide" -name '*.part')" ] || { echo "FAIL: half-written files left:"; find "$WORK/wide" -name '*.part'; exit 1; }
+"$VIBRODEM" sweep "$WORK/wide.toml" --out "$WORK/wide" --backend slurm > "$WORK/wide2.log" 2>&1 ||
+  { echo "FAIL: the sweep rerun with room failed:"; tail -2 "$WORK/wide2.log"; exit 1; }
+[ "$(grep -c "^  'seed=" "$WORK/wide/slurm/sweep.sbatch")" = 400 ] || { echo "FAIL: the Slurm script lacks points"; exit 1; }
+echo "sweep under a 2 KiB file limit: exit $rc, $(tail -1 "$WORK/wide.log"); rerun with room: 400 tasks"
 echo "PASS"

@@ -31,17 +31,6 @@ namespace {
 
 std::string slurp(const std::string& path) { return read_input_file(path); }
 
-// writes FILE.part and renames it: a file that exists is whole
-void write_atomic(const std::string& path, const std::string& text) {
-  const std::string part = path + ".part";
-  {
-    std::ofstream out(part, std::ios::binary | std::ios::trunc);
-    out << text;
-    if (!out.flush()) throw std::runtime_error(fmt::format("{}: cannot write the file", part));
-  }
-  fs::rename(part, path);
-}
-
 std::vector<std::string> split_key(const std::string& key) {
   std::vector<std::string> parts;
   std::string part;
@@ -180,6 +169,21 @@ void absolute_paths(toml::table& scene, const fs::path& base_dir) {
 }
 
 }  // namespace
+
+void write_atomic(const std::string& path, const std::string& text) {
+  const std::string part = path + ".part";
+  {
+    std::ofstream out(part, std::ios::binary | std::ios::trunc);
+    out << text;
+    if (!out.flush()) {
+      out.close();
+      std::error_code ec;
+      fs::remove(part, ec);  // nothing left half-written
+      throw std::runtime_error(fmt::format("{}: cannot write the file (is the disk full?)", path));
+    }
+  }
+  fs::rename(part, path);
+}
 
 Sweep load_sweep(const std::string& path) {
   Sweep sw;

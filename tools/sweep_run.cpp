@@ -194,14 +194,10 @@ std::string write_slurm_script(const Sweep& s, const std::string& dir, const Swe
      << "exec srun --ntasks=1 --cpus-per-task=" << o.threads_per_point << " " << shell_quoted(o.self) << " run-point \"$dir\" --threads "
      << o.threads_per_point << " >> \"$dir/log.txt\" 2>&1\n";
   const std::string path = (sdir / "sweep.sbatch").string();
-  {
-    std::ofstream out(path, std::ios::trunc);
-    out << sh.str();
-  }
-  {
-    std::ofstream out(sdir / "tasks.txt", std::ios::trunc);
-    for (const std::string& t : tasks) out << t << "\n";
-  }
+  std::string task_list;
+  for (const std::string& t : tasks) task_list += t + "\n";
+  write_atomic((sdir / "tasks.txt").string(), task_list);
+  write_atomic(path, sh.str());
   fs::permissions(path, fs::perms::owner_exec | fs::perms::group_exec, fs::perm_options::add);
   return path;
 }
@@ -228,7 +224,11 @@ std::string submit_slurm(const std::string& dir) {
   while (!out.empty() && (out.back() == '\n' || out.back() == '\r')) out.pop_back();
   if (status != 0) throw std::runtime_error(fmt::format("sbatch failed: {}", out));
   const std::string job = out.substr(0, out.find(';'));  // "id" or "id;cluster"
-  std::ofstream(sdir / "job_id", std::ios::trunc) << job << "\n";
+  try {
+    write_atomic((sdir / "job_id").string(), job + "\n");
+  } catch (const std::exception& e) {
+    throw std::runtime_error(fmt::format("submitted as job {}, but {}: `sweep --status` will not see the job", job, e.what()));
+  }
   return job;
 }
 
