@@ -46,7 +46,7 @@ add_dependencies(test_sweep vibrodem)
 # the null test of C(Theta_c, theta) against random walks (tools/covariance_null.py)
 add_test(NAME covariance_null COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_covariance_null.py)
 set_tests_properties(covariance_null PROPERTIES LABELS unit)
-# the onset fit (one phi_c against one N_c) on pours drawn from a known onset (tools/paper_figures.py)
+# the onset statistics (one phi_c against one N_c; a pour's state its own) on pours drawn from known laws (tools/onset_stats.py)
 add_test(NAME onset_fit COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_onset_fit.py)
 set_tests_properties(onset_fit PROPERTIES LABELS unit)
 # the XDMF companions of run and fill as ParaView's default reader opens them (pvpython:

@@ -1,8 +1,9 @@
 #!/usr/bin/python3
-"""tools/paper_figures.fit_onset against pours drawn from a known onset: four Gammas whose beds
+"""tools/onset_stats.fit_onset against pours drawn from a known onset: four Gammas whose beds
 reach a packing fraction at different N (as ours do). Drawn with one threshold in phi, the fit
 recovers it within its interval, prefers phi to N, and finds no need of a threshold per Gamma;
-drawn with one threshold in N, it prefers N and finds the per-Gamma thresholds in phi."""
+drawn with one threshold in N, it prefers N and finds the per-Gamma thresholds in phi. And
+tools/onset_stats.window_anova on pours of one process and of their own states."""
 import pathlib
 import sys
 
@@ -10,7 +11,7 @@ import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tools"))
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-import paper_figures as pf  # noqa: E402
+import onset_stats as pf  # noqa: E402
 from checks import check, finish  # noqa: E402
 
 rng = np.random.default_rng(2026)
@@ -48,6 +49,15 @@ check(one_n["log_likelihood"] > one_phi["log_likelihood"] + 5,
       f"drawn in N, N fits better: logL {one_n['log_likelihood']:.1f} against phi's {one_phi['log_likelihood']:.1f}")
 check(p_n > 0.01 and p_phi < 0.001, f"drawn in N, phi needs a threshold per Gamma (p = {p_phi:.2g}), N does not ({p_n:.2g})")
 
-check(abs(pf.chi2_survival(7.815, 3) - 0.05) < 1e-3 and abs(pf.chi2_survival(3.841, 1) - 0.05) < 1e-3,
-      "chi^2 survival at the 5 % points of 1 and 3 degrees of freedom")
+# window_anova: pours of one process (each window's exponent 1.2 +- 0.2) reject "the same
+# process" at 5 % in 5 % of trials (within 3 binomial standard deviations of 2000 trials);
+# pours of their own states (1.1 and 1.8, windows +- 0.15, as at Gamma = 19.5, N = 1300) are
+# told apart
+trials = 2000
+rejected = sum(pf.window_anova(list(rng.normal(1.2, 0.2, (3, 3))))["p"] < 0.05 for _ in range(trials))
+band = 3 * np.sqrt(0.05 * 0.95 / trials)
+check(abs(rejected / trials - 0.05) < band, f"one process: rejected in {rejected / trials:.3f} of trials (0.05 +- {band:.3f})")
+own = pf.window_anova([rng.normal(1.1, 0.15, 3), rng.normal(1.8, 0.15, 3)])
+check(own["p"] < 0.01 and abs(own["within_sd"] - 0.15) < 0.12, f"own states: F = {own['F']:.1f}, p = {own['p']:.2g}")
+check(pf.window_anova([[1.0, 1.1], [1.2]]) is None, "pours of unequal window counts: no test")
 finish()

@@ -29,6 +29,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import covariance_null  # noqa: E402  (tools/covariance_null.py, beside this file)
+from onset_stats import fit_onset, window_anova  # noqa: E402  (tools/onset_stats.py)
 
 COLUMN_IN = 3.4
 NS = [300, 700, 1300, 1600, 2000, 2600]
@@ -665,6 +666,90 @@ def fig_onset_pours(sweeps, out, made, phi_band=(0.34, 0.37), exponent_mid=1.5):
     save(fig, out, "onset_pours_blade_free", made)
 
 
+def exponent_windows(s, row, window_s):
+    """Theta_c's msd exponent at 2-20 s over each whole window of window_s of a point's run
+    (summary.h5's theta_c_exponent_windows): window starts (s) and exponents, or None"""
+    t = s.curve(row, "theta_c_exponent_windows")
+    if t is None:
+        return None
+    keep = np.abs(t[:, 0] - window_s) < 1e-6
+    return t[keep, 1], t[keep, 2]
+
+
+def onset_persistence_table(sweeps, out, made, window_s=100):
+    """Does a blade-free pour keep its state (turning or not) over its run? At every point with
+    two pours or more, Theta_c's exponent over each window_s window: the spread within a pour
+    against the spread between pours (onset_stats.window_anova)"""
+    lines = []
+    for sweep in sweeps:
+        for r in sweep.rows:
+            r["_sweep"] = sweep
+    for (g, z, n), rows in sorted(by_point_class(sweeps).items(), key=lambda kv: (kv[0][0], kv[0][2])):
+        if z is not None or len(rows) < 2:
+            continue
+        pours = [(r, exponent_windows(r["_sweep"], r, window_s)) for r in sorted(rows, key=lambda r: r["seed"])]
+        pours = [(r, w[1]) for r, w in pours if w is not None and len(w[1])]
+        counts = {len(w) for _, w in pours}
+        if len(pours) < 2 or len(counts) != 1:
+            continue
+        test = window_anova([w for _, w in pours])
+        if test is None:
+            continue
+        cells = "; ".join(f"{number(r, 'msd_exponent_theta_c_2-20s'):.2f} [{', '.join(f'{v:.2f}' for v in w)}]"
+                          for r, w in pours)
+        phi = 100 * float(np.mean([number(r, "phi") for r, _ in pours]))
+        lines.append(f"| {g:g} | {n} | {phi:.1f} | {cells} | {test['within_sd']:.2f} | {test['F']:.2f} "
+                     f"({test['dof'][0]}, {test['dof'][1]}) | {test['p']:.2g} |\n")
+    for r in (r for sweep in sweeps for r in sweep.rows):
+        r.pop("_sweep", None)
+    if not lines:
+        return print(f"onset persistence: no blade-free point with two pours of {window_s:g} s windows")
+    with open(out / "onset_persistence.md", "w") as f:
+        f.write(f"Does a blade-free pour keep its state over its run? Theta_c's msd exponent at 2-20 s over each pour's run "
+                f"(the turn at 1.5) and [over each {window_s:g} s window of it], at every point with two pours or more; "
+                f"the pooled standard deviation of the windows within a pour; F, the spread between the pours' means "
+                f"against the spread within a pour (one-way analysis of variance; degrees of freedom), and p, the "
+                f"chance of an F this large were every pour the same process. A random walk's {window_s:g} s windows "
+                f"spread by about 0.22 (tests/test_sweep.cpp).\n\n"
+                f"| Gamma | N | phi (%) | pours: run [windows] | sd within | F (dof) | p |\n|---|---|---|---|---|---|---|\n")
+        f.writelines(lines)
+    made.append("onset_persistence.md")
+
+
+def fig_exponent_by_window(sweeps, out, made, window_s=300):
+    """the blade-free runs longer than one window: Theta_c's msd exponent over each window_s
+    window against the window's time, one panel a Gamma, one line a pour; does a pour that
+    has not turned turn later, or one that has stop?"""
+    runs = [(sw, r) for sw in sweeps for r in sw.rows
+            if not r["blade"] and float(r["duration_s"]) >= 2 * window_s]
+    runs = [(sw, r, exponent_windows(sw, r, window_s)) for sw, r in runs]
+    runs = [(r, w) for _, r, w in runs if w is not None and len(w[1]) >= 2]
+    if not runs:
+        return print(f"exponent by window: no blade-free run of two {window_s:g} s windows")
+    panels = sorted({(r["gamma"], r["N"]) for r, _ in runs}, reverse=True)
+    fig, axes = plt.subplots(1, len(panels), figsize=(COLUMN_IN * (0.6 + 0.5 * len(panels)), 2.1), sharey=True,
+                             squeeze=False)
+    seeds = sorted({r["seed"] for r, _ in runs})
+    markers = dict(zip(seeds, "osD^v<>"))
+    for ax, (g, n) in zip(axes[0], panels):
+        for r, (start, e) in sorted((x for x in runs if (x[0]["gamma"], x[0]["N"]) == (g, n)), key=lambda x: x[0]["seed"]):
+            ax.plot(start + window_s / 2, e, "-", marker=markers[r["seed"]], ms=2.6, lw=0.8, color=gamma_colour(g),
+                    mfc="white", mew=0.7, label=f"pour {r['seed']}")
+        ax.axhline(1.5, color="0.5", lw=0.5, ls="--")
+        ax.axhline(1, color="0.7", lw=0.4)
+        ax.set_title(f"$\\Gamma$ = {g:g}, N = {n}", fontsize=7)
+        ax.set_ylim(min(0.6, ax.get_ylim()[0]), max(2.1, ax.get_ylim()[1]))
+        ax.set_xlabel("time (s), window's centre")
+    axes[0][0].set_ylabel(f"exponent of $\\Theta_c$'s msd, 2-20 s,\nover {window_s:g} s windows")
+    handles = [matplotlib.lines.Line2D([], [], ls="-", marker=markers[s_], ms=2.6, mfc="white", color="0.3", lw=0.8,
+                                       label=f"pour {s_}") for s_ in seeds]
+    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.99), ncol=len(seeds),
+               title="blade-free beds; the turn at 1.5 (dashed); a random walk's windows spread by about 0.13",
+               title_fontsize=6)
+    fig.tight_layout()
+    save(fig, out, "onset_exponent_by_window", made)
+
+
 def fig_thetac_blade_free(s, out, made, gamma=39.8):
     rows = s.pick(blade=False, gamma=gamma, seed=1)
     if not rows:
@@ -912,57 +997,6 @@ def tables(s, out, made):
     made.append("blade_free.md")
 
 
-def logistic_log_likelihood(x, turned, centre, width):
-    """log-likelihood of pours that turned (1) or not (0) under P(turn) = 1 / (1 + exp(-(x - centre) / width))"""
-    z = np.clip((np.asarray(x) - centre) / width, -50, 50)
-    p = 1 / (1 + np.exp(-z))
-    y = np.asarray(turned)
-    return float(np.sum(y * np.log(p + 1e-300) + (1 - y) * np.log(1 - p + 1e-300)))
-
-
-def chi2_survival(x, dof):
-    """P(chi^2 with dof degrees of freedom > x), for dof 1-3"""
-    if dof == 1:
-        return math.erfc(math.sqrt(x / 2))
-    if dof == 2:
-        return math.exp(-x / 2)
-    return math.erfc(math.sqrt(x / 2)) + math.sqrt(2 * x / math.pi) * math.exp(-x / 2)
-
-
-def fit_onset(pours, column):
-    """maximum-likelihood logistic steps of P(turn) in the variable pours[i][column], for pours
-    (gamma, phi %, N, turned 0/1): one threshold for every Gamma, and one per Gamma with a
-    common width. Returns the two fits (threshold, its 95 % profile interval, width, log-
-    likelihood) and the likelihood ratio of the second against the first with its p value"""
-    x = np.array([p[column] for p in pours], dtype=float)
-    y = np.array([p[3] for p in pours], dtype=float)
-    gammas = sorted({p[0] for p in pours})
-    span = float(x.max() - x.min())
-    widths = span * np.geomspace(1e-3, 1, 40)
-    centres = np.linspace(x.min(), x.max(), 801)
-    profile = np.array([max(logistic_log_likelihood(x, y, c, w) for w in widths) for c in centres])
-    best = int(np.argmax(profile))
-    inside = centres[profile >= profile[best] - 1.92]
-    one = {"threshold": float(centres[best]), "interval": (float(inside.min()), float(inside.max())),
-           "width": float(max(widths, key=lambda w: logistic_log_likelihood(x, y, centres[best], w))),
-           "log_likelihood": float(profile[best])}
-    per = {"log_likelihood": -math.inf}
-    for w in widths:
-        total, thresholds = 0.0, {}
-        for g in gammas:
-            sel = np.array([p[0] == g for p in pours])
-            ll = np.array([logistic_log_likelihood(x[sel], y[sel], c, w) for c in centres])
-            k = int(np.argmax(ll))
-            total += float(ll[k])
-            within = centres[ll >= ll[k] - 1.92]
-            thresholds[g] = (float(centres[k]), (float(within.min()), float(within.max())))
-        if total > per["log_likelihood"]:
-            per = {"log_likelihood": total, "thresholds": thresholds, "width": float(w)}
-    stat = max(0.0, 2 * (per["log_likelihood"] - one["log_likelihood"]))
-    dof = len(gammas) - 1
-    return one, per, stat, dof, (chi2_survival(stat, dof) if 1 <= dof <= 3 else float("nan"))
-
-
 def onset_fit_table(sweeps, out, made, exponent_mid=1.5):
     """Does one packing fraction or one N place the blade-free bed's onset of rotation at every
     Gamma? Every pour is a trial (turned: Theta_c's msd exponent at 2-20 s >= exponent_mid),
@@ -1086,6 +1120,8 @@ def main():
     tables(s, out, made)
     brackets_table(with_onset, out, made)
     onset_fit_table(with_onset, out, made)
+    onset_persistence_table(with_onset, out, made)
+    fig_exponent_by_window(with_onset, out, made)
     if a.variants:
         fig_variants(Sweep(a.variants), out, made)
     print(f"paper_figures: {len(made)} figures in {out}: {', '.join(made)}")
