@@ -378,6 +378,17 @@ TEST(Summary, WindowedMsdExponentsSeeADriftComeAndGo) {
   for (double e : diffusive) mean += e / 200;
   for (double e : diffusive) var += (e - mean) * (e - mean) / 199;
   EXPECT_NEAR(mean, 0.95, 3 * std::sqrt(var / 200) + 0.03) << "spread " << std::sqrt(var);
+  // the window-to-window spread of a random walk's exponent, which the docs quote as the null
+  // of a pour's windows (0.22 at 100 s; within three standard errors of a standard deviation
+  // from 200 windows, sd / sqrt(400))
+  EXPECT_NEAR(std::sqrt(var), 0.22, 3 * 0.22 / 20);
+  std::vector<double> long_walk(3000000);  // 200 windows of 300 s: 0.13
+  for (std::size_t i = 1; i < long_walk.size(); ++i) long_walk[i] = long_walk[i - 1] + step(rng);
+  const std::vector<double> grid_length = windowed_msd_exponents(long_walk, dt_s, 300, 2, 20);
+  double m300 = 0, v300 = 0;
+  for (double e : grid_length) m300 += e / 200;
+  for (double e : grid_length) v300 += (e - m300) * (e - m300) / 199;
+  EXPECT_NEAR(std::sqrt(v300), 0.13, 3 * 0.13 / 20);
 
   std::vector<double> turns(walk.begin(), walk.begin() + 30000);  // drift 0.3 rad/s from 300 s on
   for (std::size_t i = 15000; i < turns.size(); ++i) turns[i] += 0.3 * dt_s * static_cast<double>(i - 15000);
