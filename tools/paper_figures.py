@@ -927,6 +927,61 @@ def fmt_spread(values, digits=2):
     return f"{np.mean(v):.{digits}f} +- {np.std(v, ddof=1):.{digits}f} ({len(v)})"
 
 
+def blade_predictions_table(s, out, made):
+    """The four predictions for the blade at Gamma = 26.8 and 30.6, written in
+    docs/reproduction.md from 19.5 and 39.8 before those points ran, checked at every Gamma
+    (at 19.5 and 39.8 they describe what they were drawn from): holds, fails, or not run"""
+    def mean_at(g, z, n, key):
+        v = [number(r, key) for r in s.pick(blade=True, gamma=g, z=z, N=n)]
+        v = [x for x in v if math.isfinite(x)]
+        return float(np.mean(v)) if v else math.nan
+
+    def not_yet(ns):
+        missing = [str(n) for n in NS if n not in ns]
+        return f" so far (N = {', '.join(missing)} not run)" if missing else ""
+
+    lines = []
+    for g in GAMMAS:
+        drifting = [r for r in s.rows if r["blade"] and abs(r["gamma"] - g) < 1e-9 and r["z"] is not None
+                    and round(r["z"], 3) in (0.013, 0.020) and number(r, "msd_exponent_theta_c_2-20s") >= 1.5]
+        if drifting:
+            near_one = [r for r in drifting if number(r, "C_thetac_theta") >= 0.95]
+            low = ", ".join(f"N = {r['N']} at {r['z'] * 1e3:g} mm: {number(r, 'C_thetac_theta'):.2f}"
+                            for r in drifting if r not in near_one)
+            lines.append(f"| 1. exponent >= 1.5 at 13-20 mm: C >= 0.95 | {g:g} | {len(near_one)} of {len(drifting)} pours"
+                         f"{'; below: ' + low if low else ''} | {'holds' if len(near_one) == len(drifting) else 'fails'} |\n")
+        else:
+            lines.append(f"| 1. exponent >= 1.5 at 13-20 mm: C >= 0.95 | {g:g} | no such point run | not run |\n")
+        c = {n: mean_at(g, 0.020, n, "C_thetac_theta") for n in NS}
+        small, large = [c[300], c[700]], [c[n] for n in NS if n >= 1600 and math.isfinite(c[n])]
+        ran = all(math.isfinite(v) for v in small) and large
+        cells = ", ".join(f"{n}: {c[n]:.2f}" for n in NS if math.isfinite(c[n]))
+        verdict = ("holds" if all(v < 0.5 for v in small) and all(v >= 0.5 for v in large) else "fails") if ran else "not run"
+        verdict += not_yet({n for n in NS if math.isfinite(c[n])}) if ran else ""
+        lines.append(f"| 2. at 20 mm C < 0.5 at N = 300, 700 and >= 0.5 from 1600 | {g:g} | {cells or '-'} | {verdict} |\n")
+        c6 = [mean_at(g, 0.006, n, "C_thetac_theta") for n in (300, 700)]
+        ran = all(math.isfinite(v) for v in c6)
+        lines.append(f"| 3. at 6 mm C >= 0.44 at N = 300, 700 | {g:g} | "
+                     f"{', '.join(f'{v:.2f}' for v in c6 if math.isfinite(v)) or '-'} | "
+                     f"{('holds' if min(c6) >= 0.44 else 'fails') if ran else 'not run'} |\n")
+        for z in (0.013, 0.020):
+            inc = [(n, mean_at(g, z, n, "increments_corr_1s")) for n in NS]
+            inc = [(n, v) for n, v in inc if math.isfinite(v)]
+            ran = len(inc) >= 2
+            rising = all(b[1] > a[1] for a, b in zip(inc, inc[1:]))
+            verdict = (("holds" if rising else "fails") + not_yet({n for n, _ in inc})) if ran else "not run"
+            lines.append(f"| 4. at {z * 1e3:g} mm the increments' correlation at 1 s rises at every step of N | {g:g} | "
+                         f"{', '.join(f'{n}: {v:.2f}' for n, v in inc) or '-'} | {verdict} |\n")
+    with open(out / "blade_predictions.md", "w") as f:
+        f.write("The four predictions for the blade at Gamma = 26.8 and 30.6, written from Gamma = 19.5 and 39.8 before "
+                "those points ran (docs/reproduction.md), checked at every Gamma: at 19.5 and 39.8 they restate what they "
+                "were drawn from. C and the increments' correlation are means over pours; prediction 1 counts pours. "
+                "'not run': a point it needs has not run; 'so far': on the points run.\n\n"
+                "| prediction | Gamma | numbers | verdict |\n|---|---|---|---|\n")
+        f.writelines(lines)
+    made.append("blade_predictions.md")
+
+
 def tables(s, out, made):
     """the numbers behind the figures, as markdown: C and its diagnostics by N, height and
     Gamma (mean +- std over seeds, the number of seeds in brackets); the probe's msd exponents;
@@ -1118,6 +1173,7 @@ def main():
     fig_phi(s, out, made)
     fig_displacements(s, out, made)
     tables(s, out, made)
+    blade_predictions_table(s, out, made)
     brackets_table(with_onset, out, made)
     onset_fit_table(with_onset, out, made)
     onset_persistence_table(with_onset, out, made)
