@@ -221,6 +221,19 @@ void write_h5md_header(std::int64_t f, const H5mdMetadata& meta) {
     h5::write_attribute(params.id(), "engine_version", meta.creator_version);
     h5::write_attribute(params.id(), "duration_s", meta.duration_s);
     h5::write_attribute(params.id(), "command_line", meta.command_line);
+    if (!meta.run_id.empty()) h5::write_attribute(params.id(), "run_id", meta.run_id);
+  }
+}
+
+std::string output_run_id(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) return "";
+  try {
+    h5::Handle f = h5::open_file_read(path);
+    if (!h5::is_group(f.id(), "parameters")) return "";
+    h5::Handle params = h5::open_group(f.id(), "parameters");
+    return h5::has_attribute(params.id(), "run_id") ? h5::read_string_attribute(params.id(), "run_id") : "";
+  } catch (const std::exception&) {
+    return "";
   }
 }
 
@@ -244,6 +257,12 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, const H5
     if (version != meta.creator_version)
       throw std::runtime_error(path + ": cannot resume: written by engine version " + version +
                                ", this is " + meta.creator_version);
+    const std::string run_id =
+        h5::has_attribute(params.id(), "run_id") ? h5::read_string_attribute(params.id(), "run_id") : std::string("none");
+    if (!meta.run_id.empty() && run_id != meta.run_id)
+      throw std::runtime_error(path + ": cannot resume: it holds another run (run id " + run_id + ") than the checkpoint's (" +
+                               meta.run_id + "): the checkpoint was left by an earlier run of this output or of "
+                               "another sharing its [checkpoint] file; start afresh (without --resume)");
   }
   const auto last = static_cast<std::int64_t>(resume_step);
   truncate_elements(f, "particles", last);
@@ -428,7 +447,7 @@ std::string xdmf_companion(const std::string& h5md_path) {
   return std::filesystem::path(h5md_path).replace_extension(".xdmf").string();
 }
 
-void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path) {
+void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path, const std::string& named_h5md_path) {
   namespace fs = std::filesystem;
   h5::Handle file = h5::open_file_rw(h5md_path);
   const std::string g = kGrains;
@@ -437,7 +456,7 @@ void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path) {
     throw h5::Error(h5md_path + ": neither snapshots (/" + g + "/position/value) nor a /state to describe");
 
   // datasets are named relative to the XDMF file, so the pair can be moved together
-  fs::path h5_rel = fs::absolute(h5md_path);
+  fs::path h5_rel = fs::absolute(named_h5md_path);
   const fs::path rel = h5_rel.lexically_relative(fs::absolute(xdmf_path).parent_path());
   if (!rel.empty()) h5_rel = rel;
   const std::string h5_name = xml_escape(h5_rel.string());

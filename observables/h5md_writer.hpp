@@ -26,7 +26,11 @@ struct H5mdMetadata {
   std::string scene_toml;
   double duration_s = 0;        // the run's length as it ran (--duration-s overrides the scene's)
   std::string command_line;     // how it was started
+  std::string run_id;           // one run's outputs and checkpoints carry the same ("" for none)
 };
+
+// the run id an output's /parameters carry; "" if there is none or the file cannot be read
+std::string output_run_id(const std::string& path);
 
 class H5mdWriter {
  public:
@@ -34,7 +38,7 @@ class H5mdWriter {
   H5mdWriter(const std::string& path, const H5mdMetadata& meta);
   // reopens a file written by an interrupted run for appending: every time-dependent dataset
   // is cut back to its samples with step <= resume_step, /results is removed (rewritten at the
-  // end). Throws if the file's scene or engine version differs from meta's.
+  // end). Throws if the file's scene, engine version or run id differs from meta's.
   static std::unique_ptr<H5mdWriter> reopen(const std::string& path, const H5mdMetadata& meta,
                                             std::uint64_t resume_step);
   ~H5mdWriter();
@@ -70,8 +74,9 @@ void write_h5md_header(std::int64_t h5_file, const H5mdMetadata& meta);
 // temporal collection of the snapshots (position, radius_m, velocity_m_s), or the one /state
 // of a `fill` output. ParaView 5.11's XDMF 3 readers read HyperSlab items as empty, so the
 // file gains /xdmf/frame_K/{position,velocity}, HDF5 virtual datasets that are views of one
-// frame each. Opens the file read-write; the XDMF file appears whole or not at all.
-void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path);
+// frame each. Opens the file read-write; the XDMF file appears whole or not at all. The XDMF
+// names named_h5md_path: h5md_path itself, or the name a copy written here will be renamed to.
+void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path, const std::string& named_h5md_path);
 
 // where run and fill put that companion: the output's path with .xdmf for its extension
 std::string xdmf_companion(const std::string& h5md_path);

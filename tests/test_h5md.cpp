@@ -232,7 +232,7 @@ TEST(H5md, XdmfNamesEverySnapshot) {
   const std::string path = temp_path("xdmf.h5");
   const std::string xdmf = temp_path("xdmf.xdmf");
   write_sample(path);
-  write_xdmf(path, xdmf);
+  write_xdmf(path, xdmf, path);
   std::ifstream in(xdmf);
   std::stringstream ss;
   ss << in.rdbuf();

@@ -21,6 +21,7 @@
 
 #include "observables/h5.hpp"
 #include "observables/observer_set.hpp"
+#include "tools/file_lock.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
 #include "tests/scene_text.hpp"
@@ -173,6 +174,50 @@ TEST_F(Runner, ResumeRefusesAnotherScene) {
     EXPECT_NE(m.find("out.h5.checkpoint: cannot resume"), std::string::npos) << m;
     EXPECT_NE(m.find("another scene"), std::string::npos) << m;
     EXPECT_NE(m.find("gamma = 30.0"), std::string::npos) << m;
+  }
+}
+
+// A checkpoint resumes only the run that wrote it. A fresh start of the same output killed
+// before its first checkpoint leaves the earlier run's (stood in for by copying it back):
+// resuming it would stitch the earlier run's state onto the new run's samples, so --resume
+// refuses it and --resume-or-start starts afresh. Two outputs sharing a [checkpoint] file
+// cannot run at once.
+TEST_F(Runner, ACheckpointResumesOnlyTheRunThatWroteIt) {
+  const Scene s = load_scene(write("scene.toml", kScene));
+  RunOptions o;
+  o.out = path("out.h5");
+  o.handle_signals = false;
+  o.stop_after_steps = 300;
+  ASSERT_EQ(run_scene(s, o, nullptr), kExitInterrupted);
+  const std::string ckpt = o.out + ".checkpoint";
+  EXPECT_TRUE(checkpoint_fits_output(s, o.out));
+  fs::copy_file(ckpt, path("earlier.checkpoint"));
+  o.stop_after_steps = 100;  // the fresh start
+  ASSERT_EQ(run_scene(s, o, nullptr), kExitInterrupted);
+  EXPECT_TRUE(checkpoint_fits_output(s, o.out));
+  fs::copy_file(path("earlier.checkpoint"), ckpt, fs::copy_options::overwrite_existing);
+  EXPECT_FALSE(checkpoint_fits_output(s, o.out));
+  o.resume = true;
+  o.stop_after_steps = 0;
+  try {
+    run_scene(s, o, nullptr);
+    ADD_FAILURE() << "resumed another run's checkpoint";
+  } catch (const std::runtime_error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("out.h5: cannot resume: it holds another run"), std::string::npos) << m;
+  }
+
+  const std::string shared = kScene + "\n[checkpoint]\nfile = \"" + path("shared.checkpoint") + "\"\n";  // relative to the working directory
+  const Scene t = load_scene(write("shared.toml", shared));
+  const FileLock other_run(path("shared.checkpoint"), "the test", "held");
+  RunOptions p;
+  p.out = path("b.h5");
+  p.handle_signals = false;
+  try {
+    run_scene(t, p, nullptr);
+    ADD_FAILURE() << "ran onto a checkpoint file another run holds";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("[checkpoint] file"), std::string::npos) << e.what();
   }
 }
 
@@ -333,7 +378,7 @@ TEST_F(Runner, SigtermDuringTheFillAndASecondRunOntoTheSameOutput) {
   EXPECT_EQ(WEXITSTATUS(rc), 2);
   std::ifstream s2(second);
   const std::string t2((std::istreambuf_iterator<char>(s2)), std::istreambuf_iterator<char>());
-  EXPECT_NE(t2.find("another run is writing this output"), std::string::npos) << t2;
+  EXPECT_NE(t2.find("another run is writing it"), std::string::npos) << t2;
   kill(pid, SIGTERM);
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);

@@ -66,4 +66,39 @@ grep -Eq "error: .*wide/slurm/(sweep.sbatch|tasks.txt): cannot write the file" "
   { echo "FAIL: the sweep rerun with room failed:"; tail -2 "$WORK/wide2.log"; exit 1; }
 [ "$(grep -c "^  'seed=" "$WORK/wide/slurm/sweep.sbatch")" = 400 ] || { echo "FAIL: the Slurm script lacks points"; exit 1; }
 echo "sweep under a 2 KiB file limit: exit $rc, $(tail -1 "$WORK/wide.log"); rerun with room: 400 tasks"
+
+# the last writes (results, final state, XDMF views) go to a copy renamed over the output:
+# when they cannot be made (OUT.final.part stands in the way as a directory), the run stops
+# with exit 4, the output as it was (whole to its last sample), and --resume-or-start then
+# completes it as the uninterrupted run does, bit for bit
+sed -e 's/^duration_s = .*/duration_s = 1.0/' "$SRC/scenes/paper-blade/blade_N300_G39.8.toml" > "$WORK/end.toml"
+printf '\n[checkpoint]\nevery_s = 0.4\n' >> "$WORK/end.toml"
+"$VIBRODEM" run "$WORK/end.toml" --out "$WORK/end_ref.h5" > "$WORK/end_ref.log" 2>&1 || { echo "FAIL: the reference run failed"; exit 1; }
+mkdir -p "$WORK/end.h5.final.part/in_the_way"
+"$VIBRODEM" run "$WORK/end.toml" --out "$WORK/end.h5" > "$WORK/end.log" 2>&1
+rc=$?
+[ "$rc" = 4 ] || { echo "FAIL: the last writes failed and the run exited $rc, expected 4"; tail -2 "$WORK/end.log"; exit 1; }
+[ -f "$WORK/end.h5.checkpoint" ] || { echo "FAIL: no checkpoint left to resume"; exit 1; }
+/usr/bin/python3 -c "
+import sys, h5py
+with h5py.File(sys.argv[1], 'r') as f:
+    if 'results' in f or f['observables/theta_c/value'].shape[0] < 600:
+        sys.exit('FAIL: after the failed last writes the output is not as it was')
+" "$WORK/end.h5" || exit 1
+rm -r "$WORK/end.h5.final.part"
+"$VIBRODEM" run "$WORK/end.toml" --out "$WORK/end.h5" --resume-or-start > "$WORK/end2.log" 2>&1 ||
+  { echo "FAIL: the resume after the last writes failed:"; tail -2 "$WORK/end2.log"; exit 1; }
+/usr/bin/python3 - "$WORK/end_ref.h5" "$WORK/end.h5" <<'PY' || exit 1
+import sys
+import h5py
+import numpy as np
+ref, got = (h5py.File(p, "r") for p in sys.argv[1:])
+names = []
+ref.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) and n.split("/")[0] in ("results", "state", "observables") else None)
+differ = [n for n in names if n not in got or not np.array_equal(ref[n][()], got[n][()], equal_nan=True)]
+if len(names) < 20 or differ:
+    sys.exit(f"FAIL: resumed after the last writes failed: {len(differ)} of {len(names)} datasets differ: {differ[:3]}")
+print(f"last writes failed: exit 4, output whole; resumed: {len(names)} datasets bitwise the uninterrupted run's")
+PY
+[ ! -e "$WORK/end.h5.final.part" ] || { echo "FAIL: the copy for the last writes was left behind"; exit 1; }
 echo "PASS"

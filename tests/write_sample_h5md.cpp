@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
     w.write_result("displacements/theta_c_T0.01", "u", u, u.size(), 1, "1", "centred, scaled displacement");
     w.write_result("displacements/theta_c_T0.01", "density", d, d.size(), 1, "1", "probability density");
     w.flush();
-    vd::write_xdmf(argv[1], argv[2]);
+    vd::write_xdmf(argv[1], argv[2], argv[1]);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "write_sample_h5md: %s\n", e.what());
     return 1;

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "observables/h5.hpp"
+#include "tools/part_file.hpp"
 #include "vibrodem_version.hpp"
 
 namespace vd {
@@ -123,10 +124,10 @@ std::string first_difference(const std::string& a, const std::string& b) {
 }  // namespace
 
 void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint& c) {
-  const std::string part = path + ".part";
+  PartFile part(path + ".part");  // a checkpoint not whole is not left to fill the disk
   {
     // HDF5 1.10's format: its object headers carry checksums, so the attributes are covered too
-    h5::Handle f = h5::create_file_v110(part);
+    h5::Handle f = h5::create_file_v110(part.path());
     h5::write_attribute(f.id(), "creator", std::string(kCreator));
     h5::write_attribute(f.id(), "format_version", static_cast<std::int64_t>(EngineSnapshot::kVersion));
     h5::write_attribute(f.id(), "engine_version", std::string(VIBRODEM_VERSION));
@@ -134,6 +135,7 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
     h5::write_attribute(f.id(), "scene_toml", s.text);
     h5::write_attribute(f.id(), "duration_s", c.duration_s);
     h5::write_attribute(f.id(), "sample_every_steps", static_cast<std::int64_t>(c.sample_every_steps));
+    h5::write_attribute(f.id(), "run_id", c.run_id);
 
     const EngineSnapshot& e = c.engine;
     h5::Handle eg = h5::create_group(f.id(), "engine");
@@ -166,7 +168,17 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
     h5::write_attribute(r.id(), "wall_s", k.wall_s);
     f.close();  // throws if the data did not reach the disk: the .part is then not renamed
   }
-  std::filesystem::rename(part, path);  // atomic: a checkpoint that exists is whole
+  part.rename_to(path);  // atomic: a checkpoint that exists is whole
+}
+
+std::string checkpoint_run_id(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) return "";
+  try {
+    h5::Handle f = h5::open_file_read(path);
+    return h5::has_attribute(f.id(), "run_id") ? h5::read_string_attribute(f.id(), "run_id") : "";
+  } catch (const std::exception&) {
+    return "";
+  }
 }
 
 Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
@@ -177,7 +189,7 @@ Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
   try {
     h5::Handle f = h5::open_file_read(path);
     const Reader in(path, f.id());
-    for (const char* key : {"creator", "engine_version", "scene_toml", "scene_file", "duration_s", "sample_every_steps"})
+    for (const char* key : {"creator", "engine_version", "scene_toml", "scene_file", "duration_s", "sample_every_steps", "run_id"})
       if (!h5::has_attribute(f.id(), key)) in.refuse(fmt::format("not a vibrodem checkpoint (no attribute {})", key));
     if (h5::read_string_attribute(f.id(), "creator") != kCreator) in.refuse("not a vibrodem checkpoint");
     const std::int64_t format = h5::has_attribute(f.id(), "format_version")
@@ -188,6 +200,7 @@ Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
     c.engine_version = h5::read_string_attribute(f.id(), "engine_version");
     c.scene_toml = h5::read_string_attribute(f.id(), "scene_toml");
     c.scene_file = h5::read_string_attribute(f.id(), "scene_file");
+    c.run_id = h5::read_string_attribute(f.id(), "run_id");
     if (c.engine_version != VIBRODEM_VERSION)
       in.refuse(fmt::format("written by engine version {}, this is {}", c.engine_version, VIBRODEM_VERSION));
     if (c.scene_toml != s.text)

@@ -1,7 +1,8 @@
 // A run's checkpoint file: everything a run needs to continue bit for bit, as named HDF5
 // datasets that h5ls lists. Layout (format version EngineSnapshot::kVersion):
 //   /                 attributes: creator, format_version, engine_version, scene_file,
-//                     scene_toml, duration_s, sample_every_steps
+//                     scene_toml, duration_s, sample_every_steps, run_id (the output's too:
+//                     a checkpoint resumes only the run that wrote it)
 //   /engine           attributes: step, list_builds, sorts, contact_work_j, wall_work_j
 //   /engine/grains    (N, 18) float64 by grain id, attribute `columns` (EngineSnapshot)
 //   /engine/contacts/lower_id, higher_id  (n,) int64; shear_m (n, 3) float64
@@ -31,6 +32,7 @@ struct RunCounters {
 
 struct Checkpoint {
   std::string scene_file, scene_toml, engine_version;
+  std::string run_id;  // drawn when the run starts; its output's /parameters carry it too
   double duration_s = 0;
   std::uint64_t sample_every_steps = 0;
   EngineSnapshot engine;
@@ -43,5 +45,7 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
 // refuses (std::runtime_error naming the file and the part) a missing, foreign, older,
 // truncated or altered checkpoint, or one written for another scene or engine version
 Checkpoint read_checkpoint(const std::string& path, const Scene& s);
+// the run id a checkpoint carries; "" if there is none or it cannot be read
+std::string checkpoint_run_id(const std::string& path);
 
 }  // namespace vd

@@ -7,11 +7,10 @@
 #include <thread>
 #include <cmath>
 #include <csignal>
-#include <fcntl.h>
-#include <sys/file.h>
 #include <unistd.h>
 #include <filesystem>
 #include <memory>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -20,6 +19,8 @@
 #include "observables/h5.hpp"
 #include "observables/h5md_writer.hpp"
 #include "tools/checkpoint_file.hpp"
+#include "tools/file_lock.hpp"
+#include "tools/part_file.hpp"
 #include "tools/state_file.hpp"
 #include "vibrodem_version.hpp"
 
@@ -164,30 +165,6 @@ void check_output_path(const Scene& s, const std::string& out) {
     throw SceneError(fmt::format("{} {}: is the output (--out {}): give the checkpoint its own file", ckpt_item, ckpt, out));
 }
 
-namespace {
-// held while a run writes OUT: a second run onto the same output is refused, not let truncate it
-class OutputLock {
- public:
-  explicit OutputLock(const std::string& out) : path_(out + ".lock") {
-    fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT, 0644);
-    if (fd_ < 0) throw SceneError(fmt::format("--out {}: cannot create {} (is the directory writable?)", out, path_));
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      ::close(fd_);
-      throw SceneError(fmt::format("--out {}: another run is writing this output (it holds {}): give another --out", out, path_));
-    }
-  }
-  ~OutputLock() {
-    std::filesystem::remove(path_);
-    ::close(fd_);
-  }
-  OutputLock(const OutputLock&) = delete;
-  OutputLock& operator=(const OutputLock&) = delete;
-
- private:
-  std::string path_;
-  int fd_ = -1;
-};
-}  // namespace
 
 void check_memory(const Scene& s, double grains) {
   // the observers keep ~12 kB a grain (the displacement histograms' rings of 1000 samples, the
@@ -202,16 +179,35 @@ std::string checkpoint_path(const Scene& s, const std::string& out) {
   return s.checkpoint.file.empty() ? out + ".checkpoint" : s.checkpoint.file;
 }
 
+bool checkpoint_fits_output(const Scene& s, const std::string& out) {
+  const std::string id = checkpoint_run_id(checkpoint_path(s, out));
+  return !id.empty() && id == output_run_id(out);
+}
+
+namespace {
+// 64 random bits in hex: tells one run's output and checkpoints from another's
+std::string new_run_id() {
+  std::random_device rd;
+  const std::uint64_t bits = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+  return fmt::format("{:016x}", bits);
+}
+}  // namespace
+
 int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   const auto say = [&](const std::string& line) { if (say_fn) say_fn(line); };
   const StopSignals signals(o.handle_signals);
   const std::string out = output_path(s, o);
   check_output_path(s, out);
-  const OutputLock lock(out);
+  const FileLock lock(out, "--out " + out, "another run is writing it");
   const std::string ckpt = checkpoint_path(s, out);
+  const std::unique_ptr<FileLock> ckpt_lock =  // two outputs sharing a [checkpoint] file
+      s.checkpoint.file.empty() ? nullptr
+                                : std::make_unique<FileLock>(ckpt, "[checkpoint] file " + ckpt, "another run is writing it");
   Checkpoint resumed;
+  std::string run_id = new_run_id();
   if (o.resume) {
     resumed = read_checkpoint(ckpt, s);
+    run_id = resumed.run_id;  // the output must carry it (H5mdWriter::reopen checks)
     if (o.duration_s > 0 && o.duration_s != resumed.duration_s)
       throw std::runtime_error(fmt::format("{}: cannot resume with --duration-s {}: the run was started for {} s", ckpt,
                                            o.duration_s, resumed.duration_s));
@@ -257,6 +253,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   meta.scene_toml = s.text;
   meta.duration_s = s.duration_s;
   meta.command_line = o.command_line;
+  meta.run_id = run_id;
   std::unique_ptr<H5mdWriter> writer;
   const SeriesSink series = [&](const std::string& name, std::uint64_t step, double t, const double* v, std::size_t width,
                                 const std::string& unit) { writer->append_series(name, step, t, v, width, unit); };
@@ -324,6 +321,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     Checkpoint k;
     k.duration_s = s.duration_s;
     k.sample_every_steps = se;
+    k.run_id = run_id;
     k.engine = e.snapshot();
     k.observers = observers.save();
     k.counters = c;
@@ -435,20 +433,33 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   }
   const double segment_s = std::chrono::duration<double>(Clock::now() - t0).count();
   const double loop_s = resumed.counters.wall_s + segment_s;
-  for (const ResultDataset& r : observers.results())
-    writer->write_result(r.group, r.name, r.data, r.rows, r.cols, r.unit_si, r.description);
   writer->flush();
   writer.reset();
-  // the last writes reopen the output: disk is held for them first (the final state, the XDMF
-  // views, 8 MiB of HDF5's own beside them), so that a full disk stops the run here, with the
-  // output whole up to its results, not half-way through those writes
-  constexpr std::uint64_t kHeldForFinalBytes = std::uint64_t{8} << 20;
-  DiskReserve::hold_past_end(out, kHeldForFinalBytes + e.grains().size() * 16 * sizeof(double));
-  write_final(out, s, w, steps, loop_s, c.segments + 1, oc);
-  if (snapshot_every) {
-    DiskReserve::hold_past_end(out, kHeldForFinalBytes + (c.done / snapshot_every + 1) * 4096);
-    write_xdmf(out, xdmf_companion(out));
+  // The last writes (results, final state, XDMF views) change the file's structure, which a
+  // kill half-way would leave unreadable, and the run beyond resuming. They go to a copy,
+  // renamed over the output when whole: killed before, the output is as it was, whole to its
+  // last sample, and its checkpoint resumes it. Disk is held for each write first (8 MiB of
+  // HDF5's own beside the data), so that a full disk stops the run between writes.
+  PartFile final_copy(out + ".final.part");
+  try {
+    std::filesystem::copy_file(out, final_copy.path(), std::filesystem::copy_options::overwrite_existing);
+  } catch (const std::filesystem::filesystem_error& err) {
+    throw h5::Error(fmt::format("{}: cannot copy the output for its last writes: {}", final_copy.path(), err.code().message()));
   }
+  {
+    const std::unique_ptr<H5mdWriter> finishing = H5mdWriter::reopen(final_copy.path(), meta, e.step_index());
+    for (const ResultDataset& r : observers.results())
+      finishing->write_result(r.group, r.name, r.data, r.rows, r.cols, r.unit_si, r.description);
+    finishing->flush();
+  }
+  constexpr std::uint64_t kHeldForFinalBytes = std::uint64_t{8} << 20;
+  DiskReserve::hold_past_end(final_copy.path(), kHeldForFinalBytes + e.grains().size() * 16 * sizeof(double));
+  write_final(final_copy.path(), s, w, steps, loop_s, c.segments + 1, oc);
+  if (snapshot_every) {
+    DiskReserve::hold_past_end(final_copy.path(), kHeldForFinalBytes + (c.done / snapshot_every + 1) * 4096);
+    write_xdmf(final_copy.path(), xdmf_companion(out), out);
+  }
+  final_copy.rename_to(out);
   std::filesystem::remove(ckpt);  // the run is complete: nothing to resume
 
   const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;

@@ -57,6 +57,10 @@ void check_memory(const Scene& s, double grains);
 // the output and checkpoint file names the options and scene imply
 std::string output_path(const Scene& s, const RunOptions& o);
 std::string checkpoint_path(const Scene& s, const std::string& out);
+// Whether the run writing OUT can resume from its checkpoint: both exist and carry one run
+// id. A checkpoint left by an earlier run of OUT, or by another output sharing the
+// [checkpoint] file, is another run's: resuming it would stitch two runs into one file.
+bool checkpoint_fits_output(const Scene& s, const std::string& out);
 
 // Refuses an output or checkpoint path that is one of the scene's own input files (the scene,
 // its initial_state or initial_csv) or the other of the two, is a directory, or lies in a

@@ -25,6 +25,7 @@
 
 #include "observables/h5.hpp"
 #include "observables/h5md_writer.hpp"
+#include "tools/part_file.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
 #include "tools/summary.hpp"
@@ -124,16 +125,9 @@ int cmd_fill(const std::string& scene_path, const std::string& out, const std::s
   check_memory(s, s.grains.count);
   describe(s, read_initial_grains(s));  // no file: only the scene's smallest grain
   World w = fill(s, say);
-  const std::string part = out + ".part";
-  struct RemovePart {  // a bed that is not whole is not left behind
-    const std::string& path;
-    bool keep = false;
-    ~RemovePart() {
-      if (!keep) std::filesystem::remove(path);
-    }
-  } guard{part};
+  PartFile part(out + ".part");  // a bed that is not whole is not left behind
   {
-    h5::Handle f = h5::create_file(part);
+    h5::Handle f = h5::create_file(part.path());
     h5::write_attribute(f.id(), "creator", std::string("vibrodem fill"));
     h5::write_attribute(f.id(), "engine_version", std::string(VIBRODEM_VERSION));
     h5::write_attribute(f.id(), "scene_toml", s.text);
@@ -146,9 +140,8 @@ int cmd_fill(const std::string& scene_path, const std::string& out, const std::s
     write_state(f.id(), w.engine->grains(), 0.0, 0, s.material_names, w.blade.get());
     f.close();  // throws if the data did not reach the disk: the .part is then not renamed
   }
-  std::filesystem::rename(part, out);
-  guard.keep = true;
-  write_xdmf(out, xdmf_companion(out));
+  part.rename_to(out);
+  write_xdmf(out, xdmf_companion(out), out);
   say(fmt::format("filled bed written to {} (use it with [grains] initial_state = \"{}\"; ParaView: {})", out, out,
                   xdmf_companion(out)));
   return 0;
@@ -156,10 +149,15 @@ int cmd_fill(const std::string& scene_path, const std::string& out, const std::s
 
 int cmd_run(const std::string& scene_path, RunOptions o) {
   Scene s = load_scene(scene_path);
-  if (o.duration_s > 0 && !o.resume) s.duration_s = o.duration_s;  // what the header says is what runs
-  if (o.resume_or_start) o.resume = std::filesystem::exists(checkpoint_path(s, output_path(s, o)));
-  describe(s, read_initial_grains(s));
   const std::string out = output_path(s, o);
+  if (o.resume_or_start) {
+    o.resume = checkpoint_fits_output(s, out);
+    const std::string ckpt = checkpoint_path(s, out);
+    if (!o.resume && std::filesystem::exists(ckpt))
+      say(fmt::format("{} is not a checkpoint of {} (another run left it): starting afresh", ckpt, out));
+  }
+  if (o.duration_s > 0 && !o.resume) s.duration_s = o.duration_s;  // what the header says is what runs
+  describe(s, read_initial_grains(s));
   try {
     return run_scene(s, o, say);
   } catch (const h5::Error& e) {  // name the file: the HDF5 layer does not always know it
@@ -261,7 +259,7 @@ int main(int argc, char** argv) {
       "SECONDS");
   run->add_option("--duration-s", ro.duration_s, "simulated time in s, overriding [time] duration_s")->check(seconds);
   run->add_flag("--resume", ro.resume, "continue an interrupted run from its checkpoint ([checkpoint] file, default OUT.checkpoint)");
-  run->add_flag("--resume-or-start", ro.resume_or_start, "resume if the checkpoint exists, else start (for requeue scripts)")
+  run->add_flag("--resume-or-start", ro.resume_or_start, "resume if this output's checkpoint exists, else start (for requeue scripts)")
       ->excludes("--resume");
 
   auto* fill = app.add_subcommand("fill", "pour and settle the scene's grains; writes the bed for [grains] initial_state");

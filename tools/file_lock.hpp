@@ -1,0 +1,54 @@
+// An exclusive lock on FILE (through FILE.lock, created and removed with the lock), held
+// while one process writes FILE: a second writer is refused at once, with a message naming
+// the file, rather than let truncate or interleave with the first.
+#pragma once
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <string>
+#include <system_error>
+
+#include "tools/scene.hpp"
+
+namespace vd {
+
+class FileLock {
+ public:
+  // what names the file in a refusal ("--out run.h5"); why_held says who holds it
+  FileLock(const std::string& file, const std::string& what, const std::string& why_held) : path_(file + ".lock") {
+    for (;;) {
+      fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT, 0644);
+      if (fd_ < 0) throw SceneError(fmt::format("{}: cannot create {} (is the directory writable?)", what, path_));
+      if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+        ::close(fd_);
+        throw SceneError(fmt::format("{}: {} (it holds {})", what, why_held, path_));
+      }
+      // the lock is ours only if its file is still the one at the path: a holder that ended
+      // between our open and our flock removed the file we locked
+      struct stat held {}, named {};
+      if (::fstat(fd_, &held) == 0 && ::stat(path_.c_str(), &named) == 0 && held.st_ino == named.st_ino &&
+          held.st_dev == named.st_dev)
+        return;
+      ::close(fd_);
+    }
+  }
+  ~FileLock() {
+    std::error_code ec;
+    std::filesystem::remove(path_, ec);  // before the lock goes: a waiting opener then retries on a new file
+    ::close(fd_);
+  }
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+};
+
+}  // namespace vd
