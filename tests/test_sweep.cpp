@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,6 +24,7 @@
 
 #include "observables/h5.hpp"
 #include "tests/scene_text.hpp"
+#include "tools/file_lock.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
 #include "tools/summary.hpp"
@@ -276,6 +278,28 @@ base = "blade.toml"
   EXPECT_EQ(h5::read_string_array_attribute(h5::open_dataset(g.id(), "points/seed=3/series").id(), "columns"), columns);
   g = h5::Handle();
 
+  // stopped between renaming summary.h5 and summary.csv (the table older than the curves):
+  // the point's row comes back from summary.h5, where its group keeps it
+  {
+    std::ofstream older(fs::path(out) / "summary.csv", std::ios::trunc);
+    older << header << "\n";
+  }
+  ASSERT_EQ(write_summary(out, nullptr), 0);
+  std::ifstream csv_restored(fs::path(out) / "summary.csv");
+  std::getline(csv_restored, header_again);
+  std::getline(csv_restored, row_again);
+  EXPECT_EQ(row_again, row);
+  {  // two summaries at once: the second is refused, naming the first
+    const FileLock first((fs::path(out) / "summary").string(), "the test", "held");
+    try {
+      write_summary(out, nullptr);
+      ADD_FAILURE() << "two summaries wrote at once";
+    } catch (const SceneError& e) {
+      EXPECT_NE(std::string(e.what()).find("another `vibrodem summary`"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_FALSE(fs::exists(fs::path(out) / "summary.h5.part"));
+
   // and with the earlier summary gone too, the point is reported lost, not done with empty cells
   fs::remove(fs::path(out) / "summary.h5");
   ASSERT_EQ(write_summary(out, nullptr), 0);
@@ -283,6 +307,42 @@ base = "blade.toml"
   std::getline(csv_lost, header_again);
   std::getline(csv_lost, row_again);
   EXPECT_EQ(row_again.rfind("seed=3,lost,", 0), 0u) << row_again;
+}
+
+// A point another process runs is not finished: the pool leaves it and exits 1, saying so,
+// and writes no summary. A status probe (sweep --status, summary) holding a point's lock for
+// a moment does not turn its worker away.
+TEST_F(SweepDir, TheSweepSaysWhenAPointIsNotFinished) {
+  const std::string sweep = write("two.toml", R"(
+[sweep]
+name = "two"
+base = "blade.toml"
+[axes]
+"scene.seed" = [1, 2]
+)");
+  const std::string out = (dir / "out").string();
+  write_sweep(load_sweep(sweep), out);
+  const fs::path held = fs::path(out) / "points" / "seed=2";
+  const int fd = ::open((held / "lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  const std::string log = (dir / "two.log").string();
+  const int rc = std::system((std::string(VD_RUNNER) + " sweep " + sweep + " --out " + out + " --jobs 1 > " + log + " 2>&1").c_str());
+  ::close(fd);
+  EXPECT_EQ(WEXITSTATUS(rc), 1);
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("1 not finished (1 run by another process"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(fs::path(out) / "summary.csv"));
+
+  const int probe = ::open((held / "lock").c_str(), O_RDONLY);  // a probe's shared hold, released 0.3 s on
+  ASSERT_EQ(::flock(probe, LOCK_SH | LOCK_NB), 0);
+  std::thread release([probe] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    ::close(probe);
+  });
+  EXPECT_EQ(run_point(held.string(), 1), 0);
+  release.join();
+  for (const PointStatus& p : sweep_status(out)) EXPECT_EQ(p.state, PointState::kDone) << p.name;
 }
 
 // the local pool stopped by SIGINT: its workers checkpoint, it exits 130 promptly, and the

@@ -19,6 +19,8 @@
 #include <toml++/toml.h>
 
 #include "observables/h5.hpp"
+#include "tools/file_lock.hpp"
+#include "tools/part_file.hpp"
 #include "tools/sweep.hpp"
 
 namespace vd {
@@ -259,29 +261,42 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
     header.push_back(c);
 
   const std::string csv_path = (fs::path(dir) / "summary.csv").string(), h5_path = (fs::path(dir) / "summary.h5").string();
+  const FileLock lock((fs::path(dir) / "summary").string(), "vibrodem summary " + dir,
+                      "another `vibrodem summary` is writing this sweep's summary: let it finish");
   std::ostringstream csv;
   for (std::size_t i = 0; i < header.size(); ++i) csv << (i ? "," : "") << header[i];
   csv << "\n";
   // A done point whose run.h5 is gone (a sweep directory kept without its large outputs, or
   // carried to another machine) keeps its row and curves from the summary written before.
   const fs::path kept_h5_path = fs::path(dir) / "summary.h5";
-  const auto kept_rows = fs::exists(kept_h5_path) ? done_rows(fs::path(dir) / "summary.csv")
-                                                  : std::map<std::string, std::map<std::string, std::string>>{};
+  // The rows come from summary.h5 (each point's group carries its row), else, for a summary
+  // written before the groups did, from summary.csv: the two are renamed one after the other,
+  // and a stop between the renames must not lose a point.
+  std::map<std::string, std::map<std::string, std::string>> kept_rows;
   h5::Handle kept_h5;
-  try {
-    if (!kept_rows.empty()) kept_h5 = h5::open_file_read(kept_h5_path.string());
-  } catch (const h5::Error& e) {
-    throw h5::Error(fmt::format("{}: the summary before is unreadable ({}): move it away to summarize from the runs "
-                                "alone (a done point without its run.h5 is then lost)", kept_h5_path.string(), e.what()));
-  }
-  struct RemovePart {  // a summary that is not whole is not left behind
-    std::string path;
-    ~RemovePart() {
-      std::error_code ec;
-      std::filesystem::remove(path, ec);
+  if (fs::exists(kept_h5_path)) {
+    try {
+      kept_h5 = h5::open_file_read(kept_h5_path.string());
+    } catch (const h5::Error& e) {
+      throw h5::Error(fmt::format("{}: the summary before is unreadable ({}): move it away to summarize from the runs "
+                                  "alone (a done point without its run.h5 is then lost)", kept_h5_path.string(), e.what()));
     }
-  } part_guard{h5_path + ".part"};
-  h5::Handle out = h5::create_file_v110(h5_path + ".part");
+    kept_rows = done_rows(fs::path(dir) / "summary.csv");
+    if (h5::is_group(kept_h5.id(), "points")) {
+      h5::Handle points_before = h5::open_group(kept_h5.id(), "points");
+      for (const std::string& name : h5::members(points_before.id())) {
+        h5::Handle g = h5::open_group(points_before.id(), name);
+        if (!h5::has_attribute(g.id(), "csv_columns") || !h5::has_attribute(g.id(), "csv_cells")) continue;
+        const auto columns = h5::read_string_array_attribute(g.id(), "csv_columns");
+        const auto cells = h5::read_string_array_attribute(g.id(), "csv_cells");
+        std::map<std::string, std::string> row;
+        for (std::size_t i = 0; i < columns.size() && i < cells.size(); ++i) row[columns[i]] = cells[i];
+        if (row["state"] == "done") kept_rows[name] = row;
+      }
+    }
+  }
+  PartFile h5_part(h5_path + ".part");  // a summary that is not whole is not left behind
+  h5::Handle out = h5::create_file_v110(h5_part.path());
   h5::write_attribute(out.id(), "description",
                       std::string("vibrodem summary of a sweep: /points/POINT holds each finished point's curves as "
                                   "float32 tables whose attribute `columns` names their columns (msd: lag_s and one column a "
@@ -460,6 +475,11 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
           const Series crystal = read_series(f.id(), "crystalline_fraction");
           if (!crystal.v.empty()) table("crystalline_fraction", {"time_s", "crystalline_fraction"}, {crystal.t, crystal.v});
         }
+        // the row beside the curves: summary.h5 alone then restores it (summary.csv is its table)
+        std::vector<std::string> cells;
+        for (const std::string& column : header) cells.push_back(row[column]);
+        h5::write_attribute(g.id(), "csv_columns", header);
+        h5::write_attribute(g.id(), "csv_cells", cells);
         summarized = true;
       } catch (const std::exception& e) {
         unreadable = e.what();
@@ -474,6 +494,13 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
       for (const auto& [column, value] : kept_rows.at(p.name))
         if (row[column].empty()) row[column] = value;
       h5::copy(kept_h5.id(), "points/" + p.name, all.id(), p.name);
+      h5::Handle g = h5::open_group(all.id(), p.name);
+      if (!h5::has_attribute(g.id(), "csv_cells")) {  // kept from a summary written before the groups held their rows
+        std::vector<std::string> cells;
+        for (const std::string& column : header) cells.push_back(row[column]);
+        h5::write_attribute(g.id(), "csv_columns", header);
+        h5::write_attribute(g.id(), "csv_cells", cells);
+      }
       ++done, ++kept;
     } else if (p.state == PointState::kDone) {
       lost.push_back(unreadable.empty()
@@ -494,17 +521,16 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
   all = h5::Handle();
   out.close();  // throws if the curves did not reach the disk
   kept_h5 = h5::Handle();
-  {  // both files whole or neither replaced: the table first, then the curves, then both renamed
-    std::ofstream o(csv_path + ".part", std::ios::trunc);
+  {  // each file whole or not replaced: the table first, then the curves, then both renamed
+    PartFile csv_part(csv_path + ".part");
+    std::ofstream o(csv_part.path(), std::ios::trunc);
     o << csv.str();
     o.close();
-    if (!o) {
-      fs::remove(csv_path + ".part");
-      throw h5::Error(fmt::format("{}: cannot write the file (is the disk full?); the summary before is kept", csv_path + ".part"));
-    }
+    if (!o)
+      throw h5::Error(fmt::format("{}: cannot write the file (is the disk full?); the summary before is kept", csv_part.path()));
+    h5_part.rename_to(h5_path);
+    csv_part.rename_to(csv_path);
   }
-  fs::rename(h5_path + ".part", h5_path);
-  fs::rename(csv_path + ".part", csv_path);
   if (say) {
     say(fmt::format("summary: {} of {} points done ({} kept from the summary before: their run.h5 is gone or unreadable); wrote {} and {}",
                     done, points.size(), kept, csv_path, h5_path));

@@ -8,11 +8,15 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <csignal>
 #include <deque>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <chrono>
+#include <thread>
 #include <fstream>
 #include <map>
 #include <set>
@@ -174,6 +178,8 @@ void write_atomic(const std::string& path, const std::string& text) {
   const std::string part = path + ".part";
   {
     std::ofstream out(part, std::ios::binary | std::ios::trunc);
+    if (!out.is_open())  // a read-only or missing directory, not a full disk
+      throw std::runtime_error(fmt::format("{}: cannot create the file ({})", path, std::strerror(errno)));
     out << text;
     if (!out.flush()) {
       out.close();
@@ -453,7 +459,9 @@ bool locked(const fs::path& lock) {
   if (!fs::exists(lock)) return false;
   const int fd = ::open(lock.c_str(), O_RDONLY);
   if (fd < 0) return false;
-  const bool held = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+  // a shared probe: probes do not block one another, and a worker taking the point retries
+  // past one (run_point)
+  const bool held = ::flock(fd, LOCK_SH | LOCK_NB) != 0;
   ::close(fd);
   return held;
 }
@@ -492,7 +500,13 @@ int run_point(const std::string& point_dir, int threads) {
     throw SceneError(fmt::format("{}: not a sweep point (no scene.toml): give DIR/points/POINT", point_dir));
   const int fd = ::open((d / "lock").c_str(), O_RDWR | O_CREAT, 0644);
   if (fd < 0) throw std::runtime_error(fmt::format("{}: cannot open its lock file", point_dir));
-  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+  // a status probe holds the lock for microseconds, a worker for the whole run: retry for a second
+  bool taken = false;
+  for (int attempt = 0; attempt < 50 && !taken; ++attempt) {
+    taken = ::flock(fd, LOCK_EX | LOCK_NB) == 0;
+    if (!taken) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (!taken) {
     ::close(fd);
     throw std::runtime_error(fmt::format("{}: another process is running this point", point_dir));
   }
@@ -504,6 +518,10 @@ int run_point(const std::string& point_dir, int threads) {
       ::close(fd);
       return 0;
     }
+  }
+  {  // a status from an earlier attempt does not outlive this one, should this one be killed
+    std::error_code ec;
+    fs::remove(status, ec);
   }
   const auto say = [](const std::string& line) {  // the worker's output is the point's log
     std::fputs((line + "\n").c_str(), stdout);
@@ -517,7 +535,9 @@ int run_point(const std::string& point_dir, int threads) {
   std::string cause;
   try {
     const Scene s = load_scene(scene.string());
-    o.resume = fs::exists(checkpoint_path(s, o.out));
+    o.resume = checkpoint_fits_output(s, o.out);
+    if (!o.resume && fs::exists(checkpoint_path(s, o.out)))
+      say(fmt::format("{} is not a checkpoint of {} (another run left it): starting afresh", checkpoint_path(s, o.out), o.out));
     say(fmt::format("== {} {} (pid {})", o.resume ? "resume" : "start", point_dir, ::getpid()));
     o.on_progress = [&](const RunProgress& p) {
       write_atomic((d / "progress").string(),

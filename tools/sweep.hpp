@@ -92,7 +92,8 @@ struct SweepOptions {
 // The local backend: a pool of `jobs` worker processes (`vibrodem run-point`), each point's
 // output appended to its log.txt; a progress line for the whole sweep. SIGINT / SIGTERM are
 // passed to the workers, which checkpoint; rerunning continues. Returns 0 when every point is
-// done, 1 if one failed, 130 / 143 when stopped by a signal.
+// done, 1 if one failed or is not finished (run by another process, or its worker killed),
+// 130 / 143 when stopped by a signal.
 int run_sweep_local(const Sweep& s, const std::string& dir, const SweepOptions& o,
                     const std::function<void(const std::string&)>& say);
 

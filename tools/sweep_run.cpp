@@ -146,11 +146,16 @@ int run_sweep_local(const Sweep& s, const std::string& dir, const SweepOptions& 
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);
   if (g_sweep_signal) return g_sweep_signal == SIGTERM ? kExitTerminated : kExitInterrupted;
-  std::size_t done = 0, failed = 0;
-  for (const PointStatus& p : sweep_status(dir)) done += p.state == PointState::kDone, failed += p.state == PointState::kFailed;
-  say(fmt::format("sweep {}: {} of {} points done, {} failed{}", s.name, done, s.points.size(), failed,
-                  failed ? fmt::format(" (vibrodem sweep --status {}; rerun with --retry-failed)", dir) : ""));
-  return failed ? 1 : 0;
+  std::size_t done = 0, failed = 0, elsewhere = 0;
+  for (const PointStatus& p : sweep_status(dir))
+    done += p.state == PointState::kDone, failed += p.state == PointState::kFailed, elsewhere += p.state == PointState::kRunning;
+  const std::size_t unfinished = s.points.size() - done - failed;  // running elsewhere, or a worker that died
+  say(fmt::format("sweep {}: {} of {} points done, {} failed{}{}", s.name, done, s.points.size(), failed,
+                  failed ? fmt::format(" (vibrodem sweep --status {}; rerun with --retry-failed)", dir) : "",
+                  unfinished ? fmt::format(", {} not finished ({} run by another process; the rest ended without a status: "
+                                           "rerun the same command to continue them)", unfinished, elsewhere)
+                             : ""));
+  return failed || unfinished ? 1 : 0;
 }
 
 std::string write_slurm_script(const Sweep& s, const std::string& dir, const SweepOptions& o) {
