@@ -60,4 +60,21 @@ check(abs(rejected / trials - 0.05) < band, f"one process: rejected in {rejected
 own = pf.window_anova([rng.normal(1.1, 0.15, 3), rng.normal(1.8, 0.15, 3)])
 check(own["p"] < 0.01 and abs(own["within_sd"] - 0.15) < 0.12, f"own states: F = {own['F']:.1f}, p = {own['p']:.2g}")
 check(pf.window_anova([[1.0, 1.1], [1.2]]) is None, "pours of unequal window counts: no test")
+
+# fit_exponent_step: exponents rising by 0.9 over phi = 35 % (width 1 point), scattered by
+# 0.15, at N = 1000-2400 as pours() places them: the common centre found in phi within its
+# interval (narrower than the 10 points of phi spanned: the width trades against the centre)
+# and no centre per Gamma needed; in N, a centre per Gamma needed
+g, phi, n, e = [], [], [], []
+for k, gamma in enumerate((19.5, 26.8, 30.6, 39.8)):
+    for count in range(1000, 2500, 100):
+        p = 20 + 10 * (count - 1000) / 700 - 2.0 * k
+        for _ in range(2):
+            g.append(gamma), phi.append(p), n.append(float(count))
+            e.append(1 + 0.9 / (1 + np.exp(-(p - 35) / 1.0)) + rng.normal(0, 0.15))
+one, per, f_phi, dof, p_phi = pf.fit_exponent_step(g, phi, e)
+check(one["interval"][0] <= 35 <= one["interval"][1] and one["interval"][1] - one["interval"][0] < 4,
+      f"exponent in phi: centre {one['centre']:.2f} ({one['interval'][0]:.2f}-{one['interval'][1]:.2f})")
+_, _, f_n, _, p_n = pf.fit_exponent_step(g, n, e)
+check(p_phi > 0.01 and p_n < 0.001, f"exponent: phi needs no centre per Gamma (p = {p_phi:.2g}), N does (p = {p_n:.2g})")
 finish()

@@ -1,6 +1,7 @@
 """Statistics of the blade-free bed's onset of rotation, shared by tools/paper_figures.py and
-its tests: where the onset lies (a logistic step in phi or in N, fitted to every pour) and
-whether a pour's state is its own (Theta_c's exponent over windows within and between pours).
+its tests: where the onset lies (a logistic step in phi or in N, fitted to every pour, as
+turned or not or by its exponent itself) and whether a pour's state is its own (Theta_c's
+exponent over windows within and between pours).
 """
 import math
 
@@ -65,3 +66,54 @@ def window_anova(pours):
     dof = (k - 1, k * (n - 1))
     f = between / within if within > 0 else math.inf
     return {"within_sd": math.sqrt(within), "F": f, "dof": dof, "p": float(scipy.stats.f.sf(f, *dof))}
+
+
+def _step_least_squares(x, y, centres, width):
+    """the best base b and rise a of y = b + a / (1 + exp(-(x - centre) / width)), centres one a
+    point; returns (residual sum of squares, b, a)"""
+    s = 1 / (1 + np.exp(-np.clip((x - centres) / width, -50, 50)))
+    ds, dy = s - s.mean(), y - y.mean()
+    var = float(ds @ ds)
+    a = float(ds @ dy) / var if var > 0 else 0.0  # a straight-line fit of y on s
+    b = float(y.mean()) - a * float(s.mean())
+    r = dy - a * ds
+    return float(r @ r), b, a
+
+
+def fit_exponent_step(gammas, x, exponent):
+    """Theta_c's exponent itself (not turned or not) against x (phi or N), one pour a point: a
+    logistic rise y = b + a s((x - c) / w) with one centre c for every Gamma, against one
+    centre per Gamma (b, a, w common), by least squares; an F test of the second against the
+    first. Needs no threshold of 'turning'. Returns both fits, F, its degrees of freedom, p."""
+    g = np.asarray(gammas, dtype=float)
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(exponent, dtype=float)
+    levels = sorted(set(g.tolist()))
+    span = float(x.max() - x.min())
+    widths = span * np.geomspace(0.005, 0.5, 30)
+    grid = np.linspace(x.min(), x.max(), 241)
+    table = np.array([[_step_least_squares(x, y, np.full_like(x, c), w)[0] for w in widths] for c in grid])
+    i, j = np.unravel_index(int(np.argmin(table)), table.shape)
+    rss1, c1, w1 = float(table[i, j]), float(grid[i]), float(widths[j])
+    n, k = len(y), len(levels)
+    # the centre's 95 % interval: where the residuals grow by F(1, n - 4) of their variance
+    bound = rss1 * (1 + scipy.stats.f.ppf(0.95, 1, n - 4) / (n - 4))
+    inside = grid[table.min(axis=1) <= bound]
+    one = {"centre": c1, "interval": (float(inside.min()), float(inside.max())), "width": w1, "rss": rss1}
+    best2 = (math.inf, None, None)
+    for w in widths:  # per-Gamma centres by coordinate descent from the common one
+        centres = {lv: c1 for lv in levels}
+        for _ in range(3):
+            for lv in levels:
+                def rss_at(c):
+                    trial = {**centres, lv: c}
+                    return _step_least_squares(x, y, np.array([trial[v] for v in g]), w)[0]
+                centres[lv] = min(grid, key=rss_at)
+        rss = _step_least_squares(x, y, np.array([centres[v] for v in g]), w)[0]
+        if rss < best2[0]:
+            best2 = (rss, dict(centres), w)
+    rss2, centres2, w2 = best2
+    dof = (k - 1, n - (3 + k))
+    f = ((rss1 - rss2) / dof[0]) / (rss2 / dof[1]) if rss2 > 0 and dof[0] > 0 and dof[1] > 0 else math.nan
+    per = {"centres": centres2, "width": w2, "rss": rss2}
+    return one, per, f, dof, (float(scipy.stats.f.sf(f, *dof)) if math.isfinite(f) else math.nan)

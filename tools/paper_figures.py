@@ -29,7 +29,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import covariance_null  # noqa: E402  (tools/covariance_null.py, beside this file)
-from onset_stats import fit_onset, window_anova  # noqa: E402  (tools/onset_stats.py)
+from onset_stats import fit_exponent_step, fit_onset, window_anova  # noqa: E402  (tools/onset_stats.py)
 
 COLUMN_IN = 3.4
 NS = [300, 700, 1300, 1600, 2000, 2600]
@@ -1055,8 +1055,9 @@ def tables(s, out, made):
 def onset_fit_table(sweeps, out, made, exponent_mid=1.5):
     """Does one packing fraction or one N place the blade-free bed's onset of rotation at every
     Gamma? Every pour is a trial (turned: Theta_c's msd exponent at 2-20 s >= exponent_mid),
-    fitted with a logistic step in phi and one in N (fit_onset)"""
-    pours = []
+    fitted with a logistic step in phi and one in N (fit_onset); and its exponent itself, with
+    a logistic rise (fit_exponent_step)"""
+    pours, pours_exp = [], []
     for (g, z, n), rows in by_point_class(sweeps).items():
         if z is not None:
             continue
@@ -1064,6 +1065,7 @@ def onset_fit_table(sweeps, out, made, exponent_mid=1.5):
             e = number(r, "msd_exponent_theta_c_2-20s")
             if math.isfinite(e):
                 pours.append((g, 100 * number(r, "phi"), float(n), 1.0 if e >= exponent_mid else 0.0))
+                pours_exp.append((g, 100 * number(r, "phi"), float(n), e))
     gammas = sorted({p[0] for p in pours})
     if len(gammas) < 2 or not any(p[3] for p in pours) or all(p[3] for p in pours):
         return print("onset fit: too few blade-free pours on both sides of the onset")
@@ -1084,7 +1086,30 @@ def onset_fit_table(sweeps, out, made, exponent_mid=1.5):
             cells = "; ".join(f"{g:g}: {fmt_x(c)} ({fmt_x(r[0])} - {fmt_x(r[1])})" for g, (c, r) in per["thresholds"].items())
             f.write(f"| {var} | one per Gamma | {cells} | {per['width']:.2g} | {per['log_likelihood']:.2f} | "
                     f"{stat:.2f}, p = {p_value:.2g} ({dof} dof) |\n")
+        f.write("\nThe same pours fitted by their exponent itself, with no threshold of turning: the exponent "
+                "rises as b + a / (1 + exp(-(x - c) / w)) in phi or in N, one centre c for every Gamma or one per Gamma "
+                "(b, a, w common), by least squares; 95 % interval of c where the residuals grow by F(1, n - 4); F "
+                "tests the per-Gamma centres against one.\n\n"
+                "| variable | centre, one for every Gamma (95 %) | width | rise | centres per Gamma | F (dof), p |\n"
+                "|---|---|---|---|---|---|\n")
+        exps = [e for *_, e in pours_exp]
+        for var, column, unit, digits in (("phi", 1, " %", 1), ("N", 2, "", 0)):
+            one, per, f_stat, dof, p_value = fit_exponent_step([p[0] for p in pours_exp], [p[column] for p in pours_exp], exps)
+            fmt_x = lambda v: f"{v:.{digits}f}{unit}"  # noqa: E731
+            rise = _rise(pours_exp, column, one)
+            cells = "; ".join(f"{g:g}: {fmt_x(c)}" for g, c in per["centres"].items())
+            f.write(f"| {var} | {fmt_x(one['centre'])} ({fmt_x(one['interval'][0])} - {fmt_x(one['interval'][1])}) | "
+                    f"{one['width']:.2g} | {rise:.2f} | {cells} | {f_stat:.2f} ({dof[0]}, {dof[1]}), p = {p_value:.2g} |\n")
     made.append("onset_threshold_fit.md")
+
+
+def _rise(pours_exp, column, fit):
+    """the fitted exponent's rise a over the pours' range, for the table"""
+    x = np.array([p[column] for p in pours_exp], dtype=float)
+    y = np.array([p[-1] for p in pours_exp], dtype=float)
+    s = 1 / (1 + np.exp(-np.clip((x - fit["centre"]) / fit["width"], -50, 50)))
+    ds = s - s.mean()
+    return float(ds @ (y - y.mean()) / (ds @ ds)) if ds @ ds > 0 else math.nan
 
 
 def brackets_table(sweeps, out, made):
