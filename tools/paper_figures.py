@@ -640,6 +640,10 @@ def fig_onset_pours(sweeps, out, made, phi_band=(0.34, 0.37), exponent_mid=1.5):
                 continue
             phis, exps = zip(*pours)
             axes[0].plot([n] * len(exps), exps, "o", ms=2.2, color=c, alpha=0.55, mew=0, zorder=2)
+            for r in groups[(g, None, n)]:  # the range of the pour's 100 s windows
+                lo, hi = number(r, "msd_exponent_theta_c_2-20s_100s_min"), number(r, "msd_exponent_theta_c_2-20s_100s_max")
+                if math.isfinite(lo) and math.isfinite(hi):
+                    axes[1].plot([100 * number(r, "phi")] * 2, [lo, hi], "-", lw=0.4, color=c, alpha=0.45, zorder=1)
             axes[1].plot([100 * v for v in phis], exps, "o", ms=2.2, color=c, alpha=0.55, mew=0, zorder=2)
             means.append((n, 100 * float(np.mean(phis)), float(np.mean(exps))))
         if means:
@@ -661,7 +665,8 @@ def fig_onset_pours(sweeps, out, made, phi_band=(0.34, 0.37), exponent_mid=1.5):
                  va="bottom", fontsize=5.5, color="0.4", transform=axes[1].get_xaxis_transform())
     axes[0].set_ylabel(r"exponent of $\Theta_c$'s msd, 2-20 s")
     fig.legend(loc="lower center", bbox_to_anchor=(0.5, 0.99), ncol=4,
-               title="blade-free beds: each pour a dot, the mean over pours a line", title_fontsize=6.5)
+               title="blade-free beds: each pour a dot (right: a bar spans its 100 s windows), the mean over pours a line",
+               title_fontsize=6.5)
     fig.tight_layout()
     save(fig, out, "onset_pours_blade_free", made)
 
