@@ -225,15 +225,15 @@ void write_h5md_header(std::int64_t f, const H5mdMetadata& meta) {
   }
 }
 
-std::string output_run_id(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) return "";
+std::optional<std::string> output_run_id(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) return std::nullopt;
   try {
     h5::Handle f = h5::open_file_read(path);
-    if (!h5::is_group(f.id(), "parameters")) return "";
+    if (!h5::is_group(f.id(), "parameters")) return std::nullopt;
     h5::Handle params = h5::open_group(f.id(), "parameters");
-    return h5::has_attribute(params.id(), "run_id") ? h5::read_string_attribute(params.id(), "run_id") : "";
+    return h5::has_attribute(params.id(), "run_id") ? h5::read_string_attribute(params.id(), "run_id") : std::string();
   } catch (const std::exception&) {
-    return "";
+    return std::nullopt;
   }
 }
 
@@ -243,6 +243,11 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, const H5
   impl->path = path;
   impl->file = h5::open_file_rw(path);
   const hid_t f = impl->file.id();
+  // A run killed at the end of a flush, before HDF5 rewrote its superblock, leaves metadata
+  // past the end of allocation the superblock records: reading it fails, and closing would
+  // cut the file back to that end, losing it for good. The allocation is first made to reach
+  // the file's end (what `h5clear --increment` does).
+  if (H5Fincrement_filesize(f, 0) < 0) throw std::runtime_error(path + ": cannot resume: HDF5 cannot extend its allocation");
   if (!h5::is_group(f, "parameters"))
     throw std::runtime_error(path + ": cannot resume: no /parameters group (not a vibrodem H5MD file)");
   {
@@ -258,11 +263,12 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, const H5
       throw std::runtime_error(path + ": cannot resume: written by engine version " + version +
                                ", this is " + meta.creator_version);
     const std::string run_id =
-        h5::has_attribute(params.id(), "run_id") ? h5::read_string_attribute(params.id(), "run_id") : std::string("none");
-    if (!meta.run_id.empty() && run_id != meta.run_id)
-      throw std::runtime_error(path + ": cannot resume: it holds another run (run id " + run_id + ") than the checkpoint's (" +
-                               meta.run_id + "): the checkpoint was left by an earlier run of this output or of "
-                               "another sharing its [checkpoint] file; start afresh (without --resume)");
+        h5::has_attribute(params.id(), "run_id") ? h5::read_string_attribute(params.id(), "run_id") : std::string();
+    if (run_id != meta.run_id)  // "" on both sides: files from before runs had ids
+      throw std::runtime_error(path + ": cannot resume: it holds another run (run id " + (run_id.empty() ? "none" : run_id) +
+                               ") than the checkpoint's (" + (meta.run_id.empty() ? "none" : meta.run_id) +
+                               "): the checkpoint was left by an earlier run of this output or of another sharing its "
+                               "[checkpoint] file; start afresh (without --resume)");
   }
   const auto last = static_cast<std::int64_t>(resume_step);
   truncate_elements(f, "particles", last);

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,8 +30,9 @@ struct H5mdMetadata {
   std::string run_id;           // one run's outputs and checkpoints carry the same ("" for none)
 };
 
-// the run id an output's /parameters carry; "" if there is none or the file cannot be read
-std::string output_run_id(const std::string& path);
+// the run id an output's /parameters carry: none if the file is missing or unreadable, "" if
+// it has no id (written before runs had ids)
+std::optional<std::string> output_run_id(const std::string& path);
 
 class H5mdWriter {
  public:

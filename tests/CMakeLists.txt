@@ -72,3 +72,8 @@ add_test(NAME write_failure COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_write_failu
          ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/write_failure)
 set_tests_properties(write_failure PROPERTIES LABELS unit TIMEOUT 300
                      ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_hdf5.supp")
+# a run killed by strace at its most fragile writes resumes bitwise (tests/test_kill_resume.sh)
+add_test(NAME kill_resume COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_kill_resume.sh $<TARGET_FILE:vibrodem>
+         ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/kill_resume)
+set_tests_properties(kill_resume PROPERTIES LABELS unit TIMEOUT 300
+                     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan_hdf5.supp")

@@ -217,7 +217,7 @@ TEST_F(Runner, ACheckpointResumesOnlyTheRunThatWroteIt) {
     run_scene(t, p, nullptr);
     ADD_FAILURE() << "ran onto a checkpoint file another run holds";
   } catch (const SceneError& e) {
-    EXPECT_NE(std::string(e.what()).find("[checkpoint] file"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("shared.checkpoint: another run is writing it"), std::string::npos) << e.what();
   }
 }
 

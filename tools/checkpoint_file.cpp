@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -135,7 +136,7 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
     h5::write_attribute(f.id(), "scene_toml", s.text);
     h5::write_attribute(f.id(), "duration_s", c.duration_s);
     h5::write_attribute(f.id(), "sample_every_steps", static_cast<std::int64_t>(c.sample_every_steps));
-    h5::write_attribute(f.id(), "run_id", c.run_id);
+    if (!c.run_id.empty()) h5::write_attribute(f.id(), "run_id", c.run_id);
 
     const EngineSnapshot& e = c.engine;
     h5::Handle eg = h5::create_group(f.id(), "engine");
@@ -171,13 +172,13 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
   part.rename_to(path);  // atomic: a checkpoint that exists is whole
 }
 
-std::string checkpoint_run_id(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) return "";
+std::optional<std::string> checkpoint_run_id(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) return std::nullopt;
   try {
     h5::Handle f = h5::open_file_read(path);
-    return h5::has_attribute(f.id(), "run_id") ? h5::read_string_attribute(f.id(), "run_id") : "";
+    return h5::has_attribute(f.id(), "run_id") ? h5::read_string_attribute(f.id(), "run_id") : std::string();
   } catch (const std::exception&) {
-    return "";
+    return std::nullopt;
   }
 }
 
@@ -189,7 +190,7 @@ Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
   try {
     h5::Handle f = h5::open_file_read(path);
     const Reader in(path, f.id());
-    for (const char* key : {"creator", "engine_version", "scene_toml", "scene_file", "duration_s", "sample_every_steps", "run_id"})
+    for (const char* key : {"creator", "engine_version", "scene_toml", "scene_file", "duration_s", "sample_every_steps"})
       if (!h5::has_attribute(f.id(), key)) in.refuse(fmt::format("not a vibrodem checkpoint (no attribute {})", key));
     if (h5::read_string_attribute(f.id(), "creator") != kCreator) in.refuse("not a vibrodem checkpoint");
     const std::int64_t format = h5::has_attribute(f.id(), "format_version")
@@ -200,7 +201,8 @@ Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
     c.engine_version = h5::read_string_attribute(f.id(), "engine_version");
     c.scene_toml = h5::read_string_attribute(f.id(), "scene_toml");
     c.scene_file = h5::read_string_attribute(f.id(), "scene_file");
-    c.run_id = h5::read_string_attribute(f.id(), "run_id");
+    // none in a checkpoint written before runs had ids: it pairs with an output that has none
+    c.run_id = h5::has_attribute(f.id(), "run_id") ? h5::read_string_attribute(f.id(), "run_id") : "";
     if (c.engine_version != VIBRODEM_VERSION)
       in.refuse(fmt::format("written by engine version {}, this is {}", c.engine_version, VIBRODEM_VERSION));
     if (c.scene_toml != s.text)

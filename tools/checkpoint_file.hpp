@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,7 +46,8 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
 // refuses (std::runtime_error naming the file and the part) a missing, foreign, older,
 // truncated or altered checkpoint, or one written for another scene or engine version
 Checkpoint read_checkpoint(const std::string& path, const Scene& s);
-// the run id a checkpoint carries; "" if there is none or it cannot be read
-std::string checkpoint_run_id(const std::string& path);
+// the run id a checkpoint carries: none if it is missing or unreadable, "" if it has no id
+// (written before runs had ids)
+std::optional<std::string> checkpoint_run_id(const std::string& path);
 
 }  // namespace vd

@@ -10,6 +10,7 @@
 #include <unistd.h>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -180,8 +181,8 @@ std::string checkpoint_path(const Scene& s, const std::string& out) {
 }
 
 bool checkpoint_fits_output(const Scene& s, const std::string& out) {
-  const std::string id = checkpoint_run_id(checkpoint_path(s, out));
-  return !id.empty() && id == output_run_id(out);
+  const std::optional<std::string> checkpoint = checkpoint_run_id(checkpoint_path(s, out)), output = output_run_id(out);
+  return checkpoint && output && *checkpoint == *output;
 }
 
 namespace {
@@ -200,9 +201,8 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   check_output_path(s, out);
   const FileLock lock(out, "--out " + out, "another run is writing it");
   const std::string ckpt = checkpoint_path(s, out);
-  const std::unique_ptr<FileLock> ckpt_lock =  // two outputs sharing a [checkpoint] file
-      s.checkpoint.file.empty() ? nullptr
-                                : std::make_unique<FileLock>(ckpt, "[checkpoint] file " + ckpt, "another run is writing it");
+  // two outputs sharing a [checkpoint] file, or one naming another's default OUT.h5.checkpoint
+  const FileLock ckpt_lock(ckpt, "checkpoint " + ckpt, "another run is writing it");
   Checkpoint resumed;
   std::string run_id = new_run_id();
   if (o.resume) {

@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Installs what a fresh Debian 12 machine lacks to build and test vibrodem (run as root).
 # The python3-* packages serve tools/plot.py, tools/paper_figures.py (scipy: the onset's
-# statistics) and the H5MD check (tests/check_h5md.py). With --slurm, also Slurm and munge,
-# for the Slurm test suite (ctest -L slurm), which starts a one-node Slurm on loopback; with
-# --paraview, ParaView's pvpython, for the XDMF suite (ctest -L paraview); with --fuzz, clang
-# 14 and libFuzzer, for the fuzz targets (fuzz/, a build of CMAKE_BUILD_TYPE=Fuzz, ctest -L fuzz).
+# statistics) and the H5MD check (tests/check_h5md.py); strace, the kill-and-resume test
+# (tests/test_kill_resume.sh). With --slurm, also Slurm and munge, for the Slurm test suite
+# (ctest -L slurm), which starts a one-node Slurm on loopback; with --paraview, ParaView's
+# pvpython, for the XDMF suite (ctest -L paraview); with --fuzz, clang 14 and libFuzzer, for
+# the fuzz targets (fuzz/, a build of CMAKE_BUILD_TYPE=Fuzz, ctest -L fuzz).
 set -euo pipefail
 packages=(g++ cmake make libgtest-dev libgmock-dev libbenchmark-dev
           libeigen3-dev libxsimd-dev libhdf5-dev libtomlplusplus-dev libcli11-dev libfmt-dev
-          python3-h5py python3-mdanalysis python3-matplotlib python3-scipy)
+          python3-h5py python3-mdanalysis python3-matplotlib python3-scipy strace)
 for option in "$@"; do
   case $option in
     --slurm) packages+=(slurm-wlm munge) ;;

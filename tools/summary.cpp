@@ -18,6 +18,7 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "observables/disk_reserve.hpp"
 #include "observables/h5.hpp"
 #include "tools/file_lock.hpp"
 #include "tools/part_file.hpp"
@@ -297,6 +298,9 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
   }
   PartFile h5_part(h5_path + ".part");  // a summary that is not whole is not left behind
   h5::Handle out = h5::create_file_v110(h5_part.path());
+  // disk held first, as a run does (a point's curves take at most about 200 kB): a full disk
+  // stops the summary here, with a message, not inside HDF5's copy of a kept point
+  DiskReserve::hold_past_end(h5_part.path(), (std::uint64_t{8} << 20) + points.size() * (std::uint64_t{256} << 10));
   h5::write_attribute(out.id(), "description",
                       std::string("vibrodem summary of a sweep: /points/POINT holds each finished point's curves as "
                                   "float32 tables whose attribute `columns` names their columns (msd: lag_s and one column a "
