@@ -126,7 +126,7 @@ std::string first_difference(const std::string& a, const std::string& b) {
 
 void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint& c) {
   PartFile part(path + ".part");  // a checkpoint not whole is not left to fill the disk
-  {
+  try {
     // HDF5 1.10's format: its object headers carry checksums, so the attributes are covered too
     h5::Handle f = h5::create_file_v110(part.path());
     h5::write_attribute(f.id(), "creator", std::string(kCreator));
@@ -168,6 +168,8 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
       h5::write_attribute(r.id(), name, static_cast<std::int64_t>(v));
     h5::write_attribute(r.id(), "wall_s", k.wall_s);
     f.close();  // throws if the data did not reach the disk: the .part is then not renamed
+  } catch (const h5::Error& e) {  // name the checkpoint: the run's error handler names the output
+    throw h5::Error(fmt::format("checkpoint {}: {}", part.path(), e.what()));
   }
   part.rename_to(path);  // atomic: a checkpoint that exists is whole
 }
