@@ -1192,7 +1192,12 @@ def main():
     significance_table(s, tests, out, made)
     fig_c_vs_height(s, out, made)
     fig_c_vs_height(s, out, made, gamma=19.5)
-    with_onset = [s, *(Sweep(d) for d in a.onset)]
+    with_onset = [s]
+    for d in a.onset:  # a sweep not yet summarized (or not yet run) is left out, and said so
+        if (pathlib.Path(d) / "summary.csv").exists() and (pathlib.Path(d) / "summary.h5").exists():
+            with_onset.append(Sweep(d))
+        else:
+            print(f"--onset {d}: no summary.csv and summary.h5 (vibrodem summary {d}): left out")
     fig_crossover_vs_state(with_onset, out, made)
     fig_onset_map(with_onset, out, made)
     fig_onset_pours(with_onset, out, made)
