@@ -166,7 +166,6 @@ void check_output_path(const Scene& s, const std::string& out) {
     throw SceneError(fmt::format("{} {}: is the output (--out {}): give the checkpoint its own file", ckpt_item, ckpt, out));
 }
 
-
 void check_memory(const Scene& s, double grains) {
   // the observers keep ~12 kB a grain (the displacement histograms' rings of 1000 samples, the
   // multiple-tau msd's levels), the engine ~1 kB
