@@ -217,6 +217,15 @@ void put_spread(std::map<std::string, std::string>& row, const std::string& pref
   row[prefix + "_max"] = cell(*std::max_element(v.begin(), v.end()));
 }
 
+// a point's row beside its curves, as attributes csv_columns and csv_cells of its group:
+// summary.h5 alone then restores it (summary.csv is its table)
+void write_row(hid_t group, const std::vector<std::string>& header, std::map<std::string, std::string>& row) {
+  std::vector<std::string> cells;
+  for (const std::string& column : header) cells.push_back(row[column]);
+  h5::write_attribute(group, "csv_columns", header);
+  h5::write_attribute(group, "csv_cells", cells);
+}
+
 // one line of summary.csv split into its cells (a cell holding a comma is quoted)
 std::vector<std::string> csv_cells(const std::string& line) {
   std::vector<std::string> cells(1);
@@ -479,11 +488,7 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
           const Series crystal = read_series(f.id(), "crystalline_fraction");
           if (!crystal.v.empty()) table("crystalline_fraction", {"time_s", "crystalline_fraction"}, {crystal.t, crystal.v});
         }
-        // the row beside the curves: summary.h5 alone then restores it (summary.csv is its table)
-        std::vector<std::string> cells;
-        for (const std::string& column : header) cells.push_back(row[column]);
-        h5::write_attribute(g.id(), "csv_columns", header);
-        h5::write_attribute(g.id(), "csv_cells", cells);
+        write_row(g.id(), header, row);
         summarized = true;
       } catch (const std::exception& e) {
         unreadable = e.what();
@@ -499,12 +504,8 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
         if (row[column].empty()) row[column] = value;
       h5::copy(kept_h5.id(), "points/" + p.name, all.id(), p.name);
       h5::Handle g = h5::open_group(all.id(), p.name);
-      if (!h5::has_attribute(g.id(), "csv_cells")) {  // kept from a summary written before the groups held their rows
-        std::vector<std::string> cells;
-        for (const std::string& column : header) cells.push_back(row[column]);
-        h5::write_attribute(g.id(), "csv_columns", header);
-        h5::write_attribute(g.id(), "csv_cells", cells);
-      }
+      // kept from a summary written before the groups held their rows
+      if (!h5::has_attribute(g.id(), "csv_cells")) write_row(g.id(), header, row);
       ++done, ++kept;
     } else if (p.state == PointState::kDone) {
       lost.push_back(unreadable.empty()

@@ -24,6 +24,7 @@
 #include <toml++/toml.h>
 
 #include "tools/initial_grains.hpp"
+#include "tools/part_file.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
 
@@ -175,20 +176,15 @@ void absolute_paths(toml::table& scene, const fs::path& base_dir) {
 }  // namespace
 
 void write_atomic(const std::string& path, const std::string& text) {
-  const std::string part = path + ".part";
+  PartFile part(path + ".part");  // nothing left half-written
   {
-    std::ofstream out(part, std::ios::binary | std::ios::trunc);
+    std::ofstream out(part.path(), std::ios::binary | std::ios::trunc);
     if (!out.is_open())  // a read-only or missing directory, not a full disk
       throw std::runtime_error(fmt::format("{}: cannot create the file ({})", path, std::strerror(errno)));
     out << text;
-    if (!out.flush()) {
-      out.close();
-      std::error_code ec;
-      fs::remove(part, ec);  // nothing left half-written
-      throw std::runtime_error(fmt::format("{}: cannot write the file (is the disk full?)", path));
-    }
+    if (!out.flush()) throw std::runtime_error(fmt::format("{}: cannot write the file (is the disk full?)", path));
   }
-  fs::rename(part, path);
+  part.rename_to(path);
 }
 
 Sweep load_sweep(const std::string& path) {
