@@ -271,6 +271,9 @@ base = "blade.toml"
   std::getline(csv_again, row_again);
   EXPECT_EQ(header_again, header);
   EXPECT_EQ(row_again, row);
+  // the disk held while the summary is written (8 MiB and more) is given back: a point's curves
+  // are tens of kB
+  EXPECT_LT(fs::file_size(fs::path(out) / "summary.h5"), std::uintmax_t{1} << 20);
   h5::Handle g = h5::open_file_read((fs::path(out) / "summary.h5").string());
   const std::vector<double> series_again = h5::read_dataset(g.id(), "points/seed=3/series", r, c);
   ASSERT_EQ(series_again.size(), kept_series.size());  // the same bits (the series hold NaNs: no omega_s yet)

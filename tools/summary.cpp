@@ -525,6 +525,13 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
   }
   all = h5::Handle();
   out.close();  // throws if the curves did not reach the disk
+  {  // the disk held past what HDF5 allocated goes back (its end as the closed file records it)
+    haddr_t used_bytes = 0;
+    h5::Handle closed = h5::open_file_read(h5_part.path());
+    if (H5Fget_eoa(closed.id(), &used_bytes) < 0) throw h5::Error(h5_part.path() + ": HDF5 cannot tell its size");
+    closed.close();
+    if (fs::file_size(h5_part.path()) > used_bytes) fs::resize_file(h5_part.path(), used_bytes);
+  }
   kept_h5 = h5::Handle();
   {  // each file whole or not replaced: the table first, then the curves, then both renamed
     PartFile csv_part(csv_path + ".part");
