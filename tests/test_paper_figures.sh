@@ -22,7 +22,7 @@ for f in fig2A_probe_msd_by_N_z6mm fig2A_probe_msd_by_N_z20mm fig2D_theta_series
          fig3B_C_against_null_G39.8 C_null_vs_run_length_G39.8 increments_correlation_by_lag_G39.8 \
          fig3B_C_vs_N_by_height C_vs_blade_height_G39.8 fig3C_thetac_blade_free_G39.8 fig4A_msd_thetac_thetas \
          fig4B_spectra_omegac_omegas fig5_msd_100_grains supp_packing_fraction crossover_vs_bed_state onset_map_blade_free \
-         onset_pours_blade_free; do
+         onset_pours_blade_free supp_displacement_distributions; do
   for ext in png pdf; do
     [ -s "$WORK/figs/$f.$ext" ] || { echo "FAIL: $f.$ext missing"; exit 1; }
   done

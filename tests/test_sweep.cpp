@@ -462,5 +462,36 @@ TEST(Summary, WindowedMsdExponentsSeeADriftComeAndGo) {
   EXPECT_TRUE(windowed_msd_exponents(turns, dt_s, 99, 2, 20).size() == 0);  // windows under 5 x the longest lag
 }
 
+// The summary's distributions, coarsened to a figure's resolution: a Gaussian on the run's
+// 4096 bins over +-8 std (0.0039 std wide) comes out on bins of 8 (0.031 std: 16 would be
+// wider than 0.05), its integral and mean kept to rounding, the empty bins at the ends gone
+TEST(Summary, CoarsenedDistributionsKeepTheirIntegralAndRange) {
+  const std::size_t n = 4096;
+  const double w = 16.0 / n;
+  std::vector<double> u(n), density(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    u[k] = -8 + (static_cast<double>(k) + 0.5) * w;
+    density[k] = std::abs(u[k]) < 6 ? std::exp(-u[k] * u[k] / 2) / std::sqrt(2 * M_PI) : 0.0;
+  }
+  const BinnedDensity c = coarsened_density(u, density, 0.05);
+  ASSERT_GT(c.u.size(), 2u);
+  const double width = c.u[1] - c.u[0];
+  EXPECT_NEAR(width, 8 * w, 1e-12);
+  double before = 0, after = 0, mean_before = 0, mean_after = 0;
+  for (std::size_t k = 0; k < n; ++k) before += density[k] * w, mean_before += u[k] * density[k] * w;
+  for (std::size_t k = 0; k < c.u.size(); ++k) after += c.density[k] * width, mean_after += c.u[k] * c.density[k] * width;
+  EXPECT_NEAR(after, before, 1e-12);
+  EXPECT_NEAR(mean_after, mean_before, 1e-12);
+  // the occupied range, |u| < 6, to within one merged bin
+  EXPECT_GT(c.density.front(), 0);
+  EXPECT_GT(c.density.back(), 0);
+  EXPECT_NEAR(c.u.front(), -6, width);
+  EXPECT_NEAR(c.u.back(), 6, width);
+  // bins already coarser than asked are kept as they are
+  const BinnedDensity same = coarsened_density(u, density, 0.003);
+  EXPECT_EQ(same.u.size(), static_cast<std::size_t>(std::count_if(density.begin(), density.end(), [](double d) { return d > 0; })));
+  EXPECT_TRUE(coarsened_density({}, {}, 0.05).u.empty());
+}
+
 }  // namespace
 }  // namespace vd

@@ -84,7 +84,7 @@ class Sweep:
 
     def curve(self, row, path):
         """a curve by its name: series/NAME, msd/NAME/{lag_s,msd,msd_per_grain},
-        spectrum/NAME/{frequency_hz,power}, or a dataset of the point (displacements/...);
+        spectrum/NAME/{frequency_hz,power}, or a dataset of the point;
         the first three are columns of summary.h5's tables"""
         g = self.h5["points"][row["point"]]
         part = path.split("/")
@@ -864,22 +864,36 @@ def fig_phi(s, out, made):
     made.append("supp_packing_fraction.md")
 
 
+def displacement_distributions(s, row, variable):
+    """[(lag_s, u, density)] in lag order from summary.h5's displacements_VARIABLE and
+    displacement_moments_VARIABLE tables, or []"""
+    g = s.h5["points"][row["point"]]
+    lag_s = s.column(g, "displacement_moments_" + variable, "lag_s")
+    if lag_s is None:
+        return []
+    lags = [int(round(x)) for x in s.column(g, "displacement_moments_" + variable, "lag_samples")]
+    out = []
+    for lag, t in zip(lags, lag_s):
+        u = s.column(g, "displacements_" + variable, f"u_lag{lag}")
+        d = s.column(g, "displacements_" + variable, f"density_lag{lag}")
+        keep = np.isfinite(u) & np.isfinite(d)  # a table's shorter columns are padded with NaN
+        out.append((float(t), u[keep], d[keep]))
+    return out
+
+
 def fig_displacements(s, out, made):
-    rows = s.pick(blade=False, gamma=39.8, N=2600, seed=1)
-    if not rows:
-        return print("supp displacements: no blade-free N = 2600")
-    r = rows[0]
-    g = s.h5["points"][r["point"]]["displacements"] if "displacements" in s.h5["points"][r["point"]] else None
-    if g is None:
+    free = s.pick(blade=False, gamma=39.8, seed=1)
+    if not free:
+        return print("supp displacements: no blade-free bed at Gamma = 39.8")
+    r = max(free, key=lambda r: r["N"])  # the densest bed, the paper's N = 2600 where it ran
+    if not displacement_distributions(s, r, "theta_c"):
         return print("supp displacements: none stored")
     fig, axes = plt.subplots(1, 2, figsize=(COLUMN_IN, 2.0), sharey=True)
     u = np.linspace(-5, 5, 200)
     for ax, var, what in zip(axes, ("theta_c", "theta_i"), (r"$\Theta_c$", r"$\theta_i$")):
-        names = sorted([k for k in g if k.startswith(var + "_lag")], key=lambda k: int(k.split("lag")[1]))
-        for k, name in enumerate(names):
-            mom = g[name]["moments"][()]
-            ax.plot(g[name]["u"][()], g[name]["density"][()], ".", ms=2,
-                    color=plt.cm.cividis(k / max(1, len(names) - 1)), label=f"T = {mom[1]:.3g} s")
+        curves = displacement_distributions(s, r, var)
+        for k, (lag_s, x, density) in enumerate(curves):
+            ax.plot(x, density, ".", ms=2, color=plt.cm.cividis(k / max(1, len(curves) - 1)), label=f"T = {lag_s:.3g} s")
         ax.plot(u, np.exp(-u * u / 2) / math.sqrt(2 * math.pi), "k-", lw=0.7, label="Gaussian")
         ax.set_yscale("log")
         ax.set_ylim(1e-5, 1)
@@ -889,7 +903,7 @@ def fig_displacements(s, out, made):
     axes[0].set_ylabel("probability density")
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=5, fontsize=5.5, handletextpad=0.2)
-    fig.text(0.5, 1.1, r"blade-free, N = 2600, $\Gamma$ = 39.8", ha="center", fontsize=7)
+    fig.text(0.5, 1.1, rf"blade-free, N = {r['N']}, $\Gamma$ = 39.8", ha="center", fontsize=7)
     fig.tight_layout()
     save(fig, out, "supp_displacement_distributions", made)
 

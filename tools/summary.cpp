@@ -149,6 +149,26 @@ std::vector<double> windowed_msd_exponents(const std::vector<double>& x, double 
   return exponents;
 }
 
+BinnedDensity coarsened_density(const std::vector<double>& u, const std::vector<double>& density, double max_width_u) {
+  BinnedDensity out;
+  const std::size_t n = std::min(u.size(), density.size());
+  if (n == 0) return out;
+  const double width = n > 1 ? (u[n - 1] - u[0]) / static_cast<double>(n - 1) : 0;
+  std::size_t merge = 1;
+  while (width > 0 && 2 * merge <= n && 2 * merge * width <= max_width_u) merge *= 2;
+  std::size_t first = 0, last = n;  // the occupied bins: [first, last)
+  while (first < n && !(density[first] > 0)) ++first;
+  while (last > first && !(density[last - 1] > 0)) --last;
+  for (std::size_t a = first / merge * merge; a < last; a += merge) {
+    const std::size_t b = std::min(a + merge, n);
+    double su = 0, sd = 0;
+    for (std::size_t i = a; i < b; ++i) su += u[i], sd += density[i];
+    out.u.push_back(su / static_cast<double>(b - a));
+    out.density.push_back(sd / static_cast<double>(b - a));
+  }
+  return out;
+}
+
 namespace {
 
 double scalar_result(hid_t f, const std::string& path) {
@@ -173,6 +193,58 @@ void write_f32(hid_t parent, const std::string& name, const std::vector<double>&
                  H5Dclose, "creating " + name);
   if (H5Dwrite(set.id(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, f.data()) < 0)
     throw h5::Error("HDF5: writing " + name + " failed");
+}
+
+// A table: columns of equal length (the shorter padded with NaN) as one float32 dataset,
+// named in its attribute `columns`. A few tables a point rather than a dataset a curve: each
+// HDF5 dataset costs about 3 kB of headers and index, more than a thinned curve's data.
+void write_table(hid_t group, const std::string& name, const std::vector<std::string>& columns,
+                 const std::vector<std::vector<double>>& data) {
+  std::size_t rows = 0;
+  for (const auto& c : data) rows = std::max(rows, c.size());
+  if (rows == 0) return;
+  std::vector<double> flat;
+  flat.reserve(rows * data.size());
+  for (std::size_t i = 0; i < rows; ++i)
+    for (const auto& c : data) flat.push_back(i < c.size() ? c[i] : kNaN);
+  write_f32(group, name, flat, rows, data.size());
+  h5::write_attribute(h5::open_dataset(group, name).id(), "columns", columns);
+}
+
+// The displacement distributions of `from` (groups VARIABLE_lagK of u, density, moments, as
+// the run writes them) as two tables a variable: `displacements_VARIABLE` (u_lagK,
+// density_lagK: bins coarsened to 0.05 std) and `displacement_moments_VARIABLE` (a row a lag)
+void write_displacement_tables(hid_t from, hid_t point) {
+  constexpr double kBinWidthStd = 0.05;  // a figure's resolution; the run.h5 keeps the fine bins
+  struct Tables {
+    std::vector<std::string> columns;
+    std::vector<std::vector<double>> bins, moments;
+  };
+  std::map<std::string, Tables> by_variable;
+  std::vector<std::pair<long, std::string>> lagged;  // in lag order
+  for (const std::string& d : h5::members(from)) {
+    const std::size_t at = d.rfind("_lag");
+    if (at != std::string::npos) lagged.emplace_back(std::stol(d.substr(at + 4)), d);
+  }
+  std::sort(lagged.begin(), lagged.end());
+  for (const auto& [lag, d] : lagged) {
+    std::size_t r = 0, c = 0;
+    Tables& t = by_variable[d.substr(0, d.rfind("_lag"))];
+    const BinnedDensity b = coarsened_density(h5::read_dataset(from, d + "/u", r, c),
+                                              h5::read_dataset(from, d + "/density", r, c), kBinWidthStd);
+    t.columns.push_back(fmt::format("u_lag{}", lag));
+    t.columns.push_back(fmt::format("density_lag{}", lag));
+    t.bins.push_back(b.u);
+    t.bins.push_back(b.density);
+    const std::vector<double> m = h5::read_dataset(from, d + "/moments", r, c);
+    t.moments.resize(m.size());
+    for (std::size_t k = 0; k < m.size(); ++k) t.moments[k].push_back(m[k]);
+  }
+  for (const auto& [variable, t] : by_variable) {
+    write_table(point, "displacements_" + variable, t.columns, t.bins);
+    write_table(point, "displacement_moments_" + variable,
+                {"lag_samples", "lag_s", "count", "mean_rad", "std_rad", "skewness", "kurtosis"}, t.moments);
+  }
 }
 
 // a dataset of the run's output, copied as float32
@@ -418,19 +490,8 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
         h5::Handle g = h5::create_group(all.id(), p.name);
         for (const char* key : {"N", "gamma", "blade", "blade_z_bottom_m", "seed", "duration_s", "dt_s", "collision"})
           h5::write_attribute(g.id(), key, row[key]);
-        // a few tables a point rather than a dataset a curve: each HDF5 dataset costs about 3 kB
-        // of headers and index, more than a thinned curve's data. Columns named in `columns`.
         const auto table = [&](const std::string& name, const std::vector<std::string>& columns,
-                               const std::vector<std::vector<double>>& data) {
-          const std::size_t rows = data.empty() ? 0 : data[0].size();
-          if (rows == 0) return;
-          std::vector<double> flat;
-          flat.reserve(rows * data.size());
-          for (std::size_t i = 0; i < rows; ++i)
-            for (const auto& c : data) flat.push_back(i < c.size() ? c[i] : kNaN);
-          write_f32(g.id(), name, flat, rows, data.size());
-          h5::write_attribute(h5::open_dataset(g.id(), name).id(), "columns", columns);
-        };
+                               const std::vector<std::vector<double>>& data) { write_table(g.id(), name, columns, data); };
         const auto result = [&](const std::string& path) {
           std::size_t r = 0, c = 0;
           return h5::exists(f.id(), path) ? h5::read_dataset(f.id(), path, r, c) : std::vector<double>{};
@@ -458,15 +519,10 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
             }
           table("spectrum", columns, data);
         }
-        // the displacement histograms (~4000 bins each: theta_i's heavy tails need them) only of the blade-free beds,
-        // which the supplement shows; every point's are in its run.h5
-        if (row["blade"] == "0" && h5::exists(f.id(), "results/displacements")) {
-          h5::Handle src = h5::open_group(f.id(), "results/displacements");
-          for (const std::string& d : h5::members(src.id())) {
-            h5::Handle m = h5::require_group(g.id(), "displacements/" + d);
-            for (const char* k : {"u", "density", "moments"}) copy_f32(src.id(), d + "/" + k, m.id(), k);
-          }
-        }
+        // the displacement distributions only of the blade-free beds, which the supplement
+        // shows; every point's are in its run.h5
+        if (row["blade"] == "0" && h5::exists(f.id(), "results/displacements"))
+          write_displacement_tables(h5::open_group(f.id(), "results/displacements").id(), g.id());
         {  // the thinned series
           const std::vector<std::size_t> keep = thinned_rows(theta_c.t.size());
           const auto thin = [&](const Series& x) {
@@ -506,6 +562,11 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
       h5::Handle g = h5::open_group(all.id(), p.name);
       // kept from a summary written before the groups held their rows
       if (!h5::has_attribute(g.id(), "csv_cells")) write_row(g.id(), header, row);
+      // kept from a summary written before the distributions were tables
+      if (h5::exists(g.id(), "displacements")) {
+        write_displacement_tables(h5::open_group(g.id(), "displacements").id(), g.id());
+        h5::remove(g.id(), "displacements");
+      }
       ++done, ++kept;
     } else if (p.state == PointState::kDone) {
       lost.push_back(unreadable.empty()

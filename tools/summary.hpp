@@ -21,4 +21,13 @@ double msd_exponent(const std::vector<double>& lag_s, const std::vector<double>&
 std::vector<double> windowed_msd_exponents(const std::vector<double>& x, double dt_s, double window_s, double lo_s,
                                            double hi_s);
 
+// A distribution of u on uniform bins, coarsened for the summary: bins merged 2, 4, 8 ... at a
+// time (from the first) while the merged width stays within max_width_u, then the empty bins
+// at either end dropped. A merged bin's density is the mean of its bins', so the integral and
+// the occupied range are kept; bins left over at the end are merged as a narrower last group.
+struct BinnedDensity {
+  std::vector<double> u, density;
+};
+BinnedDensity coarsened_density(const std::vector<double>& u, const std::vector<double>& density, double max_width_u);
+
 }  // namespace vd
