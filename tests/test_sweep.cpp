@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <thread>
 #include <fstream>
+#include <memory>
 #include <random>
 #include <set>
 
@@ -292,14 +293,28 @@ base = "blade.toml"
   std::getline(csv_restored, header_again);
   std::getline(csv_restored, row_again);
   EXPECT_EQ(row_again, row);
-  {  // two summaries at once: the second is refused, naming the first
+  {  // two summaries at once: the second is refused, naming the first, after its wait
     const FileLock first((fs::path(out) / "summary").string(), "the test", "held");
     try {
-      write_summary(out, nullptr);
+      write_summary(out, nullptr, 0.3);
       ADD_FAILURE() << "two summaries wrote at once";
     } catch (const SceneError& e) {
       EXPECT_NE(std::string(e.what()).find("another `vibrodem summary`"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("summary.lock for 0.3 s"), std::string::npos) << e.what();
     }
+  }
+  {  // a summary that finishes while the second waits: the second then writes
+    auto first = std::make_unique<FileLock>((fs::path(out) / "summary").string(), "the test", "held");
+    std::thread finishes([&first] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      first.reset();
+    });
+    EXPECT_EQ(write_summary(out, nullptr, 30), 0);
+    finishes.join();
+    std::ifstream csv_after(fs::path(out) / "summary.csv");
+    std::getline(csv_after, header_again);
+    std::getline(csv_after, row_again);
+    EXPECT_EQ(row_again, row);
   }
   EXPECT_FALSE(fs::exists(fs::path(out) / "summary.h5.part"));
 

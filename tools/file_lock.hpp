@@ -1,6 +1,7 @@
 // An exclusive lock on FILE (through FILE.lock, created and removed with the lock), held
-// while one process writes FILE: a second writer is refused at once, with a message naming
-// the file, rather than let truncate or interleave with the first.
+// while one process writes FILE: a second writer is refused, with a message naming the file,
+// rather than let truncate or interleave with the first; at once, or after waiting up to
+// wait_s for a holder whose work is short.
 #pragma once
 
 #include <fcntl.h>
@@ -10,8 +11,10 @@
 
 #include <fmt/format.h>
 
+#include <chrono>
 #include <filesystem>
 #include <string>
+#include <thread>
 #include <system_error>
 
 #include "tools/scene.hpp"
@@ -21,13 +24,20 @@ namespace vd {
 class FileLock {
  public:
   // what names the file in a refusal ("--out run.h5"); why_held says who holds it
-  FileLock(const std::string& file, const std::string& what, const std::string& why_held) : path_(file + ".lock") {
+  FileLock(const std::string& file, const std::string& what, const std::string& why_held, double wait_s = 0)
+      : path_(file + ".lock") {
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_s);
     for (;;) {
       fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT, 0644);
       if (fd_ < 0) throw SceneError(fmt::format("{}: cannot create {} (is the directory writable?)", what, path_));
       if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
         ::close(fd_);
-        throw SceneError(fmt::format("{}: {} (it holds {})", what, why_held, path_));
+        if (std::chrono::steady_clock::now() < give_up) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
+          continue;
+        }
+        throw SceneError(wait_s > 0 ? fmt::format("{}: {} (it has held {} for {:g} s)", what, why_held, path_, wait_s)
+                                    : fmt::format("{}: {} (it holds {})", what, why_held, path_));
       }
       // the lock is ours only if its file is still the one at the path: a holder that ended
       // between our open and our flock removed the file we locked

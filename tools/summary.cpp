@@ -328,7 +328,7 @@ std::map<std::string, std::map<std::string, std::string>> done_rows(const fs::pa
 
 }  // namespace
 
-int write_summary(const std::string& dir, const std::function<void(const std::string&)>& say) {
+int write_summary(const std::string& dir, const std::function<void(const std::string&)>& say, double lock_wait_s) {
   const std::vector<PointStatus> points = sweep_status(dir);
   std::vector<std::string> header = {"point", "state", "blade", "N", "gamma", "blade_z_bottom_m", "seed", "duration_s", "dt_s",
                                      "collision", "phi", "ke_translational_per_grain_j", "ke_rotational_per_grain_j",
@@ -344,7 +344,7 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
 
   const std::string csv_path = (fs::path(dir) / "summary.csv").string(), h5_path = (fs::path(dir) / "summary.h5").string();
   const FileLock lock((fs::path(dir) / "summary").string(), "vibrodem summary " + dir,
-                      "another `vibrodem summary` is writing this sweep's summary: let it finish");
+                      "another `vibrodem summary` is writing this sweep's summary: let it finish", lock_wait_s);
   std::ostringstream csv;
   for (std::size_t i = 0; i < header.size(); ++i) csv << (i ? "," : "") << header[i];
   csv << "\n";

@@ -9,7 +9,12 @@
 namespace vd {
 
 // Returns 0; throws on a directory that is not a sweep. Points not done are listed as such.
-int write_summary(const std::string& dir, const std::function<void(const std::string&)>& say);
+// Another summary of DIR writing is waited for up to lock_wait_s, then refused.
+int write_summary(const std::string& dir, const std::function<void(const std::string&)>& say, double lock_wait_s = 0);
+
+// how long `vibrodem summary` and a finished sweep wait for another summary of the same
+// directory (one of the paper's whole grid takes about 15 s)
+constexpr double kSummaryLockWaitS = 120;
 
 // the msd's exponent over a lag window: the least-squares slope of log msd against log lag
 // over the lags in [lo_s, hi_s] (NaN with fewer than three, or a msd not positive)

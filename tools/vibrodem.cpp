@@ -227,7 +227,7 @@ int cmd_sweep(const SweepCli& c) {
     return 0;
   }
   const int code = run_sweep_local(s, c.out, o, say);
-  if (code == 0) write_summary(c.out, say);
+  if (code == 0) write_summary(c.out, say, kSummaryLockWaitS);
   return code;
 }
 
@@ -304,7 +304,7 @@ int main(int argc, char** argv) {
     if (*check) return vd::cmd_check(scene);
     if (*sweep) return vd::cmd_sweep(sc);
     if (*run_point) return vd::run_point(point, point_threads);
-    if (*summary) return vd::write_summary(summary_dir, vd::say);
+    if (*summary) return vd::write_summary(summary_dir, vd::say, vd::kSummaryLockWaitS);
   } catch (const vd::SceneError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
