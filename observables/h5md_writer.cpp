@@ -453,7 +453,7 @@ std::string xdmf_companion(const std::string& h5md_path) {
   return std::filesystem::path(h5md_path).replace_extension(".xdmf").string();
 }
 
-void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path, const std::string& named_h5md_path) {
+std::string xdmf_views(const std::string& h5md_path, const std::string& xdmf_path, const std::string& named_h5md_path) {
   namespace fs = std::filesystem;
   h5::Handle file = h5::open_file_rw(h5md_path);
   const std::string g = kGrains;
@@ -530,13 +530,17 @@ void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path, cons
   }
   x << "  </Domain>\n</Xdmf>\n";
   file.close();
+  return x.str();
+}
 
+void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path, const std::string& named_h5md_path) {
+  const std::string text = xdmf_views(h5md_path, xdmf_path, named_h5md_path);
   const std::string part = xdmf_path + ".part";
   std::ofstream out(part);
-  out << x.str();
+  out << text;
   out.close();
   if (!out) throw h5::Error("writing " + part + " failed");
-  fs::rename(part, xdmf_path);
+  std::filesystem::rename(part, xdmf_path);
 }
 
 }  // namespace vd

@@ -79,6 +79,9 @@ void write_h5md_header(std::int64_t h5_file, const H5mdMetadata& meta);
 // frame each. Opens the file read-write; the XDMF file appears whole or not at all. The XDMF
 // names named_h5md_path: h5md_path itself, or the name a copy written here will be renamed to.
 void write_xdmf(const std::string& h5md_path, const std::string& xdmf_path, const std::string& named_h5md_path);
+// The same in two steps: the views added to h5md_path and the XDMF text returned, for a
+// caller that renames the HDF5 file into place before the XDMF that names its views.
+std::string xdmf_views(const std::string& h5md_path, const std::string& xdmf_path, const std::string& named_h5md_path);
 
 // where run and fill put that companion: the output's path with .xdmf for its extension
 std::string xdmf_companion(const std::string& h5md_path);

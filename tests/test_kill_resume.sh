@@ -4,7 +4,7 @@
 # injects the kill at a chosen write: the last of the output's flush before each checkpoint
 # (there, a kill before HDF5 rewrites its superblock leaves metadata beyond the allocation
 # the old one records), and the last writes of the run (results, final state, XDMF views,
-# made in a copy).
+# made in a copy), and the renames that put them in place.
 #   tests/test_kill_resume.sh VIBRODEM SOURCE_DIR WORK_DIR
 set -uo pipefail
 VIBRODEM=$1; SRC=$2; WORK=$3
@@ -59,6 +59,44 @@ if len(names) < 30 or differ:
     sys.exit(f"FAIL: killed at write {sys.argv[3]}, resumed: {len(differ)} of {len(names)} datasets differ: {differ[:3]}")
 PY
   echo "killed at write $n of $total ($(grep -oE 'resumed from [^ ]+ at t = [0-9.]+|starting afresh' resumed.log | head -1)): bitwise the uninterrupted run"
+  checked=$((checked + 1))
+done
+# the renames that put the last writes in place: killed at each, an XDMF that exists names
+# only views its output holds (ParaView could open it), and the resume ends bitwise as above
+strace -qq -e trace=rename -o renames.trace "$VIBRODEM" run bed.toml --out r.h5 --threads 1 > /dev/null 2>&1 ||
+  { echo "FAIL: the run tracing renames failed"; exit 1; }
+mapfile -t renames < <(grep -n 'rename(' renames.trace | sed -nE 's/^([0-9]+):.*rename\("r\.(h5\.final|xdmf)\.part".*/\1/p')
+[ "${#renames[@]}" = 2 ] || { echo "FAIL: expected the renames of the final copy and the XDMF, found ${#renames[@]}"; exit 1; }
+for n in "${renames[@]}"; do
+  rm -f out.h5 out.h5.* out.xdmf out.xdmf.part
+  strace -qq -o /dev/null -e trace=rename -e inject=rename:signal=SIGKILL:when=$n \
+    "$VIBRODEM" run bed.toml --out out.h5 --threads 1 > killed.log 2>&1
+  [ "$?" = 137 ] || { echo "FAIL: rename $n: the run was not killed there"; exit 1; }
+  if [ -e out.xdmf ]; then
+    /usr/bin/python3 - out.xdmf out.h5 <<'PY' || exit 1
+import re, sys
+import h5py
+views = re.findall(r":/(xdmf/frame_[0-9]+/\w+)<", open(sys.argv[1]).read())
+missing = [v for v in views if v not in h5py.File(sys.argv[2], "r")]
+if not views or missing:
+    sys.exit(f"FAIL: killed at a rename, {sys.argv[1]} names {len(missing)} views {sys.argv[2]} lacks")
+PY
+  fi
+  "$VIBRODEM" run bed.toml --out out.h5 --threads 1 --resume-or-start > resumed.log 2>&1 ||
+    { echo "FAIL: killed at rename $n, the run did not resume:"; tail -2 resumed.log; exit 1; }
+  [ -s out.xdmf ] || { echo "FAIL: killed at rename $n, resumed: no out.xdmf"; exit 1; }
+  /usr/bin/python3 - ref.h5 out.h5 "$n" <<'PY' || exit 1
+import sys
+import h5py
+import numpy as np
+ref, got = (h5py.File(p, "r") for p in sys.argv[1:3])
+names = []
+ref.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) and n.split("/")[0] in ("results", "state", "observables", "particles") else None)
+differ = [n for n in names if n not in got or not np.array_equal(ref[n][()], got[n][()], equal_nan=True)]
+if len(names) < 30 or differ:
+    sys.exit(f"FAIL: killed at rename {sys.argv[3]}, resumed: {len(differ)} of {len(names)} datasets differ: {differ[:3]}")
+PY
+  echo "killed at rename $n ($(grep -oE 'resumed from [^ ]+ at t = [0-9.]+|starting afresh' resumed.log | head -1)): bitwise the uninterrupted run"
   checked=$((checked + 1))
 done
 [ -z "$(ls ./*.part 2>/dev/null)" ] || { echo "FAIL: half-written files left: $(ls ./*.part)"; exit 1; }

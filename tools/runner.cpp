@@ -454,11 +454,13 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   constexpr std::uint64_t kHeldForFinalBytes = std::uint64_t{8} << 20;
   DiskReserve::hold_past_end(final_copy.path(), kHeldForFinalBytes + e.grains().size() * 16 * sizeof(double));
   write_final(final_copy.path(), s, w, steps, loop_s, c.segments + 1, oc);
+  std::string xdmf;  // renamed into place after the output that holds its views
   if (snapshot_every) {
     DiskReserve::hold_past_end(final_copy.path(), kHeldForFinalBytes + (c.done / snapshot_every + 1) * 4096);
-    write_xdmf(final_copy.path(), xdmf_companion(out), out);
+    xdmf = xdmf_views(final_copy.path(), xdmf_companion(out), out);
   }
   final_copy.rename_to(out);
+  if (!xdmf.empty()) write_atomic(xdmf_companion(out), xdmf);
   std::filesystem::remove(ckpt);  // the run is complete: nothing to resume
 
   const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;

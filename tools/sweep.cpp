@@ -175,18 +175,6 @@ void absolute_paths(toml::table& scene, const fs::path& base_dir) {
 
 }  // namespace
 
-void write_atomic(const std::string& path, const std::string& text) {
-  PartFile part(path + ".part");  // nothing left half-written
-  {
-    std::ofstream out(part.path(), std::ios::binary | std::ios::trunc);
-    if (!out.is_open())  // a read-only or missing directory, not a full disk
-      throw std::runtime_error(fmt::format("{}: cannot create the file ({})", path, std::strerror(errno)));
-    out << text;
-    if (!out.flush()) throw std::runtime_error(fmt::format("{}: cannot write the file (is the disk full?)", path));
-  }
-  part.rename_to(path);
-}
-
 Sweep load_sweep(const std::string& path) {
   Sweep sw;
   sw.file = path;

@@ -57,10 +57,6 @@ Sweep load_sweep(const std::string& path);
 // that differs. Writes nothing when it throws.
 void write_sweep(const Sweep& s, const std::string& dir);
 
-// Writes PATH.part, then renames it to PATH: a file that exists is whole. Throws
-// std::runtime_error naming the file when it cannot be written (a full disk).
-void write_atomic(const std::string& path, const std::string& text);
-
 enum class PointState { kPending, kRunning, kDone, kFailed };
 struct PointStatus {
   std::string name, dir;

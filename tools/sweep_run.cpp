@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "tools/initial_grains.hpp"
+#include "tools/part_file.hpp"
 #include "tools/runner.hpp"
 #include "tools/scene.hpp"
 #include "tools/sweep.hpp"
