@@ -221,6 +221,39 @@ TEST_F(Runner, ACheckpointResumesOnlyTheRunThatWroteIt) {
   }
 }
 
+// Two outputs sharing a [checkpoint] file one after the other: the second would overwrite
+// the first's progress at its first checkpoint, so it is refused while the first could still
+// resume, and runs once that progress is gone (the first restarted elsewhere, or finished)
+TEST_F(Runner, ARunDoesNotOverwriteAnotherOutputsCheckpoint) {
+  const std::string shared = kScene + "\n[checkpoint]\nfile = \"" + path("shared.checkpoint") + "\"\n";
+  const Scene t = load_scene(write("shared.toml", shared));
+  RunOptions a;
+  a.out = path("a.h5");
+  a.handle_signals = false;
+  a.stop_after_steps = 200;
+  ASSERT_EQ(run_scene(t, a, nullptr), kExitInterrupted);
+  ASSERT_TRUE(checkpoint_fits_output(t, a.out));
+  RunOptions b = a;
+  b.out = path("b.h5");
+  try {
+    run_scene(t, b, nullptr);
+    ADD_FAILURE() << "overwrote another output's checkpoint";
+  } catch (const SceneError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("holds the progress of another output, " + path("a.h5")), std::string::npos) << m;
+    EXPECT_NE(m.find("its own [checkpoint] file"), std::string::npos) << m;
+  }
+  EXPECT_TRUE(checkpoint_fits_output(t, a.out));  // untouched: the first still resumes
+  EXPECT_FALSE(fs::exists(b.out));                 // and nothing of the second was written
+  // the first output started afresh: its old progress is nothing to keep
+  RunOptions again = a;
+  again.stop_after_steps = 50;
+  ASSERT_EQ(run_scene(t, again, nullptr), kExitInterrupted);
+  fs::remove(a.out);  // the first output gone: the checkpoint resumes nothing
+  EXPECT_EQ(run_scene(t, b, nullptr), kExitInterrupted);
+  EXPECT_TRUE(checkpoint_fits_output(t, b.out));
+}
+
 // A checkpoint is named parts (h5ls lists them). One whose bytes changed (a grain's value, an
 // observer's, a boundary's), a part of the wrong shape with a forged checksum, an older
 // layout and a foreign file are each refused, naming the part, before anything is restored.

@@ -137,6 +137,7 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
     h5::write_attribute(f.id(), "duration_s", c.duration_s);
     h5::write_attribute(f.id(), "sample_every_steps", static_cast<std::int64_t>(c.sample_every_steps));
     if (!c.run_id.empty()) h5::write_attribute(f.id(), "run_id", c.run_id);
+    if (!c.output.empty()) h5::write_attribute(f.id(), "output", c.output);
 
     const EngineSnapshot& e = c.engine;
     h5::Handle eg = h5::create_group(f.id(), "engine");
@@ -174,11 +175,14 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
   part.rename_to(path);  // atomic: a checkpoint that exists is whole
 }
 
-std::optional<std::string> checkpoint_run_id(const std::string& path) {
+std::optional<CheckpointOwner> checkpoint_owner(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) return std::nullopt;
   try {
     h5::Handle f = h5::open_file_read(path);
-    return h5::has_attribute(f.id(), "run_id") ? h5::read_string_attribute(f.id(), "run_id") : std::string();
+    CheckpointOwner owner;
+    if (h5::has_attribute(f.id(), "run_id")) owner.run_id = h5::read_string_attribute(f.id(), "run_id");
+    if (h5::has_attribute(f.id(), "output")) owner.output = h5::read_string_attribute(f.id(), "output");
+    return owner;
   } catch (const std::exception&) {
     return std::nullopt;
   }
@@ -205,6 +209,7 @@ Checkpoint read_checkpoint(const std::string& path, const Scene& s) {
     c.scene_file = h5::read_string_attribute(f.id(), "scene_file");
     // none in a checkpoint written before runs had ids: it pairs with an output that has none
     c.run_id = h5::has_attribute(f.id(), "run_id") ? h5::read_string_attribute(f.id(), "run_id") : "";
+    c.output = h5::has_attribute(f.id(), "output") ? h5::read_string_attribute(f.id(), "output") : "";
     if (c.engine_version != VIBRODEM_VERSION)
       in.refuse(fmt::format("written by engine version {}, this is {}", c.engine_version, VIBRODEM_VERSION));
     if (c.scene_toml != s.text)

@@ -2,7 +2,8 @@
 // datasets that h5ls lists. Layout (format version EngineSnapshot::kVersion):
 //   /                 attributes: creator, format_version, engine_version, scene_file,
 //                     scene_toml, duration_s, sample_every_steps, run_id (the output's too:
-//                     a checkpoint resumes only the run that wrote it)
+//                     a checkpoint resumes only the run that wrote it), output (that
+//                     output's absolute path: another output's run will not overwrite it)
 //   /engine           attributes: step, list_builds, sorts, contact_work_j, wall_work_j
 //   /engine/grains    (N, 18) float64 by grain id, attribute `columns` (EngineSnapshot)
 //   /engine/contacts/lower_id, higher_id  (n,) int64; shear_m (n, 3) float64
@@ -34,6 +35,7 @@ struct RunCounters {
 struct Checkpoint {
   std::string scene_file, scene_toml, engine_version;
   std::string run_id;  // drawn when the run starts; its output's /parameters carry it too
+  std::string output;  // the absolute path of the output it resumes
   double duration_s = 0;
   std::uint64_t sample_every_steps = 0;
   EngineSnapshot engine;
@@ -46,8 +48,11 @@ void write_checkpoint(const std::string& path, const Scene& s, const Checkpoint&
 // refuses (std::runtime_error naming the file and the part) a missing, foreign, older,
 // truncated or altered checkpoint, or one written for another scene or engine version
 Checkpoint read_checkpoint(const std::string& path, const Scene& s);
-// the run id a checkpoint carries: none if it is missing or unreadable, "" if it has no id
-// (written before runs had ids)
-std::optional<std::string> checkpoint_run_id(const std::string& path);
+// the run a checkpoint belongs to: none if it is missing or unreadable; an empty run_id if it
+// was written before runs had ids, an empty output before checkpoints named their output
+struct CheckpointOwner {
+  std::string run_id, output;
+};
+std::optional<CheckpointOwner> checkpoint_owner(const std::string& path);
 
 }  // namespace vd

@@ -180,11 +180,28 @@ std::string checkpoint_path(const Scene& s, const std::string& out) {
 }
 
 bool checkpoint_fits_output(const Scene& s, const std::string& out) {
-  const std::optional<std::string> checkpoint = checkpoint_run_id(checkpoint_path(s, out)), output = output_run_id(out);
-  return checkpoint && output && *checkpoint == *output;
+  const std::optional<CheckpointOwner> checkpoint = checkpoint_owner(checkpoint_path(s, out));
+  const std::optional<std::string> output = output_run_id(out);
+  return checkpoint && output && checkpoint->run_id == *output;
 }
 
 namespace {
+std::string absolute_path(const std::string& path) { return std::filesystem::absolute(path).lexically_normal().string(); }
+
+// A run that starts afresh overwrites its checkpoint file at its first checkpoint: refused
+// when that file holds the progress of another output (a [checkpoint] file two outputs
+// share) that could still resume from it.
+void check_checkpoint_is_ours(const std::string& ckpt, const std::string& out) {
+  const std::optional<CheckpointOwner> owner = checkpoint_owner(ckpt);
+  if (!owner || owner->output.empty() || owner->output == absolute_path(out)) return;
+  const std::optional<std::string> owner_run = output_run_id(owner->output);
+  if (!owner_run || *owner_run != owner->run_id) return;  // that output is gone or started again
+  throw SceneError(fmt::format("checkpoint {}: holds the progress of another output, {} (resume that run with "
+                               "--resume --out {}); a run onto {} would overwrite it: give this run its own "
+                               "[checkpoint] file, or remove {} to discard that progress",
+                               ckpt, owner->output, owner->output, out, ckpt));
+}
+
 // 64 random bits in hex: tells one run's output and checkpoints from another's
 std::string new_run_id() {
   std::random_device rd;
@@ -204,6 +221,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   const FileLock ckpt_lock(ckpt, "checkpoint " + ckpt, "another run is writing it");
   Checkpoint resumed;
   std::string run_id = new_run_id();
+  if (!o.resume) check_checkpoint_is_ours(ckpt, out);
   if (o.resume) {
     resumed = read_checkpoint(ckpt, s);
     run_id = resumed.run_id;  // the output must carry it (H5mdWriter::reopen checks)
@@ -321,6 +339,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     k.duration_s = s.duration_s;
     k.sample_every_steps = se;
     k.run_id = run_id;
+    k.output = absolute_path(out);
     k.engine = e.snapshot();
     k.observers = observers.save();
     k.counters = c;
