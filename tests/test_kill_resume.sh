@@ -68,7 +68,7 @@ strace -qq -e trace=rename -o renames.trace "$VIBRODEM" run bed.toml --out r.h5 
 mapfile -t renames < <(grep -n 'rename(' renames.trace | sed -nE 's/^([0-9]+):.*rename\("r\.(h5\.final|xdmf)\.part".*/\1/p')
 [ "${#renames[@]}" = 2 ] || { echo "FAIL: expected the renames of the final copy and the XDMF, found ${#renames[@]}"; exit 1; }
 for n in "${renames[@]}"; do
-  rm -f out.h5 out.h5.* out.xdmf out.xdmf.part
+  rm -f out.h5 out.h5.* out.xdmf.part  # the last out.xdmf left: a fresh start must not keep it
   strace -qq -o /dev/null -e trace=rename -e inject=rename:signal=SIGKILL:when=$n \
     "$VIBRODEM" run bed.toml --out out.h5 --threads 1 > killed.log 2>&1
   [ "$?" = 137 ] || { echo "FAIL: rename $n: the run was not killed there"; exit 1; }

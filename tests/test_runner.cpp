@@ -223,7 +223,8 @@ TEST_F(Runner, ACheckpointResumesOnlyTheRunThatWroteIt) {
 
 // Two outputs sharing a [checkpoint] file one after the other: the second would overwrite
 // the first's progress at its first checkpoint, so it is refused while the first could still
-// resume, and runs once that progress is gone (the first restarted elsewhere, or finished)
+// resume, and runs once that progress is nothing to keep: the first output started again
+// (under another checkpoint file), or gone
 TEST_F(Runner, ARunDoesNotOverwriteAnotherOutputsCheckpoint) {
   const std::string shared = kScene + "\n[checkpoint]\nfile = \"" + path("shared.checkpoint") + "\"\n";
   const Scene t = load_scene(write("shared.toml", shared));
@@ -235,23 +236,39 @@ TEST_F(Runner, ARunDoesNotOverwriteAnotherOutputsCheckpoint) {
   ASSERT_TRUE(checkpoint_fits_output(t, a.out));
   RunOptions b = a;
   b.out = path("b.h5");
-  try {
-    run_scene(t, b, nullptr);
-    ADD_FAILURE() << "overwrote another output's checkpoint";
-  } catch (const SceneError& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("holds the progress of another output, " + path("a.h5")), std::string::npos) << m;
-    EXPECT_NE(m.find("its own [checkpoint] file"), std::string::npos) << m;
-  }
+  const auto refused = [&](const RunOptions& o, const std::string& owner) {
+    try {
+      run_scene(t, o, nullptr);
+      ADD_FAILURE() << o.out << " overwrote another output's checkpoint";
+    } catch (const SceneError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("holds the progress of another output, " + owner), std::string::npos) << m;
+      EXPECT_NE(m.find("--resume --out " + owner), std::string::npos) << m;
+      EXPECT_NE(m.find("its own [checkpoint] file"), std::string::npos) << m;
+    }
+    EXPECT_FALSE(fs::exists(o.out)) << "nothing of the refused run is written";
+  };
+  refused(b, path("a.h5"));
   EXPECT_TRUE(checkpoint_fits_output(t, a.out));  // untouched: the first still resumes
-  EXPECT_FALSE(fs::exists(b.out));                 // and nothing of the second was written
-  // the first output started afresh: its old progress is nothing to keep
-  RunOptions again = a;
+  RunOptions again = a;  // the first output itself starting afresh: its old progress is its own to drop
   again.stop_after_steps = 50;
   ASSERT_EQ(run_scene(t, again, nullptr), kExitInterrupted);
-  fs::remove(a.out);  // the first output gone: the checkpoint resumes nothing
-  EXPECT_EQ(run_scene(t, b, nullptr), kExitInterrupted);
+  refused(b, path("a.h5"));
+
+  // the first output started again under its own checkpoint file: the shared one holds
+  // progress nothing resumes, and the second runs
+  const Scene own = load_scene(write("own.toml", kScene + "\n[checkpoint]\nfile = \"" + path("own.checkpoint") + "\"\n"));
+  ASSERT_EQ(run_scene(own, again, nullptr), kExitInterrupted);
+  EXPECT_FALSE(checkpoint_fits_output(t, a.out));
+  ASSERT_EQ(run_scene(t, b, nullptr), kExitInterrupted);
   EXPECT_TRUE(checkpoint_fits_output(t, b.out));
+  // a third output is refused while the second could resume, and runs once it is gone
+  RunOptions c = a;
+  c.out = path("c.h5");
+  refused(c, path("b.h5"));
+  fs::remove(b.out);
+  EXPECT_EQ(run_scene(t, c, nullptr), kExitInterrupted);
+  EXPECT_TRUE(checkpoint_fits_output(t, c.out));
 }
 
 // A checkpoint is named parts (h5ls lists them). One whose bytes changed (a grain's value, an

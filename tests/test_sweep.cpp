@@ -263,6 +263,13 @@ base = "blade.toml"
   // the run's output removed (the directory kept without its large files): the summary
   // written again keeps the point's row and curves as they were
   fs::remove(fs::path(point) / "run.h5");
+  {  // and a kept group from before the distributions were tables (the only copy) is converted bin for bin
+    h5::Handle rw = h5::open_file_rw((fs::path(out) / "summary.h5").string());
+    h5::Handle old = h5::require_group(rw.id(), "points/seed=3/displacements/theta_c_lag10");
+    h5::write_dataset(old.id(), "u", {-1.5, -0.5, 0.5, 1.5, 2.5}, 5, 1);
+    h5::write_dataset(old.id(), "density", {0.25, 0.5, 0.25, 0.0, 0.0}, 5, 1);
+    h5::write_dataset(old.id(), "moments", {10, 0.0162, 1000, 0, 1, 0, 3}, 7, 1);
+  }
   EXPECT_EQ(run_point(point, 1), 0);  // still done: not run again
   EXPECT_FALSE(fs::exists(fs::path(point) / "run.h5"));
   ASSERT_EQ(write_summary(out, nullptr), 0);
@@ -280,6 +287,10 @@ base = "blade.toml"
   ASSERT_EQ(series_again.size(), kept_series.size());  // the same bits (the series hold NaNs: no omega_s yet)
   EXPECT_EQ(std::memcmp(series_again.data(), kept_series.data(), kept_series.size() * sizeof(double)), 0);
   EXPECT_EQ(h5::read_string_array_attribute(h5::open_dataset(g.id(), "points/seed=3/series").id(), "columns"), columns);
+  EXPECT_FALSE(h5::exists(g.id(), "points/seed=3/displacements"));
+  EXPECT_EQ(h5::read_dataset(g.id(), "points/seed=3/displacements_theta_c", r, c),
+            (std::vector<double>{-1.5, 0.25, -0.5, 0.5, 0.5, 0.25}));  // u, density a row; the empty tail cut
+  EXPECT_EQ(h5::read_dataset(g.id(), "points/seed=3/displacement_moments_theta_c", r, c)[0], 10);
   g = h5::Handle();
 
   // stopped between renaming summary.h5 and summary.csv (the table older than the curves):
@@ -300,7 +311,7 @@ base = "blade.toml"
       ADD_FAILURE() << "two summaries wrote at once";
     } catch (const SceneError& e) {
       EXPECT_NE(std::string(e.what()).find("another `vibrodem summary`"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("summary.lock for 0.3 s"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("summary.lock after 0.3 s"), std::string::npos) << e.what();
     }
   }
   {  // a summary that finishes while the second waits: the second then writes
@@ -506,6 +517,14 @@ TEST(Summary, CoarsenedDistributionsKeepTheirIntegralAndRange) {
   const BinnedDensity same = coarsened_density(u, density, 0.003);
   EXPECT_EQ(same.u.size(), static_cast<std::size_t>(std::count_if(density.begin(), density.end(), [](double d) { return d > 0; })));
   EXPECT_TRUE(coarsened_density({}, {}, 0.05).u.empty());
+  EXPECT_TRUE(coarsened_density(u, std::vector<double>(n, 0.0), 0.05).u.empty());  // nothing occupied
+  // 4097 bins: the last group is the one bin left over, its width that bin's
+  std::vector<double> u_odd = u, d_odd = density;
+  u_odd.push_back(8 + 0.5 * w);
+  d_odd.push_back(1e-3);
+  const BinnedDensity odd = coarsened_density(u_odd, d_odd, 0.05);
+  EXPECT_DOUBLE_EQ(odd.density.back(), 1e-3);
+  EXPECT_DOUBLE_EQ(odd.u.back(), 8 + 0.5 * w);
 }
 
 }  // namespace

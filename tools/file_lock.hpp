@@ -11,7 +11,9 @@
 
 #include <fmt/format.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <string>
 #include <thread>
@@ -31,12 +33,15 @@ class FileLock {
       fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT, 0644);
       if (fd_ < 0) throw SceneError(fmt::format("{}: cannot create {} (is the directory writable?)", what, path_));
       if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+        const int err = errno;
         ::close(fd_);
+        if (err != EWOULDBLOCK)  // a file system without flock, say: not another writer
+          throw SceneError(fmt::format("{}: cannot lock {}: {}", what, path_, std::strerror(err)));
         if (std::chrono::steady_clock::now() < give_up) {
           std::this_thread::sleep_for(std::chrono::milliseconds(100));
           continue;
         }
-        throw SceneError(wait_s > 0 ? fmt::format("{}: {} (it has held {} for {:g} s)", what, why_held, path_, wait_s)
+        throw SceneError(wait_s > 0 ? fmt::format("{}: {} (it still held {} after {:g} s)", what, why_held, path_, wait_s)
                                     : fmt::format("{}: {} (it holds {})", what, why_held, path_));
       }
       // the lock is ours only if its file is still the one at the path: a holder that ended

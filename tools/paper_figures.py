@@ -282,9 +282,9 @@ def fig_c_vs_n(s, out, made):
         ax.set_xticks([300, 700, 1300, 2600])
         ax.set_xticklabels(["300", "700", "1300", "2600"])
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.text(1440, -0.35, "paper's\n$N_c$", ha="center", fontsize=5.5, color="0.4")
+        ax.text(1440, -0.48, "paper's\n$N_c$", ha="center", va="bottom", fontsize=5.5, color="0.4")
         ax.set_xlabel("N")
-        ax.set_ylim(-0.4, 1.05)
+        ax.set_ylim(-0.5, 1.05)
         ax.axhline(0, color="0.6", lw=0.5)
         ax.set_title(f"blade edge at {z * 1e3:g} mm", fontsize=7)
     axes[0][0].set_ylabel("covariance C")
@@ -876,6 +876,8 @@ def displacement_distributions(s, row, variable):
     for lag, t in zip(lags, lag_s):
         u = s.column(g, "displacements_" + variable, f"u_lag{lag}")
         d = s.column(g, "displacements_" + variable, f"density_lag{lag}")
+        if u is None or d is None:  # a lag with no occupied bins
+            continue
         keep = np.isfinite(u) & np.isfinite(d)  # a table's shorter columns are padded with NaN
         out.append((float(t), u[keep], d[keep]))
     return out

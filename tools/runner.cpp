@@ -9,6 +9,7 @@
 #include <csignal>
 #include <unistd.h>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <random>
@@ -185,23 +186,26 @@ bool checkpoint_fits_output(const Scene& s, const std::string& out) {
   return checkpoint && output && checkpoint->run_id == *output;
 }
 
-namespace {
-std::string absolute_path(const std::string& path) { return std::filesystem::absolute(path).lexically_normal().string(); }
-
-// A run that starts afresh overwrites its checkpoint file at its first checkpoint: refused
-// when that file holds the progress of another output (a [checkpoint] file two outputs
-// share) that could still resume from it.
-void check_checkpoint_is_ours(const std::string& ckpt, const std::string& out) {
+void check_checkpoint_is_ours(const Scene& s, const std::string& out) {
+  namespace fs = std::filesystem;
+  if (s.checkpoint.file.empty()) return;  // OUT.checkpoint is OUT's by its name (a copy's is the copy's)
+  const std::string& ckpt = s.checkpoint.file;
   const std::optional<CheckpointOwner> owner = checkpoint_owner(ckpt);
-  if (!owner || owner->output.empty() || owner->output == absolute_path(out)) return;
+  if (!owner || owner->output.empty()) return;  // none, or written before checkpoints named their output
+  std::error_code ec;
+  if (!fs::exists(owner->output, ec)) return;  // that output is gone: nothing resumes from it
+  if (owner->output == fs::absolute(out).lexically_normal().string() || fs::equivalent(owner->output, out, ec)) return;
   const std::optional<std::string> owner_run = output_run_id(owner->output);
-  if (!owner_run || *owner_run != owner->run_id) return;  // that output is gone or started again
-  throw SceneError(fmt::format("checkpoint {}: holds the progress of another output, {} (resume that run with "
-                               "--resume --out {}); a run onto {} would overwrite it: give this run its own "
-                               "[checkpoint] file, or remove {} to discard that progress",
-                               ckpt, owner->output, owner->output, out, ckpt));
+  if (owner_run && *owner_run != owner->run_id) return;  // that output was started again
+  throw SceneError(fmt::format("[checkpoint] file {}: holds the progress of another output, {}{}; a run onto {} would "
+                               "overwrite it: give this run its own [checkpoint] file, or remove {} to discard that "
+                               "progress", ckpt, owner->output,
+                               owner_run ? fmt::format(" (resume it: vibrodem run {} --resume --out {})", s.file, owner->output)
+                                         : " (unreadable now, so whether it can resume is not known)",
+                               out, ckpt));
 }
 
+namespace {
 // 64 random bits in hex: tells one run's output and checkpoints from another's
 std::string new_run_id() {
   std::random_device rd;
@@ -221,7 +225,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   const FileLock ckpt_lock(ckpt, "checkpoint " + ckpt, "another run is writing it");
   Checkpoint resumed;
   std::string run_id = new_run_id();
-  if (!o.resume) check_checkpoint_is_ours(ckpt, out);
+  if (!o.resume) check_checkpoint_is_ours(s, out);
   if (o.resume) {
     resumed = read_checkpoint(ckpt, s);
     run_id = resumed.run_id;  // the output must carry it (H5mdWriter::reopen checks)
@@ -325,6 +329,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     name_columns();
     say(fmt::format("resumed from {} at t = {:.6g} s (step {} of {})", ckpt, e.time_s(), c.done, steps));
   } else {
+    std::filesystem::remove(xdmf_companion(out));  // an earlier run's, naming views this one will not have
     writer = std::make_unique<H5mdWriter>(out, meta);
     name_columns();
     sample();
@@ -339,7 +344,7 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
     k.duration_s = s.duration_s;
     k.sample_every_steps = se;
     k.run_id = run_id;
-    k.output = absolute_path(out);
+    k.output = std::filesystem::absolute(out).lexically_normal().string();
     k.engine = e.snapshot();
     k.observers = observers.save();
     k.counters = c;
@@ -473,13 +478,18 @@ int run_scene(Scene s, const RunOptions& o, const ProgressFn& say_fn) {
   constexpr std::uint64_t kHeldForFinalBytes = std::uint64_t{8} << 20;
   DiskReserve::hold_past_end(final_copy.path(), kHeldForFinalBytes + e.grains().size() * 16 * sizeof(double));
   write_final(final_copy.path(), s, w, steps, loop_s, c.segments + 1, oc);
-  std::string xdmf;  // renamed into place after the output that holds its views
+  // the XDMF written whole beside the copy, and renamed after it: it names views only the
+  // finished output holds
+  PartFile xdmf(xdmf_companion(out) + ".part");
   if (snapshot_every) {
     DiskReserve::hold_past_end(final_copy.path(), kHeldForFinalBytes + (c.done / snapshot_every + 1) * 4096);
-    xdmf = xdmf_views(final_copy.path(), xdmf_companion(out), out);
+    const std::string text = xdmf_views(final_copy.path(), xdmf_companion(out), out);
+    std::ofstream x(xdmf.path(), std::ios::binary | std::ios::trunc);
+    x << text;
+    if (!x.flush()) throw h5::Error(fmt::format("{}: cannot write the file (is the disk full?)", xdmf.path()));
   }
   final_copy.rename_to(out);
-  if (!xdmf.empty()) write_atomic(xdmf_companion(out), xdmf);
+  if (snapshot_every) xdmf.rename_to(xdmf_companion(out));
   std::filesystem::remove(ckpt);  // the run is complete: nothing to resume
 
   const double z_c = w.walls ? w.walls->motion().offset_z(e.time_s()) : 0.0;

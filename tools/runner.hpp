@@ -61,6 +61,10 @@ std::string checkpoint_path(const Scene& s, const std::string& out);
 // id. A checkpoint left by an earlier run of OUT, or by another output sharing the
 // [checkpoint] file, is another run's: resuming it would stitch two runs into one file.
 bool checkpoint_fits_output(const Scene& s, const std::string& out);
+// A run that starts afresh overwrites its checkpoint at its first one: throws SceneError when
+// the scene's [checkpoint] file holds the progress of another output that may still resume
+// from it (two outputs sharing the file one after the other). run_scene checks it too.
+void check_checkpoint_is_ours(const Scene& s, const std::string& out);
 
 // Refuses an output or checkpoint path that is one of the scene's own input files (the scene,
 // its initial_state or initial_csv) or the other of the two, is a directory, or lies in a

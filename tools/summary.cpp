@@ -46,6 +46,9 @@ constexpr double kCovarianceWindowS = 50;   // C over windows of this length, fo
 // beside the grid's runs (summary.h5)
 constexpr double kExponentWindowsS[] = {100, 300};
 constexpr std::size_t kThinnedRows = 1000;  // series rows kept in summary.h5
+// the displacement distributions' bins in summary.h5 (std of the displacement): a figure's
+// resolution; each point's run.h5 keeps the run's own bins
+constexpr double kDisplacementBinStd = 0.05;
 
 struct Series {
   std::vector<double> t, v;  // one column
@@ -152,13 +155,13 @@ std::vector<double> windowed_msd_exponents(const std::vector<double>& x, double 
 BinnedDensity coarsened_density(const std::vector<double>& u, const std::vector<double>& density, double max_width_u) {
   BinnedDensity out;
   const std::size_t n = std::min(u.size(), density.size());
-  if (n == 0) return out;
   const double width = n > 1 ? (u[n - 1] - u[0]) / static_cast<double>(n - 1) : 0;
   std::size_t merge = 1;
   while (width > 0 && 2 * merge <= n && 2 * merge * width <= max_width_u) merge *= 2;
   std::size_t first = 0, last = n;  // the occupied bins: [first, last)
   while (first < n && !(density[first] > 0)) ++first;
   while (last > first && !(density[last - 1] > 0)) --last;
+  if (first >= last) return out;  // nothing occupied
   for (std::size_t a = first / merge * merge; a < last; a += merge) {
     const std::size_t b = std::min(a + merge, n);
     double su = 0, sd = 0;
@@ -213,9 +216,9 @@ void write_table(hid_t group, const std::string& name, const std::vector<std::st
 
 // The displacement distributions of `from` (groups VARIABLE_lagK of u, density, moments, as
 // the run writes them) as two tables a variable: `displacements_VARIABLE` (u_lagK,
-// density_lagK: bins coarsened to 0.05 std) and `displacement_moments_VARIABLE` (a row a lag)
-void write_displacement_tables(hid_t from, hid_t point) {
-  constexpr double kBinWidthStd = 0.05;  // a figure's resolution; the run.h5 keeps the fine bins
+// density_lagK: bins merged to at most max_bin_std, 0 to keep them) and
+// `displacement_moments_VARIABLE` (a row a lag)
+void write_displacement_tables(hid_t from, hid_t point, double max_bin_std) {
   struct Tables {
     std::vector<std::string> columns;
     std::vector<std::vector<double>> bins, moments;
@@ -231,7 +234,7 @@ void write_displacement_tables(hid_t from, hid_t point) {
     std::size_t r = 0, c = 0;
     Tables& t = by_variable[d.substr(0, d.rfind("_lag"))];
     const BinnedDensity b = coarsened_density(h5::read_dataset(from, d + "/u", r, c),
-                                              h5::read_dataset(from, d + "/density", r, c), kBinWidthStd);
+                                              h5::read_dataset(from, d + "/density", r, c), max_bin_std);
     t.columns.push_back(fmt::format("u_lag{}", lag));
     t.columns.push_back(fmt::format("density_lag{}", lag));
     t.bins.push_back(b.u);
@@ -329,7 +332,7 @@ std::map<std::string, std::map<std::string, std::string>> done_rows(const fs::pa
 }  // namespace
 
 int write_summary(const std::string& dir, const std::function<void(const std::string&)>& say, double lock_wait_s) {
-  const std::vector<PointStatus> points = sweep_status(dir);
+  sweep_status(dir);  // throws, naming DIR, if it is not a sweep: before a lock file is made there
   std::vector<std::string> header = {"point", "state", "blade", "N", "gamma", "blade_z_bottom_m", "seed", "duration_s", "dt_s",
                                      "collision", "phi", "ke_translational_per_grain_j", "ke_rotational_per_grain_j",
                                      "mean_height_m", "crystalline_fraction", "probe_omega_variance_rad2_s2",
@@ -345,6 +348,7 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
   const std::string csv_path = (fs::path(dir) / "summary.csv").string(), h5_path = (fs::path(dir) / "summary.h5").string();
   const FileLock lock((fs::path(dir) / "summary").string(), "vibrodem summary " + dir,
                       "another `vibrodem summary` is writing this sweep's summary: let it finish", lock_wait_s);
+  const std::vector<PointStatus> points = sweep_status(dir);  // as they are once the summary before has written
   std::ostringstream csv;
   for (std::size_t i = 0; i < header.size(); ++i) csv << (i ? "," : "") << header[i];
   csv << "\n";
@@ -388,7 +392,8 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
                                   "variable; spectrum: frequency_hz, omega_c, omega_s; series: time_s, theta_c, probe_theta, "
                                   "theta_c_far, omega_s, thinned; crystalline_fraction; theta_c_exponent_windows: window_s, start_s, "
                                   "exponent_2-20s), and for the blade-free beds "
-                                  "msd_per_grain and displacements/; summary.csv its numbers"));
+                                  "msd_per_grain, displacements_VARIABLE (u_lagK, density_lagK) and displacement_moments_VARIABLE "
+                                  "(a row a lag); summary.csv its numbers"));
   h5::Handle all = h5::create_group(out.id(), "points");
   std::size_t done = 0, kept = 0;
   std::vector<std::string> lost;
@@ -522,7 +527,7 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
         // the displacement distributions only of the blade-free beds, which the supplement
         // shows; every point's are in its run.h5
         if (row["blade"] == "0" && h5::exists(f.id(), "results/displacements"))
-          write_displacement_tables(h5::open_group(f.id(), "results/displacements").id(), g.id());
+          write_displacement_tables(h5::open_group(f.id(), "results/displacements").id(), g.id(), kDisplacementBinStd);
         {  // the thinned series
           const std::vector<std::size_t> keep = thinned_rows(theta_c.t.size());
           const auto thin = [&](const Series& x) {
@@ -562,10 +567,17 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
       h5::Handle g = h5::open_group(all.id(), p.name);
       // kept from a summary written before the groups held their rows
       if (!h5::has_attribute(g.id(), "csv_cells")) write_row(g.id(), header, row);
-      // kept from a summary written before the distributions were tables
+      // kept from a summary written before the distributions were tables: the only copy of
+      // them (the run.h5 is gone), so converted at the bins they have
       if (h5::exists(g.id(), "displacements")) {
-        write_displacement_tables(h5::open_group(g.id(), "displacements").id(), g.id());
-        h5::remove(g.id(), "displacements");
+        try {
+          write_displacement_tables(h5::open_group(g.id(), "displacements").id(), g.id(), 0);
+          h5::remove(g.id(), "displacements");
+        } catch (const std::exception& e) {
+          for (const std::string& m : h5::members(g.id()))
+            if (m.rfind("displacements_", 0) == 0 || m.rfind("displacement_moments_", 0) == 0) h5::remove(g.id(), m);
+          if (say) say(fmt::format("summary: point {}: its displacement distributions kept as they were ({})", p.name, e.what()));
+        }
       }
       ++done, ++kept;
     } else if (p.state == PointState::kDone) {

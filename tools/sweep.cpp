@@ -520,8 +520,10 @@ int run_point(const std::string& point_dir, int threads) {
   try {
     const Scene s = load_scene(scene.string());
     o.resume = checkpoint_fits_output(s, o.out);
-    if (!o.resume && fs::exists(checkpoint_path(s, o.out)))
+    if (!o.resume && fs::exists(checkpoint_path(s, o.out))) {
+      check_checkpoint_is_ours(s, o.out);
       say(fmt::format("{} is not a checkpoint of {} (another run left it): starting afresh", checkpoint_path(s, o.out), o.out));
+    }
     say(fmt::format("== {} {} (pid {})", o.resume ? "resume" : "start", point_dir, ::getpid()));
     o.on_progress = [&](const RunProgress& p) {
       write_atomic((d / "progress").string(),

@@ -153,8 +153,10 @@ int cmd_run(const std::string& scene_path, RunOptions o) {
   if (o.resume_or_start) {
     o.resume = checkpoint_fits_output(s, out);
     const std::string ckpt = checkpoint_path(s, out);
-    if (!o.resume && std::filesystem::exists(ckpt))
+    if (!o.resume && std::filesystem::exists(ckpt)) {
+      check_checkpoint_is_ours(s, out);
       say(fmt::format("{} is not a checkpoint of {} (another run left it): starting afresh", ckpt, out));
+    }
   }
   if (o.duration_s > 0 && !o.resume) s.duration_s = o.duration_s;  // what the header says is what runs
   describe(s, read_initial_grains(s));
