@@ -19,11 +19,11 @@ def logistic_log_likelihood(x, turned, centre, width):
 
 def fit_onset(pours, column):
     """maximum-likelihood logistic steps of P(turn) in the variable pours[i][column], for pours
-    (gamma, phi %, N, turned 0/1): one threshold for every Gamma, and one per Gamma with a
+    (gamma, the variables ..., turned 0/1 last): one threshold for every Gamma, and one per Gamma with a
     common width. Returns the two fits (threshold, its 95 % profile interval, width, log-
     likelihood) and the likelihood ratio of the second against the first with its p value"""
     x = np.array([p[column] for p in pours], dtype=float)
-    y = np.array([p[3] for p in pours], dtype=float)
+    y = np.array([p[-1] for p in pours], dtype=float)
     gammas = sorted({p[0] for p in pours})
     span = float(x.max() - x.min())
     widths = span * np.geomspace(1e-3, 1, 40)

@@ -277,10 +277,14 @@ def fig_c_vs_n(s, out, made):
                     label, far_labelled = f"{what} (dotted, same colours)", True
                 ax.errorbar(ns, [c[n][0] for n in ns], yerr=[0 if math.isnan(c[n][1]) else c[n][1] for n in ns],
                             fmt=style, ms=2.5, capsize=1.5, color=gamma_colour(g), lw=0.8, label=label)
+                single = [n for n in ns if c[n][2] == 1]  # one pour: an open marker, no spread to show
+                ax.plot(single, [c[n][0] for n in single], style[-1], ms=2.5, mfc="white", mew=0.6,
+                        color=gamma_colour(g), ls="none", zorder=3)
         ax.axvspan(1300, 1600, color="0.9", zorder=0)
         ax.set_xscale("log")
         ax.set_xticks([300, 700, 1300, 2600])
         ax.set_xticklabels(["300", "700", "1300", "2600"])
+        ax.set_xticks([1600, 2000], minor=True)  # the grid's other N, marked, unlabelled for room
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.text(1440, -0.48, "paper's\n$N_c$", ha="center", va="bottom", fontsize=5.5, color="0.4")
         ax.set_xlabel("N")
@@ -290,6 +294,8 @@ def fig_c_vs_n(s, out, made):
     axes[0][0].set_ylabel("covariance C")
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=3)
+    fig.text(0.5, -0.02, "filled: mean and standard deviation over pours; open: one pour; ticks at every N of the grid",
+             ha="center", va="top", fontsize=5.5, color="0.3")
     fig.tight_layout()
     save(fig, out, "fig3B_C_vs_N_by_height", made)
 
@@ -948,6 +954,42 @@ def fmt_spread(values, digits=2):
     return f"{np.mean(v):.{digits}f} +- {np.std(v, ddof=1):.{digits}f} ({len(v)})"
 
 
+def drift_direction_table(s, out, made):
+    """Where the bed drifts (Theta_c's exponent at 2-20 s >= 1.5), C(Theta_c, theta) near +1 or
+    -1 either way; its sign asks whether probe and bed turn the same way, which independent
+    angles do in half of the runs"""
+    drifting = [r for r in s.rows if r["blade"] and number(r, "msd_exponent_theta_c_2-20s") >= 1.5]
+    if not drifting:
+        return print("drift direction: no drifting run with the blade")
+    with open(out / "drift_direction.md", "w") as f:
+        f.write("# Do probe and bed turn the same way?\n\n"
+                "Every run with the blade whose bed drifts (Theta_c's msd exponent at 2-20 s >= 1.5): how many have "
+                "C(Theta_c, theta) > 0 and C(Theta_far, theta) > 0. Independent angles would agree in sign in half "
+                "of the runs; p is the chance that as many or more do (one-sided binomial).\n\n"
+                "| Gamma | blade edge (mm) | runs | C > 0 | C range | C(Theta_far) > 0 | C(Theta_far) range |\n"
+                "|---|---|---|---|---|---|---|\n")
+        groups = sorted({(r["gamma"], r["z"]) for r in drifting})
+        for g, z in groups + [(None, None)]:
+            rs = drifting if g is None else [r for r in drifting if r["gamma"] == g and r["z"] == z]
+            c = [number(r, "C_thetac_theta") for r in rs]
+            far = [number(r, "C_thetafar_theta") for r in rs]
+            name = ("all", "all") if g is None else (f"{g:g}", f"{z * 1e3:g}")
+            f.write(f"| {name[0]} | {name[1]} | {len(rs)} | {sum(v > 0 for v in c)} | {min(c):.2f} ... {max(c):.2f} | "
+                    f"{sum(v > 0 for v in far)} | {min(far):.2f} ... {max(far):.2f} |\n")
+        n, k = len(drifting), sum(number(r, "C_thetac_theta") > 0 for r in drifting)
+        p = sum(math.comb(n, j) for j in range(k, n + 1)) / 2.0 ** n
+        # the three heights of one (Gamma, seed, N) may share their pour's direction: the
+        # distinct beds are the more cautious count of independent trials
+        beds = {(r["gamma"], r["seed"], r["N"]) for r in drifting}
+        agree = {b for b in beds if all(number(r, "C_thetac_theta") > 0 for r in drifting
+                                        if (r["gamma"], r["seed"], r["N"]) == b)}
+        q = sum(math.comb(len(beds), j) for j in range(len(agree), len(beds) + 1)) / 2.0 ** len(beds)
+        f.write(f"\n{k} of {n} runs with C > 0: p = {p:.2g} for independent directions. Counting each "
+                f"(Gamma, seed, N) once, as its heights may share a pour's direction: {len(agree)} of {len(beds)} beds, "
+                f"p = {q:.2g}.\n")
+    made.append("drift_direction.md")
+
+
 def blade_predictions_table(s, out, made):
     """The four predictions for the blade at Gamma = 26.8 and 30.6, written in
     docs/reproduction.md from 19.5 and 39.8 before those points ran, checked at every Gamma
@@ -1084,21 +1126,22 @@ def onset_fit_table(sweeps, out, made, exponent_mid=1.5):
             continue
         for r in rows:
             e = number(r, "msd_exponent_theta_c_2-20s")
+            ke_uj = 1e6 * (number(r, "ke_translational_per_grain_j") + number(r, "ke_rotational_per_grain_j"))
             if math.isfinite(e):
-                pours.append((g, 100 * number(r, "phi"), float(n), 1.0 if e >= exponent_mid else 0.0))
-                pours_exp.append((g, 100 * number(r, "phi"), float(n), e))
+                pours.append((g, 100 * number(r, "phi"), float(n), ke_uj, 1.0 if e >= exponent_mid else 0.0))
+                pours_exp.append((g, 100 * number(r, "phi"), float(n), ke_uj, e))
     gammas = sorted({p[0] for p in pours})
-    if len(gammas) < 2 or not any(p[3] for p in pours) or all(p[3] for p in pours):
+    if len(gammas) < 2 or not any(p[-1] for p in pours) or all(p[-1] for p in pours):
         return print("onset fit: too few blade-free pours on both sides of the onset")
     with open(out / "onset_threshold_fit.md", "w") as f:
         f.write(f"The blade-free bed's onset of rotation, fitted: each pour (of {len(pours)} at {len(gammas)} Gammas) "
                 f"counts as turning where Theta_c's msd exponent at 2-20 s is at least {exponent_mid:g}; P(turn) is a "
-                "logistic step in phi or in N, its threshold common to every Gamma or one per Gamma (a common "
+                "logistic step in phi, in N or in the kinetic energy per grain (uJ, translational and rotational), its threshold common to every Gamma or one per Gamma (a common "
                 "width). 95 % intervals from the profile likelihood; the last column tests the per-Gamma "
                 "thresholds against one (likelihood ratio, chi^2).\n\n"
                 "| variable | model | threshold (95 %) | width | log-likelihood | per Gamma against one: 2 dlogL, p |\n"
                 "|---|---|---|---|---|---|\n")
-        for var, column, unit, digits in (("phi", 1, " %", 1), ("N", 2, "", 0)):
+        for var, column, unit, digits in (("phi", 1, " %", 1), ("N", 2, "", 0), ("KE per grain", 3, " uJ", 2)):
             one, per, stat, dof, p_value = fit_onset(pours, column)
             fmt_x = lambda v: f"{v:.{digits}f}{unit}"  # noqa: E731
             lo, hi = one["interval"]
@@ -1108,13 +1151,13 @@ def onset_fit_table(sweeps, out, made, exponent_mid=1.5):
             f.write(f"| {var} | one per Gamma | {cells} | {per['width']:.2g} | {per['log_likelihood']:.2f} | "
                     f"{stat:.2f}, p = {p_value:.2g} ({dof} dof) |\n")
         f.write("\nThe same pours fitted by their exponent itself, with no threshold of turning: the exponent "
-                "rises as b + a / (1 + exp(-(x - c) / w)) in phi or in N, one centre c for every Gamma or one per Gamma "
+                "rises as b + a / (1 + exp(-(x - c) / w)) in phi, N or the kinetic energy, one centre c for every Gamma or one per Gamma "
                 "(b, a, w common), by least squares; 95 % interval of c where the residuals grow by F(1, n - 4); F "
                 "tests the per-Gamma centres against one.\n\n"
                 "| variable | centre, one for every Gamma (95 %) | width | rise | centres per Gamma | F (dof), p |\n"
                 "|---|---|---|---|---|---|\n")
         exps = [e for *_, e in pours_exp]
-        for var, column, unit, digits in (("phi", 1, " %", 1), ("N", 2, "", 0)):
+        for var, column, unit, digits in (("phi", 1, " %", 1), ("N", 2, "", 0), ("KE per grain", 3, " uJ", 2)):
             one, per, f_stat, dof, p_value = fit_exponent_step([p[0] for p in pours_exp], [p[column] for p in pours_exp], exps)
             fmt_x = lambda v: f"{v:.{digits}f}{unit}"  # noqa: E731
             rise = _rise(pours_exp, column, one)
@@ -1225,6 +1268,7 @@ def main():
     fig_displacements(s, out, made)
     tables(s, out, made)
     blade_predictions_table(s, out, made)
+    drift_direction_table(s, out, made)
     brackets_table(with_onset, out, made)
     onset_fit_table(with_onset, out, made)
     onset_persistence_table(with_onset, out, made)
