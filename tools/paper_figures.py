@@ -582,30 +582,45 @@ def fig_crossover_vs_state(sweeps, out, made):
     save(fig, out, "crossover_vs_bed_state", made)
 
 
-def fig_onset_map(sweeps, out, made, phi_band=(0.34, 0.37), exponent_mid=1.5):
-    """the blade-free beds on the (N, Gamma) plane: filled where Theta_c's msd exponent at
-    2-20 s reaches exponent_mid (the bed turns as a whole), open where not; per Gamma, the N
-    at which the bed's phi (linear in N between the points) crosses phi_band, shaded"""
+def fig_onset_map(sweeps, out, made, exponent_mid=1.5):
+    """the blade-free beds on the (N, Gamma) plane, each point by how many of its pours turn
+    (Theta_c's msd exponent at 2-20 s >= exponent_mid): filled all, half-filled some, open
+    none; per Gamma, shaded, the N at which the bed's phi (linear in N between the points)
+    lies within the 95 % interval of the one phi_c fitted to every pour (fit_onset)"""
     groups = {k: v for k, v in by_point_class(sweeps).items() if k[1] is None}
     gammas = sorted({g for g, _, _ in groups})
     if not gammas:
         return print("onset map: no blade-free points")
+    pours = [(g, 100 * number(r, "phi"), float(n), 1.0 if number(r, "msd_exponent_theta_c_2-20s") >= exponent_mid else 0.0)
+             for (g, _, n), rows in groups.items() for r in rows if math.isfinite(number(r, "msd_exponent_theta_c_2-20s"))]
+    phi_band = None
+    if len({p[0] for p in pours}) > 1 and 0 < sum(p[-1] for p in pours) < len(pours):
+        lo, hi = fit_onset(pours, 1)[0]["interval"]
+        phi_band = (lo / 100, hi / 100)
     fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.3))
     ax.axvspan(1300, 1600, color="0.92", zorder=0)
-    ax.text(1450, gammas[-1] + 2.2, "paper's $N_c$", ha="center", fontsize=5.5, color="0.4")
+    ax.text(1450, gammas[-1] + 3.0, "paper's $N_c$ (with the blade)", ha="center", fontsize=5.5, color="0.4")
     for g in gammas:
         ns = sorted(n for gg, _, n in groups if gg == g)
         mean = lambda n, k: float(np.mean([number(r, k) for r in groups[(g, None, n)]]))  # noqa: E731
         phi = [mean(n, "phi") for n in ns]
-        if len(ns) > 1 and phi[0] < phi_band[1] and phi[-1] > phi_band[0]:
+        if phi_band and len(ns) > 1 and phi[0] < phi_band[1] and phi[-1] > phi_band[0]:
             lo, hi = np.interp(list(phi_band), phi, ns)
             ax.fill_between([lo, hi], g - 0.9, g + 0.9, color=gamma_colour(g), alpha=0.25, lw=0, zorder=1)
+        split = 0  # split points' labels alternate below and above, so neighbours do not overlap
         for n in ns:
-            e = mean(n, "msd_exponent_theta_c_2-20s")
-            if not math.isfinite(e):
+            e = [number(r, "msd_exponent_theta_c_2-20s") for r in groups[(g, None, n)]]
+            e = [x for x in e if math.isfinite(x)]
+            if not e:
                 continue
-            turning = e >= exponent_mid
-            ax.plot(n, g, "o", ms=4, color=gamma_colour(g), mfc=gamma_colour(g) if turning else "white", mew=0.8, zorder=3)
+            turned = sum(x >= exponent_mid for x in e)
+            fill = "full" if turned == len(e) else "none" if turned == 0 else "left"
+            ax.plot(n, g, "o", ms=4, color=gamma_colour(g), fillstyle=fill, mew=0.8, zorder=3)
+            if 0 < turned < len(e):
+                below = split % 2 == 0
+                ax.text(n, g - 1.3 if below else g + 1.3, f"{turned}/{len(e)}", ha="center", va="top" if below else "bottom",
+                        fontsize=4.5, color="0.3")
+                split += 1
     ax.set_xscale("log")
     ax.set_xticks([300, 700, 1300, 2000, 2600])
     ax.set_xticklabels(["300", "700", "1300", "2000", "2600"])
@@ -613,12 +628,14 @@ def fig_onset_map(sweeps, out, made, phi_band=(0.34, 0.37), exponent_mid=1.5):
     ax.set_yticks(gammas)
     ax.set_ylim(gammas[0] - 2.5, gammas[-1] + 4)
     ax.set_xlabel("N")
-    ax.set_ylabel(r"$\Gamma$")
-    handles = [matplotlib.lines.Line2D([], [], ls="none", marker="o", color="0.3", ms=4, label=f"turns (exponent $\\geq$ {exponent_mid:g})"),
-               matplotlib.lines.Line2D([], [], ls="none", marker="o", color="0.3", mfc="white", ms=4, label="diffuses"),
-               matplotlib.patches.Patch(color="0.5", alpha=0.35, lw=0,
-                                        label=f"$\\phi$ = {100 * phi_band[0]:g}-{100 * phi_band[1]:g} % (in each $\\Gamma$'s colour)")]
-    legend_above(ax, handles=handles, title="blade-free beds: $\\Theta_c$'s msd exponent at 2-20 s, mean over seeds",
+    ax.set_ylabel(r"$\Gamma$", rotation=0, labelpad=8)
+    handles = [matplotlib.lines.Line2D([], [], ls="none", marker="o", color="0.3", ms=4, label=f"every pour turns (exponent $\\geq$ {exponent_mid:g})"),
+               matplotlib.lines.Line2D([], [], ls="none", marker="o", color="0.3", fillstyle="left", ms=4, label="some pours turn (k/n)"),
+               matplotlib.lines.Line2D([], [], ls="none", marker="o", color="0.3", fillstyle="none", ms=4, label="none turns")]
+    if phi_band:
+        handles.append(matplotlib.patches.Patch(color="0.5", alpha=0.35, lw=0,
+                                                label=f"fitted $\\phi_c$, 95 %: {100 * phi_band[0]:.1f}-{100 * phi_band[1]:.1f} %"))
+    legend_above(ax, handles=handles, title="blade-free beds: $\\Theta_c$'s msd exponent at 2-20 s, pour by pour",
                  title_fontsize=6.5)
     save(fig, out, "onset_map_blade_free", made)
 
