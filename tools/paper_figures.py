@@ -582,6 +582,17 @@ def fig_crossover_vs_state(sweeps, out, made):
     save(fig, out, "crossover_vs_bed_state", made)
 
 
+def fitted_phi_band(groups, exponent_mid=1.5):
+    """the 95 % interval (as fractions) of the one phi_c fitted to every blade-free pour
+    (fit_onset), or None where the pours do not bracket an onset"""
+    pours = [(g, 100 * number(r, "phi"), float(n), 1.0 if number(r, "msd_exponent_theta_c_2-20s") >= exponent_mid else 0.0)
+             for (g, _, n), rows in groups.items() for r in rows if math.isfinite(number(r, "msd_exponent_theta_c_2-20s"))]
+    if len({p[0] for p in pours}) < 2 or not 0 < sum(p[-1] for p in pours) < len(pours):
+        return None
+    lo, hi = fit_onset(pours, 1)[0]["interval"]
+    return lo / 100, hi / 100
+
+
 def fig_onset_map(sweeps, out, made, exponent_mid=1.5):
     """the blade-free beds on the (N, Gamma) plane, each point by how many of its pours turn
     (Theta_c's msd exponent at 2-20 s >= exponent_mid): filled all, half-filled some, open
@@ -591,12 +602,7 @@ def fig_onset_map(sweeps, out, made, exponent_mid=1.5):
     gammas = sorted({g for g, _, _ in groups})
     if not gammas:
         return print("onset map: no blade-free points")
-    pours = [(g, 100 * number(r, "phi"), float(n), 1.0 if number(r, "msd_exponent_theta_c_2-20s") >= exponent_mid else 0.0)
-             for (g, _, n), rows in groups.items() for r in rows if math.isfinite(number(r, "msd_exponent_theta_c_2-20s"))]
-    phi_band = None
-    if len({p[0] for p in pours}) > 1 and 0 < sum(p[-1] for p in pours) < len(pours):
-        lo, hi = fit_onset(pours, 1)[0]["interval"]
-        phi_band = (lo / 100, hi / 100)
+    phi_band = fitted_phi_band(groups, exponent_mid)
     fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.3))
     ax.axvspan(1300, 1600, color="0.92", zorder=0)
     ax.text(1450, gammas[-1] + 3.0, "paper's $N_c$ (with the blade)", ha="center", fontsize=5.5, color="0.4")
@@ -640,15 +646,17 @@ def fig_onset_map(sweeps, out, made, exponent_mid=1.5):
     save(fig, out, "onset_map_blade_free", made)
 
 
-def fig_onset_pours(sweeps, out, made, phi_band=(0.34, 0.37), exponent_mid=1.5):
+def fig_onset_pours(sweeps, out, made, exponent_mid=1.5):
     """the blade-free beds' Theta_c msd exponent at 2-20 s, every pour, against N and against
     phi: which of the two places the onset of rotation at one value for every Gamma?"""
     groups = {k: v for k, v in by_point_class(sweeps).items() if k[1] is None}
+    phi_band = fitted_phi_band(groups, exponent_mid)
     if not groups:
         return print("onset pours: no blade-free points")
     fig, axes = plt.subplots(1, 2, figsize=(COLUMN_IN * 1.35, 2.2), sharey=True)
     key = "msd_exponent_theta_c_2-20s"
-    axes[1].axvspan(100 * phi_band[0], 100 * phi_band[1], color="0.92", zorder=0)
+    if phi_band:
+        axes[1].axvspan(100 * phi_band[0], 100 * phi_band[1], color="0.92", zorder=0)
     axes[0].axvspan(1300, 1600, color="0.92", zorder=0)
     for g in GAMMAS:
         ns = sorted(n for gg, _, n in groups if gg == g)
@@ -684,8 +692,9 @@ def fig_onset_pours(sweeps, out, made, phi_band=(0.34, 0.37), exponent_mid=1.5):
     axes[0].text(1450, 0.03, "paper's\n$N_c$", ha="center", va="bottom", fontsize=5.5, color="0.4",
                  transform=axes[0].get_xaxis_transform())
     axes[1].set_xlabel(r"packing fraction $\phi$ (%)")
-    axes[1].text(100 * sum(phi_band) / 2, 0.03, f"{100 * phi_band[0]:g}-\n{100 * phi_band[1]:g} %", ha="center",
-                 va="bottom", fontsize=5.5, color="0.4", transform=axes[1].get_xaxis_transform())
+    if phi_band:
+        axes[1].text(100 * sum(phi_band) / 2, 0.03, f"$\\phi_c$\n{100 * phi_band[0]:.1f}-\n{100 * phi_band[1]:.1f} %",
+                     ha="center", va="bottom", fontsize=5.5, color="0.4", transform=axes[1].get_xaxis_transform())
     axes[0].set_ylabel(r"exponent of $\Theta_c$'s msd, 2-20 s")
     fig.legend(loc="lower center", bbox_to_anchor=(0.5, 0.99), ncol=4,
                title="blade-free beds: each pour a dot (right: a bar spans its 100 s windows), the mean over pours a line",
