@@ -1016,6 +1016,38 @@ def drift_direction_table(s, out, made):
     made.append("drift_direction.md")
 
 
+def onset_step_table(step, references, out, made, exponent_mid=1.5, shift=0.5):
+    """sweeps/onset-step.toml against the same blade-free points at the grid's steps: each
+    point's pours at the paper's scheme and step beside those at the larger resolved step, and
+    the outcome its file wrote before it ran (the mean within `shift`, the pours that turn
+    within one)"""
+    ref = by_point_class(references)
+    with open(out / "onset_step.md", "w") as f:
+        f.write("# Does the step set where the blade-free bed starts to turn?\n\n"
+                "Theta_c's msd exponent at 2-20 s, pour by pour, at the paper's scheme and step (sweeps/onset-step.toml) "
+                f"and at the grid's larger resolved step; 'same' where the means differ by at most {shift:g} and the pours "
+                "that turn (exponent >= 1.5) by at most one.\n\n"
+                "| Gamma | N | step here | pours | mean | turn | grid's step | pours | mean | turn | difference | outcome |\n"
+                "|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+        for (g, z, n), rows in sorted(by_point_class([step]).items()):
+            others = ref.get((g, z, n), [])
+            e = [number(r, "msd_exponent_theta_c_2-20s") for r in rows]
+            e_ref = [number(r, "msd_exponent_theta_c_2-20s") for r in others]
+            e, e_ref = [x for x in e if math.isfinite(x)], [x for x in e_ref if math.isfinite(x)]
+            if not e or not e_ref:
+                continue
+            step_of = lambda rs: ", ".join(sorted({f"{r['collision']} {float(r['dt_s']):.3g} s" for r in rs}))  # noqa: E731
+            d = float(np.mean(e) - np.mean(e_ref))
+            turn, turn_ref = sum(x >= exponent_mid for x in e), sum(x >= exponent_mid for x in e_ref)
+            outcome = ("same" if abs(d) <= shift and abs(turn - turn_ref) <= 1
+                       else "higher at the paper's step" if d > shift else "lower at the paper's step" if d < -shift
+                       else "as many turn within the shift, not the pours")
+            f.write(f"| {g:g} | {n} | {step_of(rows)} | {' / '.join(f'{x:.2f}' for x in e)} | {np.mean(e):.2f} | {turn} of {len(e)} "
+                    f"| {step_of(others)} | {' / '.join(f'{x:.2f}' for x in e_ref)} | {np.mean(e_ref):.2f} | {turn_ref} of {len(e_ref)} "
+                    f"| {d:+.2f} | {outcome} |\n")
+    made.append("onset_step.md")
+
+
 def blade_predictions_table(s, out, made):
     """The four predictions for the blade at Gamma = 26.8 and 30.6, written in
     docs/reproduction.md from 19.5 and 39.8 before those points ran, checked at every Gamma
@@ -1256,6 +1288,7 @@ def main():
     ap.add_argument("--out", required=True, help="directory for the figures")
     ap.add_argument("--variants", help="sweep directory of sweeps/variants.toml")
     ap.add_argument("--onset", nargs="+", default=[], help="sweep directories of sweeps/onset*.toml")
+    ap.add_argument("--onset-step", help="sweep directory of sweeps/onset-step.toml (against the grid and --onset)")
     a = ap.parse_args()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -1299,6 +1332,11 @@ def main():
     onset_fit_table(with_onset, out, made)
     onset_persistence_table(with_onset, out, made)
     fig_exponent_by_window(with_onset, out, made)
+    if a.onset_step:
+        if (pathlib.Path(a.onset_step) / "summary.csv").exists():
+            onset_step_table(Sweep(a.onset_step), with_onset, out, made)
+        else:
+            print(f"--onset-step {a.onset_step}: no summary.csv (vibrodem summary {a.onset_step}): left out")
     if a.variants:
         fig_variants(Sweep(a.variants), out, made)
     print(f"paper_figures: {len(made)} figures in {out}: {', '.join(made)}")
