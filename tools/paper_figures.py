@@ -184,15 +184,22 @@ def fig_probe_msd_by_n(s, out, made, z, gamma=39.8):
         return print(f"fig2A: no blade points at Gamma {gamma}, z {z}")
     fig, ax = plt.subplots(figsize=(COLUMN_IN, 2.6))
     curves = []
+    others = False
     for r in rows:
         lag, m = s.msd(r, "theta")
         if lag is None:
             continue
         ax.plot(lag, m, color=n_colour(r["N"]), label=f"N = {r['N']}")
         curves.append((lag, m))
+        for o in s.pick(blade=True, gamma=gamma, z=z, N=r["N"]):  # the other pours, thin: the spread
+            lag_o, m_o = s.msd(o, "theta") if o["seed"] != 1 else (None, None)
+            if lag_o is not None:
+                ax.plot(lag_o, m_o, color=n_colour(r["N"]), lw=0.5, alpha=0.5)
+                others = True
     guides(ax, curves, 0.1)
     msd_axes(ax, r"probe $\langle\Delta\theta^2\rangle$ (rad$^2$)")
-    legend_above(ax, title=f"$\\Gamma$ = {gamma}, blade edge at {z * 1e3:g} mm", title_fontsize=7)
+    legend_above(ax, title=f"$\\Gamma$ = {gamma}, blade edge at {z * 1e3:g} mm: the first pour"
+                 + (", the others thin" if others else ""), title_fontsize=7)
     save(fig, out, f"fig2A_probe_msd_by_N_z{z * 1e3:g}mm", made)
 
 
