@@ -562,12 +562,15 @@ def fig_crossover_vs_state(sweeps, out, made):
             y = [number(r, ykey) for r in rows]
             if not all(math.isfinite(v) for v in y):
                 continue
+            # a blade the bed barely reaches (under 5 % of the grains within its reach): open
+            reach = np.mean([number(r, "grains_in_probe_reach") for r in rows]) / n if z is not None else 1.0
             for j, (xkey, scale, _) in enumerate(abscissae):
                 marker = "*" if z is None else HEIGHT_MARKERS.get(round(z, 3), "D")
                 axes[i][j].errorbar(scale * np.mean(x_of[xkey]), np.mean(y),
                                     yerr=np.std(y, ddof=1) if len(y) > 1 else 0, fmt=marker,
-                                    ms=6 if z is None else 2.5, capsize=1.2, lw=0.6, color=gamma_colour(g),
-                                    mec="k" if z is None else gamma_colour(g), mew=0.4, zorder=3 if z is None else 2)
+                                    ms=6 if z is None else 3, capsize=1.2, lw=0.6, color=gamma_colour(g),
+                                    mec="k" if z is None else gamma_colour(g), mew=0.5,
+                                    mfc="white" if reach < 0.05 else None, zorder=3 if z is None else 2)
     for j, (_, _, label) in enumerate(abscissae):
         axes[1][j].set_xlabel(label)
     axes[0][1].set_xscale("log")
@@ -584,7 +587,8 @@ def fig_crossover_vs_state(sweeps, out, made):
     handles.append(matplotlib.lines.Line2D([], [], ls="none", marker="*", color="0.3", mec="k", mew=0.4, ms=6,
                                            label="blade-free"))
     fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, 0.99), ncol=4)
-    fig.text(0.99, 0.005, "mean and std over seeds", ha="right", va="bottom", fontsize=5.5, color="0.3")
+    fig.text(0.99, 0.005, "mean and std over seeds; open: under 5 % of the grains within the blade's reach", ha="right", va="bottom",
+             fontsize=5.5, color="0.3")
     fig.tight_layout()
     save(fig, out, "crossover_vs_bed_state", made)
 
