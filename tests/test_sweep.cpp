@@ -488,6 +488,25 @@ TEST(Summary, WindowedMsdExponentsSeeADriftComeAndGo) {
   EXPECT_TRUE(windowed_msd_exponents(turns, dt_s, 99, 2, 20).size() == 0);  // windows under 5 x the longest lag
 }
 
+// Theta_c's turns over 20 s windows: none for a steady drift, one for a drift that turns
+// back once, about half of the window pairs for a random walk (binomial, 1/2)
+TEST(Summary, DriftTurnsCountAReversalNotTheNoise) {
+  const double dt_s = 0.02;
+  std::vector<double> drift(15001);  // 300 s: 15 windows of 20 s
+  for (std::size_t i = 0; i < drift.size(); ++i) drift[i] = 0.1 * dt_s * static_cast<double>(i);
+  EXPECT_EQ(drift_turns(drift, dt_s, 20), std::make_pair(0, 15));
+  std::vector<double> back = drift;  // turns back at 150 s, mid-window (that window's increment is zero)
+  for (std::size_t i = 7500; i < back.size(); ++i) back[i] = 2 * drift[7500] - drift[i];
+  EXPECT_EQ(drift_turns(back, dt_s, 20), std::make_pair(1, 15));
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> step(0.0, 0.01);
+  std::vector<double> walk(1000001);  // 20000 s: 1000 windows
+  for (std::size_t i = 1; i < walk.size(); ++i) walk[i] = walk[i - 1] + step(rng);
+  const auto [turns, windows] = drift_turns(walk, dt_s, 20);
+  EXPECT_EQ(windows, 1000);
+  EXPECT_NEAR(turns, 999 * 0.5, 3 * std::sqrt(999 * 0.25));
+}
+
 // The summary's distributions, coarsened to a figure's resolution: a Gaussian on the run's
 // 4096 bins over +-8 std (0.0039 std wide) comes out on bins of 8 (0.031 std: 16 would be
 // wider than 0.05), its integral and mean kept to rounding, the empty bins at the ends gone

@@ -1059,6 +1059,35 @@ def onset_step_table(step, references, out, made, exponent_mid=1.5, shift=0.5):
     made.append("onset_step.md")
 
 
+def drift_turns_table(sweeps, out, made):
+    """The blade-free bed's turns, pour by pour: the sign changes of Theta_c's increments over
+    consecutive 20 s windows (summary.csv theta_c_turns_20s), against a random walk's, whose
+    consecutive increments change sign with probability 1/2: p = P(as few turns)"""
+    groups = {k: v for k, v in by_point_class(sweeps).items() if k[1] is None}
+    lines = []
+    for (g, _, n), rows in sorted(groups.items()):
+        for r in sorted(rows, key=lambda r: r["seed"]):
+            turns, windows = number(r, "theta_c_turns_20s"), number(r, "theta_c_windows_20s")
+            if not (math.isfinite(turns) and windows >= 2):
+                continue
+            pairs, k = int(windows) - 1, int(turns)
+            p = sum(math.comb(pairs, j) for j in range(k + 1)) / 2.0 ** pairs
+            lines.append(f"| {g:g} | {n} | {r['seed']} | {number(r, 'msd_exponent_theta_c_2-20s'):.2f} | {k} of {pairs} | "
+                         f"{p:.2g} | {number(r, 'omega_s_reversals'):.0f} |\n")
+    if not lines:
+        return print("drift turns: no blade-free pour with the column (vibrodem summary DIR writes it)")
+    with open(out / "drift_turns.md", "w") as f:
+        f.write("# The blade-free bed's turns, pour by pour\n\n"
+                "Sign changes of Theta_c's increments over consecutive, non-overlapping 20 s windows of the run (a drift that "
+                "persists changes sign rarely; a random walk between half of the pairs of windows: p is the chance of as few "
+                "turns for it, one-sided binomial), beside Theta_c's msd exponent at 2-20 s and the sign changes of Omega_s "
+                "sampled every tau = 1.35 s, which count the noise around a slow drift too.\n\n"
+                "| Gamma | N | seed | exponent, 2-20 s | turns over 20 s windows | p (random walk) | Omega_s sign changes |\n"
+                "|---|---|---|---|---|---|---|\n")
+        f.writelines(lines)
+    made.append("drift_turns.md")
+
+
 def blade_predictions_table(s, out, made):
     """The four predictions for the blade at Gamma = 26.8 and 30.6, written in
     docs/reproduction.md from 19.5 and 39.8 before those points ran, checked at every Gamma
@@ -1342,6 +1371,7 @@ def main():
     brackets_table(with_onset, out, made)
     onset_fit_table(with_onset, out, made)
     onset_persistence_table(with_onset, out, made)
+    drift_turns_table(with_onset, out, made)
     fig_exponent_by_window(with_onset, out, made)
     if a.onset_step:
         if (pathlib.Path(a.onset_step) / "summary.csv").exists():

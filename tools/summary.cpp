@@ -45,6 +45,7 @@ constexpr double kCovarianceWindowS = 50;   // C over windows of this length, fo
 // within a run (summary.csv), the second the grid's run length, to set a long run's windows
 // beside the grid's runs (summary.h5)
 constexpr double kExponentWindowsS[] = {100, 300};
+constexpr double kDriftWindowS = 20;  // the windows whose increments' signs count Theta_c's turns
 constexpr std::size_t kThinnedRows = 1000;  // series rows kept in summary.h5
 // the displacement distributions' bins in summary.h5 (std of the displacement): a figure's
 // resolution; each point's run.h5 keeps the run's own bins
@@ -150,6 +151,21 @@ std::vector<double> windowed_msd_exponents(const std::vector<double>& x, double 
     exponents.push_back(msd_exponent(lag, msd, lo_s, hi_s));
   }
   return exponents;
+}
+
+std::pair<int, int> drift_turns(const std::vector<double>& x, double dt_s, double window_s) {
+  int turns = 0, windows = 0, last = 0;
+  const auto m = static_cast<std::size_t>(std::llround(window_s / dt_s));
+  if (!(dt_s > 0) || m < 1) return {0, 0};
+  for (std::size_t a = 0; a + m < x.size(); a += m) {
+    const double d = x[a + m] - x[a];
+    ++windows;
+    if (!(d != 0) || !std::isfinite(d)) continue;  // a window without motion keeps the last direction
+    const int sign = d > 0 ? 1 : -1;
+    if (last != 0 && sign != last) ++turns;
+    last = sign;
+  }
+  return {turns, windows};
 }
 
 BinnedDensity coarsened_density(const std::vector<double>& u, const std::vector<double>& density, double max_width_u) {
@@ -342,7 +358,8 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
   for (const char* v : {"theta", "theta_c"})
     for (const LagWindow& w : kMsdWindows) header.push_back(fmt::format("msd_exponent_{}_{}", v, w.name));
   for (const char* c : {"mean", "std", "min", "max"}) header.push_back(fmt::format("msd_exponent_theta_c_2-20s_100s_{}", c));
-  for (const char* c : {"omega_s_reversals", "t_coll_s", "grains_in_probe_reach", "grain_steps_per_s", "loop_wall_s"})
+  for (const char* c : {"omega_s_reversals", "t_coll_s", "theta_c_turns_20s", "theta_c_windows_20s", "grains_in_probe_reach",
+                        "grain_steps_per_s", "loop_wall_s"})
     header.push_back(c);
 
   const std::string csv_path = (fs::path(dir) / "summary.csv").string(), h5_path = (fs::path(dir) / "summary.h5").string();
@@ -466,6 +483,15 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
             if (w == kExponentWindowsS[0]) put_spread(row, "msd_exponent_theta_c_2-20s_100s", e);
           }
         }
+        // the drift's turns: sign changes of Theta_c's increments over whole, non-overlapping
+        // windows of 20 s (the top of the exponent's lag window). A random walk's change sign
+        // between half of the consecutive windows; a drift that persists, rarely.
+        if (theta_c.v.size() > 1) {
+          const double dt = duration / static_cast<double>(theta_c.v.size() - 1);
+          const auto [turns, windows] = drift_turns(theta_c.v, dt, kDriftWindowS);
+          row["theta_c_turns_20s"] = fmt::format("{}", turns);
+          row["theta_c_windows_20s"] = fmt::format("{}", windows);
+        }
         // reversals of Omega_s: its sign at every tau (non-overlapping windows)
         const double tau = scalar_result(f.id(), "results/definitions/slow_components");
         if (!omega_s.v.empty() && tau > 0) {
@@ -565,6 +591,23 @@ int write_summary(const std::string& dir, const std::function<void(const std::st
         if (row[column].empty()) row[column] = value;
       h5::copy(kept_h5.id(), "points/" + p.name, all.id(), p.name);
       h5::Handle g = h5::open_group(all.id(), p.name);
+      // kept from a summary written before the drift's turns were counted: from the thinned
+      // series the group keeps (about 0.3 s apart in a 300 s run, enough for 20 s windows)
+      if (row["theta_c_turns_20s"].empty() && h5::exists(g.id(), "series")) {
+        std::size_t r = 0, c = 0;
+        const std::vector<double> table = h5::read_dataset(g.id(), "series", r, c);
+        const std::vector<std::string> columns = h5::read_string_array_attribute(h5::open_dataset(g.id(), "series").id(), "columns");
+        const auto at = std::find(columns.begin(), columns.end(), "theta_c") - columns.begin();
+        if (r > 1 && at < static_cast<long>(c) && columns.front() == "time_s") {
+          std::vector<double> x(r);
+          for (std::size_t i = 0; i < r; ++i) x[i] = table[i * c + static_cast<std::size_t>(at)];
+          const auto [turns, windows] = drift_turns(x, (table[(r - 1) * c] - table[0]) / static_cast<double>(r - 1), kDriftWindowS);
+          row["theta_c_turns_20s"] = fmt::format("{}", turns);
+          row["theta_c_windows_20s"] = fmt::format("{}", windows);
+          for (const char* a : {"csv_columns", "csv_cells"})  // the row is written again below, with them
+            if (h5::has_attribute(g.id(), a)) H5Adelete(g.id(), a);
+        }
+      }
       // kept from a summary written before the groups held their rows
       if (!h5::has_attribute(g.id(), "csv_cells")) write_row(g.id(), header, row);
       // kept from a summary written before the distributions were tables: the only copy of

@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vd {
@@ -25,6 +26,11 @@ double msd_exponent(const std::vector<double>& lag_s, const std::vector<double>&
 // Shows whether a drift is there all along or comes and goes. Empty if window_s < 5 hi_s.
 std::vector<double> windowed_msd_exponents(const std::vector<double>& x, double dt_s, double window_s, double lo_s,
                                            double hi_s);
+
+// Turns of a drift: the sign changes between the increments of x over consecutive whole,
+// non-overlapping windows of window_s (x sampled every dt_s), and the number of windows. For
+// a random walk about half of the consecutive pairs change sign; for a persistent drift few.
+std::pair<int, int> drift_turns(const std::vector<double>& x, double dt_s, double window_s);
 
 // A distribution of u on uniform bins, coarsened for the summary: bins merged 2, 4, 8 ... at a
 // time (from the first) while the merged width stays within max_width_u, then the empty bins
