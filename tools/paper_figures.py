@@ -253,13 +253,13 @@ def fig_parametric(s, out, made, gamma):
 
 
 def c_by_n(s, gamma, z, key):
-    """N -> (mean, sample std over seeds, seeds) of a summary column"""
+    """N -> (mean, sample std over seeds, seeds, min, max) of a summary column"""
     out = {}
     for n in NS:
         v = [number(r, key) for r in s.pick(blade=True, gamma=gamma, z=z, N=n)]
         v = [x for x in v if math.isfinite(x)]
         if v:
-            out[n] = (float(np.mean(v)), float(np.std(v, ddof=1)) if len(v) > 1 else math.nan, len(v))
+            out[n] = (float(np.mean(v)), float(np.std(v, ddof=1)) if len(v) > 1 else math.nan, len(v), min(v), max(v))
     return out
 
 
@@ -282,7 +282,8 @@ def fig_c_vs_n(s, out, made):
                     label = f"{what}, $\\Gamma$ = {g:g}"
                 elif key == "C_thetafar_theta" and not far_labelled:
                     label, far_labelled = f"{what} (dotted, same colours)", True
-                ax.errorbar(ns, [c[n][0] for n in ns], yerr=[0 if math.isnan(c[n][1]) else c[n][1] for n in ns],
+                # the pours' range: three pours' standard deviation says less, and would pass C = 1
+                ax.errorbar(ns, [c[n][0] for n in ns], yerr=[[c[n][0] - c[n][3] for n in ns], [c[n][4] - c[n][0] for n in ns]],
                             fmt=style, ms=2.5, capsize=1.5, color=gamma_colour(g), lw=0.8, label=label)
                 single = [n for n in ns if c[n][2] == 1]  # one pour: an open marker, no spread to show
                 ax.plot(single, [c[n][0] for n in single], style[-1], ms=2.5, mfc="white", mew=0.6,
@@ -301,7 +302,7 @@ def fig_c_vs_n(s, out, made):
     axes[0][0].set_ylabel("covariance C")
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.98), ncol=3)
-    fig.text(0.5, -0.02, "filled: mean and standard deviation over pours; open: one pour; ticks at every N of the grid",
+    fig.text(0.5, -0.02, "filled: mean and range of the pours; open: one pour; ticks at every N of the grid",
              ha="center", va="top", fontsize=5.5, color="0.3")
     fig.tight_layout()
     save(fig, out, "fig3B_C_vs_N_by_height", made)
