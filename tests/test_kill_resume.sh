@@ -37,17 +37,11 @@ for i in "${!files[@]}"; do
 done
 [ "$total" -gt 50 ] && [ "$checkpoints" -ge 3 ] && [ "${#superblock[@]}" -ge 1 ] ||
   { echo "FAIL: the trace shows $total writes, $checkpoints checkpoints, ${#superblock[@]} superblock rewrites after one"; exit 1; }
-targets=("${superblock[@]:0:3}" "${flush_ends[@]:1:2}" $((total - 1)) "$total")
-checked=0
-for n in "${targets[@]}"; do
-  rm -f out.h5 out.h5.* out.xdmf
-  strace -qq -o /dev/null -e trace=pwrite64 -e inject=pwrite64:signal=SIGKILL:when=$n \
-    "$VIBRODEM" run bed.toml --out out.h5 --threads 1 > killed.log 2>&1
-  rc=$?
-  [ "$rc" = 137 ] || { echo "FAIL: write $n of $total: the run was not killed there (exit $rc)"; exit 1; }
+# resumes out.h5 with --resume-or-start and compares every dataset with the uninterrupted ref.h5
+resumes_bitwise() {  # what the run was killed at
   "$VIBRODEM" run bed.toml --out out.h5 --threads 1 --resume-or-start > resumed.log 2>&1 ||
-    { echo "FAIL: killed at write $n of $total, the run did not resume:"; tail -2 resumed.log; exit 1; }
-  /usr/bin/python3 - ref.h5 out.h5 "$n" <<'PY' || exit 1
+    { echo "FAIL: killed at $1, the run did not resume:"; tail -2 resumed.log; return 1; }
+  /usr/bin/python3 - ref.h5 out.h5 "$1" <<'PY' || return 1
 import sys
 import h5py
 import numpy as np
@@ -56,9 +50,19 @@ names = []
 ref.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) and n.split("/")[0] in ("results", "state", "observables", "particles") else None)
 differ = [n for n in names if n not in got or not np.array_equal(ref[n][()], got[n][()], equal_nan=True)]
 if len(names) < 30 or differ:
-    sys.exit(f"FAIL: killed at write {sys.argv[3]}, resumed: {len(differ)} of {len(names)} datasets differ: {differ[:3]}")
+    sys.exit(f"FAIL: killed at {sys.argv[3]}, resumed: {len(differ)} of {len(names)} datasets differ: {differ[:3]}")
 PY
-  echo "killed at write $n of $total ($(grep -oE 'resumed from [^ ]+ at t = [0-9.]+|starting afresh' resumed.log | head -1)): bitwise the uninterrupted run"
+  echo "killed at $1 ($(grep -oE 'resumed from [^ ]+ at t = [0-9.]+|starting afresh' resumed.log | head -1)): bitwise the uninterrupted run"
+}
+targets=("${superblock[@]:0:3}" "${flush_ends[@]:1:2}" $((total - 1)) "$total")
+checked=0
+for n in "${targets[@]}"; do
+  rm -f out.h5 out.h5.* out.xdmf
+  strace -qq -o /dev/null -e trace=pwrite64 -e inject=pwrite64:signal=SIGKILL:when=$n \
+    "$VIBRODEM" run bed.toml --out out.h5 --threads 1 > killed.log 2>&1
+  rc=$?
+  [ "$rc" = 137 ] || { echo "FAIL: write $n of $total: the run was not killed there (exit $rc)"; exit 1; }
+  resumes_bitwise "write $n of $total" || exit 1
   checked=$((checked + 1))
 done
 # the renames that put the last writes in place: killed at each, an XDMF that exists names
@@ -82,21 +86,8 @@ if not views or missing:
     sys.exit(f"FAIL: killed at a rename, {sys.argv[1]} names {len(missing)} views {sys.argv[2]} lacks")
 PY
   fi
-  "$VIBRODEM" run bed.toml --out out.h5 --threads 1 --resume-or-start > resumed.log 2>&1 ||
-    { echo "FAIL: killed at rename $n, the run did not resume:"; tail -2 resumed.log; exit 1; }
+  resumes_bitwise "rename $n" || exit 1
   [ -s out.xdmf ] || { echo "FAIL: killed at rename $n, resumed: no out.xdmf"; exit 1; }
-  /usr/bin/python3 - ref.h5 out.h5 "$n" <<'PY' || exit 1
-import sys
-import h5py
-import numpy as np
-ref, got = (h5py.File(p, "r") for p in sys.argv[1:3])
-names = []
-ref.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) and n.split("/")[0] in ("results", "state", "observables", "particles") else None)
-differ = [n for n in names if n not in got or not np.array_equal(ref[n][()], got[n][()], equal_nan=True)]
-if len(names) < 30 or differ:
-    sys.exit(f"FAIL: killed at rename {sys.argv[3]}, resumed: {len(differ)} of {len(names)} datasets differ: {differ[:3]}")
-PY
-  echo "killed at rename $n ($(grep -oE 'resumed from [^ ]+ at t = [0-9.]+|starting afresh' resumed.log | head -1)): bitwise the uninterrupted run"
   checked=$((checked + 1))
 done
 [ -z "$(ls ./*.part 2>/dev/null)" ] || { echo "FAIL: half-written files left: $(ls ./*.part)"; exit 1; }

@@ -27,6 +27,7 @@ import matplotlib.ticker
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+import scipy.stats  # noqa: E402
 
 import covariance_null  # noqa: E402  (tools/covariance_null.py, beside this file)
 from onset_stats import fit_exponent_step, fit_onset, window_anova  # noqa: E402  (tools/onset_stats.py)
@@ -1015,13 +1016,13 @@ def drift_direction_table(s, out, made):
             f.write(f"| {name[0]} | {name[1]} | {len(rs)} | {sum(v > 0 for v in c)} | {min(c):.2f} ... {max(c):.2f} | "
                     f"{sum(v > 0 for v in far)} | {min(far):.2f} ... {max(far):.2f} |\n")
         n, k = len(drifting), sum(number(r, "C_thetac_theta") > 0 for r in drifting)
-        p = sum(math.comb(n, j) for j in range(k, n + 1)) / 2.0 ** n
+        p = scipy.stats.binom.sf(k - 1, n, 0.5)  # P(at least k of n)
         # the three heights of one (Gamma, seed, N) may share their pour's direction: the
         # distinct beds are the more cautious count of independent trials
         beds = {(r["gamma"], r["seed"], r["N"]) for r in drifting}
         agree = {b for b in beds if all(number(r, "C_thetac_theta") > 0 for r in drifting
                                         if (r["gamma"], r["seed"], r["N"]) == b)}
-        q = sum(math.comb(len(beds), j) for j in range(len(agree), len(beds) + 1)) / 2.0 ** len(beds)
+        q = scipy.stats.binom.sf(len(agree) - 1, len(beds), 0.5)
         f.write(f"\n{k} of {n} runs with C > 0: p = {p:.2g} for independent directions. Counting each "
                 f"(Gamma, seed, N) once, as its heights may share a pour's direction: {len(agree)} of {len(beds)} beds, "
                 f"p = {q:.2g}.\n")
@@ -1072,7 +1073,7 @@ def drift_turns_table(sweeps, out, made):
             if not (math.isfinite(turns) and windows >= 2):
                 continue
             pairs, k = int(windows) - 1, int(turns)
-            p = sum(math.comb(pairs, j) for j in range(k + 1)) / 2.0 ** pairs
+            p = scipy.stats.binom.cdf(k, pairs, 0.5)  # P(at most k of the pairs)
             lines.append(f"| {g:g} | {n} | {r['seed']} | {number(r, 'msd_exponent_theta_c_2-20s'):.2f} | {k} of {pairs} | "
                          f"{p:.2g} | {number(r, 'omega_s_reversals'):.0f} |\n")
     if not lines:
